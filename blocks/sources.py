@@ -1,0 +1,94 @@
+"""Signal sources: constant, expression of time, step, chirp. Outputs ``y`` of size ``n``."""
+
+from __future__ import annotations
+
+import math
+
+from cosim.block import Param, Params, Port, SourceBlock
+from cosim.expr import ExpressionError, compile_expr
+from cosim.registry import register
+
+
+@register("constant")
+class Constant(SourceBlock):
+    """Constant vector ``y = value``."""
+
+    params = (
+        Param("n", 1, "size of the output", "int", minimum=1),
+        Param("value", 0.0, "output value (a number is broadcast)", "vector", size="n"),
+    )
+    outputs = (Port("y", "n", "the constant"),)
+
+    def output(self, t, x, u, p):
+        return (p.value,)
+
+
+@register("expression")
+class Expression(SourceBlock):
+    """``y[i] = expr[i](t)``, e.g. ``sin(0.1*t)``; see :mod:`cosim.expr` for what is allowed.
+
+    ``expr`` is one string or a list; the output size is the length of the list.
+    """
+
+    params = (Param("expr", "0", "expression(s) in t (s)", "expr"),)
+    outputs = (Port("y", "n", "expression values"),)
+
+    def check_params(self, p: Params) -> list[str]:
+        try:
+            [compile_expr(e) for e in p.expr]
+        except ExpressionError as e:
+            return [str(e)]
+        return []
+
+    def resolve_params(self, given):
+        p, problems = super().resolve_params(given)
+        fns = []
+        if not problems:
+            fns = [compile_expr(e) for e in p.expr]
+        return p.replace(n=len(p.expr), fns=tuple(fns)), problems
+
+    def output(self, t, x, u, p):
+        return ([f(t) for f in p.fns],)
+
+
+@register("step")
+class Step(SourceBlock):
+    """``y = initial`` before ``time`` (s), ``final`` from then on."""
+
+    params = (
+        Param("n", 1, "size of the output", "int", minimum=1),
+        Param("time", 1.0, "step time (s)"),
+        Param("initial", 0.0, "value before the step", "vector", size="n"),
+        Param("final", 1.0, "value from the step time on", "vector", size="n"),
+    )
+    outputs = (Port("y", "n"),)
+
+    def output(self, t, x, u, p):
+        return (p.final if t >= p.time else p.initial,)
+
+
+@register("chirp")
+class Chirp(SourceBlock):
+    """Linear chirp ``y = offset + amplitude * sin(2 pi (f0 t + (f1 - f0) t^2 / (2 T)))``.
+
+    Frequency sweeps from ``f0`` to ``f1`` (Hz) over ``duration`` T (s), then stays at ``f1``.
+    """
+
+    params = (
+        Param("n", 1, "size of the output (all elements equal)", "int", minimum=1),
+        Param("amplitude", 1.0, "amplitude"),
+        Param("offset", 0.0, "offset"),
+        Param("f0", 0.1, "start frequency (Hz)"),
+        Param("f1", 10.0, "end frequency (Hz)"),
+        Param("duration", 10.0, "sweep duration (s)", minimum=1e-12),
+    )
+    outputs = (Port("y", "n"),)
+
+    def output(self, t, x, u, p):
+        T = p.duration
+        if t <= T:
+            phase = p.f0 * t + 0.5 * (p.f1 - p.f0) * t * t / T
+        else:
+            phase = p.f0 * T + 0.5 * (p.f1 - p.f0) * T + p.f1 * (t - T)
+        v = p.offset + p.amplitude * math.sin(2.0 * math.pi * phase)
+        return ((v,) * p.n,)

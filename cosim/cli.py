@@ -1,0 +1,254 @@
+"""The ``cosim`` command line: a thin layer over :mod:`cosim.api`.
+
+Exit codes: 0 success, 1 invalid scenario or failed run, 2 usage error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from cosim.errors import CosimError
+
+
+def _progress_bar(stop: float, start: float):
+    """A one-line progress bar on a terminal; None in a CI log or a pipe."""
+    if not sys.stderr.isatty() or os.environ.get("CI"):
+        return None
+    t_wall = time.monotonic()
+
+    def show(t: float) -> None:
+        frac = (t - start) / (stop - start) if stop > start else 1.0
+        n = int(30 * frac)
+        el = time.monotonic() - t_wall
+        sys.stderr.write(f"\r[{'#' * n}{'.' * (30 - n)}] {100 * frac:5.1f}%  t={t:8.3f} s  "
+                         f"{el:6.1f} s wall")
+        sys.stderr.flush()
+
+    return show
+
+
+def _print_metrics(metrics: dict[str, float]) -> None:
+    if not metrics:
+        return
+    w = max(len(k) for k in metrics)
+    print(f"{'metric':<{w}}  value")
+    print(f"{'-' * w}  {'-' * 12}")
+    for k, v in metrics.items():
+        print(f"{k:<{w}}  {v:.6g}")
+
+
+def cmd_run(args) -> int:
+    from cosim import api
+
+    sc = api.load(args.scenario, args.set)
+    out = Path(args.out) if args.out else Path("runs") / Path(args.scenario).stem
+    bar = _progress_bar(sc.solver.stop, sc.solver.start)
+    try:
+        res = api.run(sc, out_dir=out, plots=not args.no_plots, progress=bar)
+    finally:
+        if bar is not None:
+            sys.stderr.write("\n")
+    _print_metrics(res.metrics)
+    info = res.run
+    print(f"status: {info['status']}  t_end: {info['t_end']:.6g} s  steps: {info['steps']}  "
+          f"sim_wall_s: {info['sim_wall_s']:.3f}  results: {out}")
+    if info["status"] != "complete":
+        print(f"error: {info['error']}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def cmd_validate(args) -> int:
+    from cosim import api
+
+    dg = api.validate(api.load(args.scenario, args.set))
+    n_loops = len(dg.loops)
+    print(f"{args.scenario}: valid ({len(dg.nodes)} blocks, {len(dg.wires)} connections"
+          + (f", {n_loops} algebraic loop(s) solved by iteration" if n_loops else "") + ")")
+    return 0
+
+
+def cmd_blocks(args) -> int:
+    from cosim.registry import block_types, close_matches
+
+    types = block_types()
+    if args.type is None:
+        w = max(len(n) for n in types)
+        for name, cls in types.items():
+            doc = (cls.__doc__ or "").strip().splitlines()
+            print(f"{name:<{w}}  {cls.kind:<10}  {doc[0] if doc else ''}")
+        return 0
+    cls = types.get(args.type)
+    if cls is None:
+        close = close_matches(args.type)
+        hint = f"; did you mean {', '.join(close)}?" if close else ""
+        print(f"unknown block type '{args.type}'{hint}", file=sys.stderr)
+        return 1
+    print(describe_block(args.type, cls))
+    return 0
+
+
+def describe_block(name: str, cls) -> str:
+    import inspect
+
+    blk = cls()
+    p, _ = blk.resolve_params({})
+    try:
+        blk.configure(name, p, ".")
+    except CosimError:
+        pass
+    lines = [f"{name} ({cls.kind}): {cls.__module__}.{cls.__name__}", ""]
+    lines += ["  " + s for s in inspect.cleandoc(cls.__doc__ or "").splitlines()]
+
+    def size(port):
+        try:
+            return str(blk.port_size(port, p))
+        except (AttributeError, TypeError, ValueError):
+            return str(port.size)
+
+    lines += ["", "inputs:"]
+    for port in blk.inputs:
+        d = "" if port.default is None else f"  default {port.default}"
+        lines.append(f"  {port.name}[{size(port)}]{d}  {port.doc}")
+    if not blk.inputs:
+        lines.append("  (none)")
+    lines += ["outputs (feedthrough = inputs an output depends on directly):"]
+    for port in blk.outputs:
+        ft = ", ".join(blk.feedthrough_of(port)) or "none"
+        lines.append(f"  {port.name}[{size(port)}]  feedthrough: {ft}  {port.doc}")
+    lines += ["parameters:"]
+    for s in blk.params:
+        extra = f" one of {', '.join(s.choices)}" if s.choices else ""
+        lines.append(f"  {s.name} = {s.default!r}  ({s.kind}{extra})  {s.doc}")
+    if not blk.params:
+        lines.append("  (none)")
+    if blk.states:
+        lines += ["states (initial: {name: value}):"]
+        for s in blk.states:
+            lines.append(f"  {s.name}[{s.size}] = {s.default!r}  {s.doc}")
+    return "\n".join(lines)
+
+
+def to_dot(dg) -> str:
+    """The wired diagram in Graphviz DOT: record nodes with ports, delayed wires dashed,
+    wires inside algebraic loops red."""
+    in_loop = {(b, p) for loop in dg.loops for b, p in loop}
+
+    def esc(s: str) -> str:
+        return s.replace('"', r"\"").replace("{", r"\{").replace("}", r"\}").replace("|", r"\|")
+
+    lines = ["digraph cosim {", "  rankdir=LR;", '  node [shape=record, fontsize=10];',
+             '  edge [fontsize=8];']
+    for name, n in dg.nodes.items():
+        ins = "|".join(f"<i_{p.name}> {p.name}" for p in n.block.inputs)
+        outs = "|".join(f"<o_{p.name}> {p.name}" for p in n.block.outputs)
+        label = f"{{{{{ins}}}|{esc(name)}\\n({n.block.type_name})|{{{outs}}}}}"
+        lines.append(f'  "{name}" [label="{label}"];')
+    for w in dg.wires:
+        sn, dn = dg.nodes[w.src], dg.nodes[w.dst]
+        sp, dp = sn.block.outputs[w.src_port].name, dn.block.inputs[w.dst_port].name
+        attrs = []
+        if w.delayed:
+            attrs.append("style=dashed, label=\"z^-1\"")
+        if (w.src, sp) in in_loop:
+            attrs.append("color=red")
+        a = f" [{', '.join(attrs)}]" if attrs else ""
+        lines.append(f'  "{w.src}":o_{sp} -> "{w.dst}":i_{dp}{a};')
+    lines.append("}")
+    return "\n".join(lines) + "\n"
+
+
+def cmd_graph(args) -> int:
+    from cosim import api
+
+    sc = api.load(args.scenario, args.set)
+    from cosim.diagram import build_diagram
+
+    try:
+        dg = build_diagram(sc)
+    except CosimError:
+        # an algebraic loop is worth drawing: draw with loops allowed
+        sc.solver.loops.mode = "iterate"
+        dg = build_diagram(sc)
+    dot = to_dot(dg)
+    if not args.output:
+        sys.stdout.write(dot)
+        return 0
+    out = Path(args.output)
+    fmt = out.suffix.lstrip(".").lower()
+    if fmt in ("svg", "png", "pdf"):
+        exe = shutil.which("dot")
+        if exe is None:
+            dot_path = out.with_suffix(".dot")
+            dot_path.write_text(dot, encoding="utf-8")
+            print(f"Graphviz 'dot' not found: wrote {dot_path} instead (install graphviz to "
+                  f"render {fmt.upper()})", file=sys.stderr)
+            return 0
+        subprocess.run([exe, f"-T{fmt}", "-o", str(out)], input=dot.encode(), check=True)
+    else:
+        out.write_text(dot, encoding="utf-8")
+    print(f"wrote {out}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="cosim", description="teleop-cosim: co-simulation of "
+                                 "bilateral teleoperation from YAML scenarios")
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    def add_set(p):
+        p.add_argument("--set", action="append", default=[], metavar="BLOCK.PARAM=VALUE",
+                       help="override a parameter (repeatable); also solver.step=..., "
+                       "BLOCK.initial.STATE=...")
+
+    p = sub.add_parser("run", help="run a scenario and write results")
+    p.add_argument("scenario")
+    p.add_argument("--out", help="output folder (default runs/<scenario name>)")
+    p.add_argument("--no-plots", action="store_true", help="do not write plots")
+    add_set(p)
+    p.set_defaults(fn=cmd_run)
+
+    p = sub.add_parser("validate", help="check a scenario; exit 1 with every problem")
+    p.add_argument("scenario")
+    add_set(p)
+    p.set_defaults(fn=cmd_validate)
+
+    p = sub.add_parser("blocks", help="list block types, or describe one")
+    p.add_argument("type", nargs="?")
+    p.set_defaults(fn=cmd_blocks)
+
+    p = sub.add_parser("graph", help="the wired diagram as Graphviz DOT (or SVG/PNG)")
+    p.add_argument("scenario")
+    p.add_argument("-o", "--output", help="file (.dot, or .svg/.png with Graphviz)")
+    add_set(p)
+    p.set_defaults(fn=cmd_graph)
+
+    for hook in _EXTRA_COMMANDS:
+        hook(sub)
+    return ap
+
+
+_EXTRA_COMMANDS: list = []
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = build_parser()
+    args = ap.parse_args(argv)
+    try:
+        return args.fn(args)
+    except CosimError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,120 @@
+"""Source expressions such as ``sin(0.1*t)``, parsed into an allowed set, never ``eval``-ed.
+
+The expression is parsed with :mod:`ast`, every node checked against a whitelist, and the tree
+turned into nested closures. Allowed: numbers, the variable ``t`` (s), the constants ``pi`` and
+``e``, ``+ - * / ** %``, unary minus, comparisons (giving 1.0 or 0.0), ``a if c else b``, and
+the functions in :data:`FUNCTIONS`.
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+import operator
+from collections.abc import Callable
+
+from cosim.errors import CosimError
+
+MAX_EXPR_LENGTH = 2000
+
+FUNCTIONS: dict[str, Callable[..., float]] = {
+    "sin": math.sin, "cos": math.cos, "tan": math.tan, "exp": math.exp, "log": math.log,
+    "sqrt": math.sqrt, "abs": abs, "tanh": math.tanh, "atan": math.atan, "atan2": math.atan2,
+    "asin": math.asin, "acos": math.acos, "sinh": math.sinh, "cosh": math.cosh,
+    "floor": math.floor, "ceil": math.ceil, "min": min, "max": max,
+    "sign": lambda v: math.copysign(1.0, v) if v != 0 else 0.0,
+    "step": lambda v: 1.0 if v >= 0 else 0.0,
+}
+CONSTANTS = {"pi": math.pi, "e": math.e}
+
+_BINOPS = {
+    ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
+    ast.Div: operator.truediv, ast.Pow: operator.pow, ast.Mod: operator.mod,
+}
+_CMPOPS = {
+    ast.Lt: operator.lt, ast.LtE: operator.le, ast.Gt: operator.gt, ast.GtE: operator.ge,
+    ast.Eq: operator.eq, ast.NotEq: operator.ne,
+}
+
+
+class ExpressionError(CosimError):
+    """An expression outside the allowed set; the message says what is allowed."""
+
+
+def compile_expr(text: str) -> Callable[[float], float]:
+    """Compile ``text`` into a function of time ``t`` (s)."""
+    if not isinstance(text, str):
+        raise ExpressionError(f"expected an expression string, got {text!r}")
+    if len(text) > MAX_EXPR_LENGTH:
+        raise ExpressionError(f"expression longer than {MAX_EXPR_LENGTH} characters")
+    try:
+        tree = ast.parse(text.strip(), mode="eval")
+    except (SyntaxError, ValueError) as e:
+        why = e.msg if isinstance(e, SyntaxError) else str(e)
+        raise ExpressionError(f"cannot parse expression {text!r}: {why}") from None
+    try:
+        fn = _build(tree.body, text)
+    except RecursionError:
+        raise ExpressionError(f"expression {text!r} is nested too deeply") from None
+
+    def checked(t: float) -> float:
+        try:
+            return float(fn(t))
+        except (ArithmeticError, ValueError, TypeError) as e:
+            raise ExpressionError(f"expression {text!r} failed at t={t:.6g}: {e}") from None
+
+    return checked
+
+
+def _build(node: ast.AST, text: str) -> Callable[[float], float]:
+    if isinstance(node, ast.Constant) and isinstance(node.value, int | float) and not isinstance(
+        node.value, bool
+    ):
+        v = float(node.value)
+        return lambda t: v
+    if isinstance(node, ast.Name):
+        if node.id == "t":
+            return lambda t: t
+        if node.id in CONSTANTS:
+            c = CONSTANTS[node.id]
+            return lambda t: c
+        raise ExpressionError(
+            f"unknown name '{node.id}' in {text!r}; allowed: t, "
+            + ", ".join(CONSTANTS) + ", and the functions " + ", ".join(FUNCTIONS)
+        )
+    if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
+        op, a, b = _BINOPS[type(node.op)], _build(node.left, text), _build(node.right, text)
+        if op is operator.pow:
+            def power(t: float) -> float:
+                base, ex = a(t), b(t)
+                if abs(ex) > 1e3:
+                    raise ValueError("exponent too large")
+                return base**ex
+            return power
+        return lambda t: op(a(t), b(t))
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub | ast.UAdd):
+        a = _build(node.operand, text)
+        return (lambda t: -a(t)) if isinstance(node.op, ast.USub) else a
+    if isinstance(node, ast.Compare) and len(node.ops) == 1 and type(node.ops[0]) in _CMPOPS:
+        op = _CMPOPS[type(node.ops[0])]
+        a, b = _build(node.left, text), _build(node.comparators[0], text)
+        return lambda t: 1.0 if op(a(t), b(t)) else 0.0
+    if isinstance(node, ast.IfExp):
+        c, a, b = _build(node.test, text), _build(node.body, text), _build(node.orelse, text)
+        return lambda t: a(t) if c(t) else b(t)
+    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and not node.keywords:
+        if node.func.id not in FUNCTIONS:
+            raise ExpressionError(
+                f"unknown function '{node.func.id}' in {text!r}; allowed: " + ", ".join(FUNCTIONS)
+            )
+        f = FUNCTIONS[node.func.id]
+        args = [_build(a, text) for a in node.args]
+        if len(args) == 1:
+            a0 = args[0]
+            return lambda t: f(a0(t))
+        return lambda t: f(*[a(t) for a in args])
+    raise ExpressionError(
+        f"'{ast.unparse(node) if hasattr(ast, 'unparse') else node}' is not allowed in an "
+        f"expression ({text!r}); use numbers, t, + - * / ** %, comparisons and "
+        + ", ".join(FUNCTIONS)
+    )

@@ -1,0 +1,625 @@
+"""The fixed-step master algorithm (FMI co-simulation semantics).
+
+Phases (fixed, documented):
+
+1. **setup**: every block's ``setup`` (FMUs load), initial states.
+2. **initialize**: the output pass at ``t0`` (below).
+3. per communication point ``t_k = t0 + k h``:
+
+   a. *output pass*: every output evaluated in the topological order of the feedthrough graph,
+      so each block sees the values of this instant (algebraic loops solved by iteration when
+      ``solver.loops.mode: iterate``);
+   b. *record* every ``record_every``-th point; non-finite values stop the run;
+   c. *step*: every block advanced from ``t_k`` to ``t_k + h`` with its inputs held. With
+      ``jacobi`` all blocks use the inputs of ``t_k``. With ``gauss-seidel`` (default) blocks
+      step one after another, in the order in which the output pass first evaluates them, and a
+      block stepping later sees the outputs at ``t_k + h`` of blocks that stepped before it
+      (their outputs re-evaluated right after their step);
+   d. delayed connections take the values of ``t_k``, to be seen at ``t_{k+1}``.
+
+4. **terminate**: every block's ``terminate``, also when the run failed.
+
+Everything name-based is resolved once in :func:`compile_diagram`; the per-step loop indexes
+preallocated lists and calls bound methods.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from array import array
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from operator import itemgetter
+from typing import Any
+
+from cosim.block import ExternalStateBlock
+from cosim.diagram import Diagram, feedthrough_graph, strongly_connected
+from cosim.errors import (
+    BlockRuntimeError,
+    CosimError,
+    LoopConvergenceError,
+    NonFiniteError,
+    RunInterrupted,
+)
+
+
+@dataclass
+class Loop:
+    """An algebraic loop solved at each communication point."""
+
+    names: list[str]
+    members: list[int]  # block indices in evaluation order
+    torn: list[tuple[int, int, int]]  # (dst block, input index, size)
+    jac_inv: list[list[float]] | None = None
+    evaluations: int = 0
+    jacobians: int = 0
+
+
+@dataclass
+class Compiled:
+    """The diagram resolved into indices, lists and bound methods."""
+
+    names: list[str]
+    blocks: list[Any]
+    params: list[Any]
+    x0: list[Any]
+    U: list[list[Any]]
+    Y: list[tuple]
+    schedule: list[Any]  # items: int (block index) or Loop
+    simple_routes: list[list[tuple[int, list, int]]]
+    general_routes: list[list[tuple[list, int, Callable[[], tuple]]]]
+    gs_order: list[tuple[int, bool, bool]]  # (block, steps, re-evaluate outputs)
+    stepping: list[int]
+    delayed_whole: list[tuple[list, int, Callable[[], tuple]]]
+    delayed_pieces: list[tuple[int, Callable[[], tuple]]]
+    delayed_rebuild: list[tuple[list, int, Callable[[], tuple]]]
+    DV: dict[int, tuple]
+    rec_names: list[str]
+    rec_get: list[tuple[int, int, int]]
+    loops: list[Loop] = field(default_factory=list)
+
+
+def _selector(idx: list[int], size: int) -> Callable[[tuple], tuple]:
+    if idx == list(range(size)):
+        return lambda v: v
+    if len(idx) == 1:
+        k = idx[0]
+        return lambda v: (v[k],)
+    g = itemgetter(*idx)
+    return lambda v: g(v)
+
+
+def compile_diagram(dg: Diagram) -> Compiled:
+    names = list(dg.nodes)
+    bidx = {n: i for i, n in enumerate(names)}
+    nodes = [dg.nodes[n] for n in names]
+    blocks = [n.block for n in nodes]
+    params = [n.params for n in nodes]
+    U: list[list[Any]] = []
+    for n in nodes:
+        u = []
+        for port in n.block.inputs:
+            size = n.in_sizes[port.name]
+            d = port.default if port.default is not None else 0.0
+            u.append(tuple(float(d) for _ in range(size)) if isinstance(d, int | float)
+                     else tuple(float(v) for v in d))
+        U.append(u)
+    Y = [tuple(tuple(0.0 for _ in range(n.out_sizes[p.name])) for p in n.block.outputs)
+         for n in nodes]
+
+    simple: list[list] = [[] for _ in names]
+    general: list[list] = [[] for _ in names]
+    delayed_whole: list = []  # (target list, index, getter of the value at t_k)
+    delayed_pieces: list = []  # (wire index, getter): pieces of assembled ports
+    delayed_rebuild: list = []  # (target list, index, builder) of assembled ports
+    DV: dict[int, tuple] = {}  # committed delayed pieces, read by the builders
+
+    by_port: dict[tuple[int, int], list] = {}
+    for wi, w in enumerate(dg.wires):
+        by_port.setdefault((bidx[w.dst], w.dst_port), []).append((wi, w))
+    for (d, i), ws in by_port.items():
+        size = len(U[d][i])
+        if len(ws) == 1 and ws[0][1].dst_idx is None:
+            wi, w = ws[0]
+            s = bidx[w.src]
+            ssize = len(Y[s][w.src_port])
+            sel = _selector(w.src_idx, ssize)
+            getter = (lambda s=s, o=w.src_port, sel=sel: sel(Y[s][o]))
+            if w.delayed:
+                U[d][i] = tuple(w.initial)
+                delayed_whole.append((U[d], i, getter))
+            elif w.src_idx == list(range(ssize)):
+                simple[s].append((w.src_port, U[d], i))
+            else:
+                general[s].append((U[d], i, getter))
+            continue
+        # assembled port: elements from several wires (and possibly its default)
+        buf = list(U[d][i])
+        pieces = []
+        has_delayed = False
+        for wi, w in ws:
+            s = bidx[w.src]
+            didx = w.dst_idx if w.dst_idx is not None else list(range(size))
+            getter = (lambda s=s, o=w.src_port, idx=tuple(w.src_idx):
+                      tuple(Y[s][o][k] for k in idx))
+            if w.delayed:
+                DV[wi] = tuple(w.initial)
+                pieces.append((lambda wi=wi: DV[wi], didx))
+                delayed_pieces.append((wi, getter))
+                has_delayed = True
+            else:
+                pieces.append((getter, didx))
+
+        def build(buf=buf, pieces=pieces) -> tuple:
+            for get, didx in pieces:
+                for j, v in zip(didx, get()):
+                    buf[j] = v
+            return tuple(buf)
+
+        U[d][i] = build()
+        for _wi, w in ws:
+            if not w.delayed:
+                general[bidx[w.src]].append((U[d], i, build))
+        if has_delayed:
+            delayed_rebuild.append((U[d], i, build))
+
+    schedule, loops = _schedule(dg, bidx)
+    # Gauss-Seidel order: order of first evaluation in the output pass
+    seen: list[int] = []
+    for item in schedule:
+        for b in ([item] if isinstance(item, int) else item.members):
+            if b not in seen:
+                seen.append(b)
+    for b in range(len(names)):
+        if b not in seen:
+            seen.append(b)
+    stateful = [blocks[b].has_state for b in range(len(names))]
+    pos = {b: k for k, b in enumerate(seen)}
+    consumers: dict[int, set[int]] = {b: set() for b in range(len(names))}
+    for w in dg.wires:
+        if not w.delayed:
+            consumers[bidx[w.src]].add(bidx[w.dst])
+    needed: dict[int, bool] = {}
+    for b in reversed(seen):
+        needed[b] = any(pos[c] > pos[b] and (stateful[c] or needed.get(c, False))
+                        for c in consumers[b])
+    gs_order = [(b, stateful[b], needed[b]) for b in seen if stateful[b] or needed[b]]
+    stepping = [b for b in range(len(names)) if stateful[b]]
+
+    rec_names, rec_get = [], []
+    refs = dg.scenario.record
+    if refs is None:
+        for b, n in enumerate(nodes):
+            for o, port in enumerate(n.block.outputs):
+                for k in range(n.out_sizes[port.name]):
+                    rec_names.append(f"{n.name}.{port.name}[{k}]")
+                    rec_get.append((b, o, k))
+    else:
+        extra = [r for m in dg.scenario.metrics for r in m.signals] + [
+            r for pl in dg.scenario.plots for r in pl.signals]
+        for r in [ref for ref, _ in refs] + extra:
+            n = dg.nodes[r.block]
+            o = n.out_index[r.port]
+            for k in r.indices(n.out_sizes[r.port]):
+                name = f"{r.block}.{r.port}[{k}]"
+                if name not in rec_names:
+                    rec_names.append(name)
+                    rec_get.append((bidx[r.block], o, k))
+    x0 = [n.x0 for n in nodes]
+    return Compiled(names, blocks, params, x0, U, Y, schedule, simple, general, gs_order,
+                    stepping, delayed_whole, delayed_pieces, delayed_rebuild, DV, rec_names,
+                    rec_get, loops)
+
+
+def _schedule(dg: Diagram, bidx: dict[str, int]) -> tuple[list[Any], list[Loop]]:
+    """Evaluation items in feedthrough order: block indices, and :class:`Loop` for each SCC."""
+    edges = feedthrough_graph(dg)
+    comps = strongly_connected(edges)
+    comp_of = {}
+    for ci, comp in enumerate(comps):
+        for v in comp:
+            comp_of[v] = ci
+    cedges: dict[int, set[int]] = {ci: set() for ci in range(len(comps))}
+    indeg = dict.fromkeys(range(len(comps)), 0)
+    for v, ws in edges.items():
+        for w in ws:
+            a, b = comp_of[v], comp_of[w]
+            if a != b and b not in cedges[a]:
+                cedges[a].add(b)
+                indeg[b] += 1
+    is_loop = [len(c) > 1 or c[0] in edges[c[0]] for c in comps]
+    ready = sorted(ci for ci in indeg if indeg[ci] == 0)
+    items: list[Any] = []
+    loops: list[Loop] = []
+    last_block = None
+    while ready:
+        # prefer a ready component of the block evaluated last: one evaluation serves both
+        pick = None
+        if last_block is not None:
+            pick = next((ci for ci in ready if not is_loop[ci]
+                         and bidx[comps[ci][0][0]] == last_block), None)
+        if pick is None:
+            pick = ready[0]
+        ready.remove(pick)
+        comp = comps[pick]
+        if is_loop[pick]:
+            loop = _make_loop(dg, comp, bidx, edges)
+            loops.append(loop)
+            items.append(loop)
+            last_block = None
+        else:
+            b = bidx[comp[0][0]]
+            if b != last_block:
+                items.append(b)
+            last_block = b
+        for nxt in sorted(cedges[pick]):
+            indeg[nxt] -= 1
+            if indeg[nxt] == 0:
+                ready.append(nxt)
+        ready.sort()
+    return items, loops
+
+
+def _make_loop(dg: Diagram, comp, bidx, edges) -> Loop:
+    members_set = sorted({bidx[b] for b, _ in comp})
+    names = list(dg.nodes)
+    in_comp = set(comp)
+    # block-level edges inside the loop (a wire whose source output and an affected output of
+    # the destination are both in the component)
+    bed: dict[int, set[int]] = {b: set() for b in members_set}
+    for v in comp:
+        for w in edges[v]:
+            if w in in_comp:
+                bed[bidx[v[0]]].add(bidx[w[0]])
+    # Eades-Lin-Smyth ordering: few backward (torn) edges
+    remaining = set(members_set)
+    left, right = [], []
+    while remaining:
+        changed = True
+        while changed:
+            changed = False
+            for b in sorted(remaining):
+                outs = {c for c in bed[b] if c in remaining and c != b}
+                ins = {a for a in remaining if b in bed[a] and a != b}
+                if not outs:
+                    right.insert(0, b)
+                    remaining.discard(b)
+                    changed = True
+                elif not ins:
+                    left.append(b)
+                    remaining.discard(b)
+                    changed = True
+        if remaining:
+            def score(b):
+                outs = len([c for c in bed[b] if c in remaining])
+                ins = len([a for a in remaining if b in bed[a]])
+                return (outs - ins, -b)
+            b = max(remaining, key=score)
+            left.append(b)
+            remaining.discard(b)
+    order = left + right
+    pos = {b: k for k, b in enumerate(order)}
+    torn = []
+    for w in dg.wires:
+        if w.delayed:
+            continue
+        s, d = bidx[w.src], bidx[w.dst]
+        if s in pos and d in pos and pos[s] >= pos[d]:
+            dn = dg.nodes[w.dst]
+            in_name = dn.block.inputs[w.dst_port].name
+            affects = any((w.dst, j) in in_comp and in_name in dn.block.feedthrough_of(out)
+                          for j, out in enumerate(dn.block.outputs))
+            if affects and (d, w.dst_port) not in [(t[0], t[1]) for t in torn]:
+                torn.append((d, w.dst_port, dn.in_sizes[in_name]))
+    return Loop([names[b] for b in order], order, torn)
+
+
+# --------------------------------------------------------------------------------------------
+
+
+def _solve_inverse(J: list[list[float]]) -> list[list[float]] | None:
+    """Inverse of a small dense matrix by Gauss-Jordan with partial pivoting; None if singular."""
+    n = len(J)
+    A = [row[:] + [1.0 if i == j else 0.0 for j in range(n)] for i, row in enumerate(J)]
+    scale = max((abs(v) for row in J for v in row), default=0.0) or 1.0
+    for c in range(n):
+        p = max(range(c, n), key=lambda r: abs(A[r][c]))
+        if abs(A[p][c]) <= 1e-14 * scale:
+            return None
+        A[c], A[p] = A[p], A[c]
+        piv = A[c][c]
+        A[c] = [v / piv for v in A[c]]
+        for r in range(n):
+            if r != c and A[r][c] != 0.0:
+                f = A[r][c]
+                A[r] = [a - f * b for a, b in zip(A[r], A[c])]
+    return [row[n:] for row in A]
+
+
+@dataclass
+class RunResult:
+    """What a run produced. ``data`` is row-major: ``len(columns)`` floats per recorded row."""
+
+    status: str
+    error: str | None
+    error_type: str | None
+    t_end: float
+    steps: int
+    sim_wall_s: float
+    columns: list[str]
+    data: array
+    loop_stats: list[dict] = field(default_factory=list)
+
+    @property
+    def rows(self) -> int:
+        return len(self.data) // len(self.columns) if self.columns else 0
+
+
+class Master:
+    """Runs a compiled diagram with fixed step ``h`` from ``start`` to ``stop``."""
+
+    def __init__(self, dg: Diagram):
+        self.dg = dg
+        self.c = compile_diagram(dg)
+        s = dg.scenario.solver
+        self.h = s.step
+        self.t0 = s.start
+        self.n_steps = round((s.stop - s.start) / s.step)
+        self.record_every = s.record_every
+        self.algorithm = s.algorithm
+        self.loop_cfg = s.loops
+
+    # -- loops --------------------------------------------------------------------------------
+    def _eval_block(self, b: int, t: float, X: list) -> None:
+        c = self.c
+        ys = c.blocks[b].output(t, X[b], c.U[b], c.params[b])
+        c.Y[b] = ys
+        for o, tgt, i in c.simple_routes[b]:
+            tgt[i] = ys[o]
+        for tgt, i, fn in c.general_routes[b]:
+            tgt[i] = fn()
+
+    def _loop_G(self, loop: Loop, z: list[float], t: float, X: list) -> list[float]:
+        U = self.c.U
+        k = 0
+        for d, i, n in loop.torn:
+            U[d][i] = tuple(z[k:k + n])
+            k += n
+        for b in loop.members:
+            self._eval_block(b, t, X)
+        loop.evaluations += 1
+        out: list[float] = []
+        for d, i, _ in loop.torn:
+            out.extend(U[d][i])
+        return out
+
+    def _solve_loop(self, loop: Loop, t: float, X: list) -> None:
+        cfg = self.loop_cfg
+        U = self.c.U
+        z: list[float] = []
+        for d, i, _ in loop.torn:
+            z.extend(U[d][i])
+        tol = cfg.tolerance
+        last_norm = math.inf
+        for it in range(1, cfg.max_iterations + 1):
+            g = self._loop_G(loop, z, t, X)
+            r = [gi - zi for gi, zi in zip(g, z)]
+            norm = max((abs(v) for v in r), default=0.0)
+            scale = 1.0 + max((abs(v) for v in z), default=0.0)
+            if norm <= tol * scale:
+                return
+            if not math.isfinite(norm):
+                break
+            if cfg.method == "fixed_point":
+                w = cfg.relaxation
+                z = [zi + w * ri for zi, ri in zip(z, r)]
+                continue
+            if loop.jac_inv is None or norm > 0.5 * last_norm:
+                loop.jac_inv = self._jacobian_inverse(loop, z, r, t, X)
+                loop.jacobians += 1
+                if loop.jac_inv is None:
+                    raise LoopConvergenceError(
+                        t, loop.names, norm, it,
+                        "The loop's Jacobian is singular; mark a connection in the loop "
+                        "'delayed: true' or try solver.loops.method: fixed_point.")
+            last_norm = norm
+            Ji = loop.jac_inv
+            z = [zi - sum(a * b for a, b in zip(row, r)) for zi, row in zip(z, Ji)]
+        raise LoopConvergenceError(
+            t, loop.names, norm if "norm" in locals() else math.nan, cfg.max_iterations,
+            "Raise solver.loops.max_iterations or tolerance, reduce the step, or break the loop "
+            "with a delayed connection.")
+
+    def _jacobian_inverse(self, loop, z, r, t, X):
+        n = len(z)
+        cols = []
+        for j in range(n):
+            dz = 1e-7 * max(1.0, abs(z[j]))
+            zp = z[:]
+            zp[j] += dz
+            gp = self._loop_G(loop, zp, t, X)
+            rp = [gi - zi for gi, zi in zip(gp, zp)]
+            cols.append([(a - b) / dz for a, b in zip(rp, r)])
+        J = [[cols[j][i] for j in range(n)] for i in range(n)]
+        return _solve_inverse(J)
+
+    # -- the run ------------------------------------------------------------------------------
+    def output_pass(self, t: float, X: list) -> None:
+        c = self.c
+        blocks, params, U, Y = c.blocks, c.params, c.U, c.Y
+        simple, general = c.simple_routes, c.general_routes
+        for item in c.schedule:
+            if item.__class__ is int:
+                ys = blocks[item].output(t, X[item], U[item], params[item])
+                Y[item] = ys
+                for o, tgt, i in simple[item]:
+                    tgt[i] = ys[o]
+                for tgt, i, fn in general[item]:
+                    tgt[i] = fn()
+            else:
+                self._solve_loop(item, t, X)
+
+    def run(
+        self,
+        *,
+        on_rows: Callable[[list[float]], None] | None = None,
+        progress: Callable[[float], None] | None = None,
+        progress_every: int = 0,
+    ) -> RunResult:
+        """Run to the stop time. ``on_rows`` receives blocks of recorded rows (flat floats) as
+        they are produced (streaming); everything recorded also lands in the result."""
+        c = self.c
+        h, t0, n_steps = self.h, self.t0, self.n_steps
+        blocks, params, U, Y = c.blocks, c.params, c.U, c.Y
+        simple, general = c.simple_routes, c.general_routes
+        stepping = c.stepping
+        step_fns = [b.step for b in blocks]
+        X = list(c.x0)
+        rec_get = c.rec_get
+        ncol = 1 + len(rec_get)
+        data = array("d")
+        pending: list[float] = []
+        flush_every = max(1, 2000 // ncol) * ncol
+        record_every = self.record_every
+        gs = self.algorithm == "gauss-seidel"
+        gs_order = c.gs_order
+        delayed = bool(c.delayed_whole or c.delayed_pieces)
+        external = [b for b in range(len(blocks)) if isinstance(blocks[b], ExternalStateBlock)]
+        check_states = [b for b in stepping if b not in external]
+        status, err, err_type = "complete", None, None
+        k = 0
+        t = t0
+        sink_time = 0.0
+        op = "setup"
+        started = [False] * len(blocks)
+        self.error = None
+        wall0 = time.perf_counter()
+        try:
+            for b, blk in enumerate(blocks):
+                blk.setup(c.names[b], params[b], self.dg.scenario.base_dir)
+                started[b] = True
+            for b in external:
+                X[b] = blocks[b].initial_state(params[b], self.dg.nodes[c.names[b]].x0 or {})
+            while True:
+                t = t0 + k * h
+                op = "output"
+                self.output_pass(t, X)
+                if k % record_every == 0 or k == n_steps:
+                    row = [t]
+                    row.extend([Y[b][o][j] for b, o, j in rec_get])
+                    if not math.isfinite(sum(row)):
+                        self._raise_nonfinite(t, X)
+                    pending.extend(row)
+                    if len(pending) >= flush_every:
+                        data.extend(pending)
+                        if on_rows is not None:
+                            ts = time.perf_counter()
+                            on_rows(pending)
+                            sink_time += time.perf_counter() - ts
+                        pending = []
+                if k == n_steps:
+                    break
+                if progress is not None and progress_every and k % progress_every == 0:
+                    progress(t)
+                op = "step"
+                if delayed:
+                    captured = self._capture_delayed()
+                if gs:
+                    t1 = t + h
+                    for b, st, reeval in gs_order:
+                        if st:
+                            X[b] = step_fns[b](t, h, X[b], U[b], params[b])
+                        if reeval:
+                            ys = blocks[b].output(t1, X[b], U[b], params[b])
+                            Y[b] = ys
+                            for o, tgt, i in simple[b]:
+                                tgt[i] = ys[o]
+                            for tgt, i, fn in general[b]:
+                                tgt[i] = fn()
+                else:
+                    for b in stepping:
+                        X[b] = step_fns[b](t, h, X[b], U[b], params[b])
+                for b in check_states:
+                    if not math.isfinite(sum(X[b])):
+                        self._raise_nonfinite(t + h, X)
+                if delayed:
+                    self._apply_delayed(captured)
+                k += 1
+        except CosimError as e:
+            status, err, err_type = "failed", str(e), type(e).__name__
+            self.error = e
+        except KeyboardInterrupt:
+            e = RunInterrupted(f"interrupted at t={t:.6g} s")
+            status, err, err_type = "failed", str(e), "RunInterrupted"
+            self.error = e
+        except (ArithmeticError, ValueError, TypeError, IndexError, KeyError) as e:
+            be = BlockRuntimeError(self._culprit(op, t, X), op, t, f"{type(e).__name__}: {e}")
+            status, err, err_type = "failed", str(be), "BlockRuntimeError"
+            self.error = be
+        finally:
+            wall = time.perf_counter() - wall0
+            if pending:
+                data.extend(pending)
+                if on_rows is not None:
+                    on_rows(pending)
+            for b, blk in enumerate(blocks):
+                if started[b]:
+                    try:
+                        blk.terminate(X[b])
+                    except CosimError as e:  # keep the first error
+                        if status == "complete":
+                            status, err, err_type = "failed", str(e), type(e).__name__
+        rows = len(data) // ncol
+        t_end = data[(rows - 1) * ncol] if rows else t0
+        steps_done = k
+        result = RunResult(status, err, err_type, t_end, steps_done, wall - sink_time,
+                           ["time", *c.rec_names], data,
+                           [{"loop": lp.names, "evaluations": lp.evaluations,
+                             "jacobians": lp.jacobians} for lp in c.loops])
+        return result
+
+    def _capture_delayed(self) -> tuple[list, list]:
+        c = self.c
+        return ([get() for _, _, get in c.delayed_whole],
+                [get() for _, get in c.delayed_pieces])
+
+    def _apply_delayed(self, captured: tuple[list, list]) -> None:
+        c = self.c
+        whole, pieces = captured
+        for (tgt, i, _), v in zip(c.delayed_whole, whole):
+            tgt[i] = v
+        for (wi, _), v in zip(c.delayed_pieces, pieces):
+            c.DV[wi] = v
+        for tgt, i, build in c.delayed_rebuild:
+            tgt[i] = build()
+
+    def _culprit(self, op: str, t: float, X: list) -> str:
+        """Find which block raises, re-running the phase block by block (slow path)."""
+        c = self.c
+        for b in range(len(c.blocks)):
+            try:
+                ys = c.blocks[b].output(t, X[b], c.U[b], c.params[b])
+                if op == "step" and c.blocks[b].has_state:
+                    c.blocks[b].step(t, self.h, X[b], c.U[b], c.params[b])
+                del ys
+            except Exception:
+                return c.names[b]
+        return "<unknown>"
+
+    def _raise_nonfinite(self, t: float, X: list) -> None:
+        c = self.c
+        for b, name in enumerate(c.names):
+            blk = c.blocks[b]
+            if not isinstance(blk, ExternalStateBlock) and blk.has_state:
+                for s, start, n in blk.state_layout(c.params[b]):
+                    for j in range(n):
+                        v = X[b][start + j]
+                        if not math.isfinite(v):
+                            raise NonFiniteError(name, f"state {s.name}[{j}]", t, v)
+        for b, name in enumerate(c.names):
+            for o, port in enumerate(c.blocks[b].outputs):
+                for j, v in enumerate(c.Y[b][o]):
+                    if not math.isfinite(v):
+                        raise NonFiniteError(name, f"{port.name}[{j}]", t, v)
+        raise NonFiniteError("<unknown>", "<unknown>", t, math.nan)

@@ -1,0 +1,173 @@
+"""Run outputs: streaming ``signals.csv``, ``run.json``, ``metrics.json``, plots, and
+:class:`Results`, the named arrays a notebook or a test reads."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+from pathlib import Path
+from typing import Any, TextIO
+
+import numpy as np
+
+from cosim.scenario import MetricSpec, PlotSpec, SignalRef
+
+
+class Results:
+    """Recorded signals as named numpy arrays: ``res["master.q[0]"]``, ``res.time``,
+    ``res.signal("master.q")`` (all elements, shape (rows, n))."""
+
+    def __init__(self, columns: list[str], data: np.ndarray, metrics: dict[str, float],
+                 run: dict[str, Any]):
+        self.columns = columns
+        self.data = data.reshape(-1, len(columns)) if len(columns) else data
+        self._index = {c: i for i, c in enumerate(columns)}
+        self.metrics = metrics
+        self.run = run
+
+    @property
+    def time(self) -> np.ndarray:
+        return self.data[:, 0]
+
+    @property
+    def status(self) -> str:
+        return self.run.get("status", "")
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.data[:, self._index[name]]
+
+    def __contains__(self, name: str) -> bool:
+        return name in self._index
+
+    def signal(self, ref: str | SignalRef) -> np.ndarray:
+        """All recorded elements of ``block.port`` (or a selection), shape (rows, n)."""
+        if isinstance(ref, str):
+            from cosim.scenario import parse_ref
+
+            r = parse_ref(ref)
+            if r is None:
+                raise KeyError(ref)
+            ref = r
+        prefix = f"{ref.block}.{ref.port}["
+        cols = [c for c in self.columns if c.startswith(prefix)]
+        if ref.start is not None:
+            cols = [f"{prefix}{i}]" for i in range(ref.start, ref.stop)]
+        if not cols:
+            raise KeyError(str(ref))
+        return self.data[:, [self._index[c] for c in cols]]
+
+    def as_dict(self) -> dict[str, np.ndarray]:
+        return {c: self.data[:, i] for i, c in enumerate(self.columns)}
+
+
+def _fmt(v: float) -> str:
+    return repr(v) if math.isfinite(v) else ("nan" if v != v else ("inf" if v > 0 else "-inf"))
+
+
+class CsvSink:
+    """Streams rows to ``signals.csv`` as they arrive; the file is valid after every flush."""
+
+    def __init__(self, path: Path, columns: list[str]):
+        self.path = path
+        self.ncol = len(columns)
+        self.f: TextIO = open(path, "w", encoding="utf-8", newline="")  # noqa: SIM115
+        self.f.write(",".join(columns) + "\n")
+        self.f.flush()
+
+    def __call__(self, flat: list[float]) -> None:
+        n = self.ncol
+        lines = [",".join(map(_fmt, flat[i:i + n])) for i in range(0, len(flat), n)]
+        self.f.write("\n".join(lines) + "\n")
+        self.f.flush()
+
+    def close(self) -> None:
+        if not self.f.closed:
+            self.f.close()
+
+
+def compute_metrics(specs: list[MetricSpec], res: Results) -> dict[str, float]:
+    """RMSE / max-abs between two signals, per element: ``name`` for one element, else
+    ``name[i]``. Computed over the recorded samples."""
+    out: dict[str, float] = {}
+    for m in specs:
+        try:
+            a, b = res.signal(m.signals[0]), res.signal(m.signals[1])
+        except KeyError:
+            continue
+        if len(a) == 0:
+            continue
+        d = a - b
+        vals = np.sqrt(np.mean(d * d, axis=0)) if m.kind == "rmse" else np.max(np.abs(d), axis=0)
+        if len(vals) == 1:
+            out[m.name] = float(vals[0])
+        else:
+            for i, v in enumerate(vals):
+                out[f"{m.name}[{i}]"] = float(v)
+    return out
+
+
+def versions() -> dict[str, str]:
+    import fmpy
+
+    from cosim import __version__
+
+    return {"teleop-cosim": __version__, "fmpy": fmpy.__version__, "numpy": np.__version__,
+            "python": platform.python_version()}
+
+
+def write_json(path: Path, obj: Any) -> None:
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(obj, indent=2, allow_nan=True) + "\n", encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def make_plots(specs: list[PlotSpec], res: Results, out_dir: Path) -> list[Path]:
+    """One PNG per plot: the signals drawn together; with ``error: true`` a second panel of
+    the differences (each signal minus the first)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    t = res.time
+    for pl in specs:
+        try:
+            sigs = [(str(r), res.signal(r)) for r in pl.signals]
+        except KeyError:
+            continue
+        n_el = max(s.shape[1] for _, s in sigs)
+        rows = 2 if pl.error else 1
+        fig, axes = plt.subplots(rows, n_el, figsize=(5.5 * n_el, 3.2 * rows), squeeze=False,
+                                 sharex=True)
+        for e in range(n_el):
+            ax = axes[0][e]
+            for name, s in sigs:
+                if e < s.shape[1]:
+                    lbl = name if s.shape[1] == 1 else f"{name}[{e}]"
+                    ax.plot(t, s[:, e], label=lbl, linewidth=1.0)
+            ax.set_title(pl.title if n_el == 1 else f"{pl.title} [{e}]")
+            ax.set_ylabel(pl.ylabel)
+            ax.grid(True, alpha=0.3)
+            ax.legend(fontsize=8)
+            if pl.error:
+                ax2 = axes[1][e]
+                base_name, base = sigs[0]
+                for name, s in sigs[1:]:
+                    if e < s.shape[1] and e < base.shape[1]:
+                        ax2.plot(t, s[:, e] - base[:, e], linewidth=1.0,
+                                 label=f"{name} - {base_name}")
+                ax2.set_ylabel("error")
+                ax2.grid(True, alpha=0.3)
+                ax2.legend(fontsize=8)
+        for ax in axes[-1]:
+            ax.set_xlabel("time (s)")
+        fig.tight_layout()
+        p = out_dir / f"{pl.name}.png"
+        fig.savefig(p, dpi=110)
+        plt.close(fig)
+        paths.append(p)
+    return paths

@@ -1,0 +1,674 @@
+"""Scenario files: load (with ``extends``), override, and parse into a checked description.
+
+A scenario is a YAML mapping::
+
+    description: free text
+    extends: base.yaml            # or a list; paths relative to this file
+    blocks:
+      plant: {type: mass_spring_damper, params: {m: 1, k: 4}, initial: {q: 1}}
+      ctrl:  {type: pd_controller, params: {Kp: 10}}
+    connections:
+      - {from: plant.q, to: ctrl.q}
+      - ctrl.f -> plant.f                      # short form
+      - {from: plant.q[0], to: x.u, delayed: true, initial: [0]}
+    solver: {step: 0.001, stop: 5, algorithm: gauss-seidel, record_every: 1,
+             loops: {mode: error, method: newton, tolerance: 1e-10, max_iterations: 50}}
+    record: all                                # or a list of signals
+    metrics:
+      rmse_q: {rmse: [plant.q, ref.y]}         # also max_abs: [a, b]
+    plots:
+      position: {signals: [plant.q, ref.y], error: true, title: ..., ylabel: ...}
+
+``extends`` merges mappings recursively (the extending file wins; ``null`` deletes a key), and
+merges ``connections`` by destination: a connection to the same ``to`` replaces the base's,
+``{to: x.u, from: null}`` removes it. Everything keeps its file and line for error messages.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from cosim.errors import Location, Problem, ScenarioError
+from cosim.yamlio import YList, YMap, load_yaml_file, load_yaml_text, where, ymap
+
+TOP_KEYS = ("description", "extends", "blocks", "connections", "solver", "record", "metrics",
+            "plots")
+BLOCK_KEYS = ("type", "params", "initial", "description")
+CONNECTION_KEYS = ("from", "to", "delayed", "initial")
+SOLVER_KEYS = ("step", "stop", "start", "algorithm", "record_every", "loops")
+LOOP_KEYS = ("mode", "method", "tolerance", "max_iterations", "relaxation")
+PLOT_KEYS = ("signals", "error", "title", "ylabel")
+METRIC_KINDS = ("rmse", "max_abs")
+ALGORITHMS = ("gauss-seidel", "jacobi")
+MAX_EXTENDS_DEPTH = 10
+
+_REF = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\.([A-Za-z_][A-Za-z0-9_]*)\s*"
+                  r"(?:\[\s*(\d+)\s*(?::\s*(\d+)\s*)?\])?\s*$")
+
+
+@dataclass(frozen=True)
+class SignalRef:
+    """``block.port`` with an optional element selection ``[i]`` or ``[a:b]`` (0-based)."""
+
+    block: str
+    port: str
+    start: int | None = None
+    stop: int | None = None
+
+    def __str__(self) -> str:
+        if self.start is None:
+            return f"{self.block}.{self.port}"
+        if self.stop == self.start + 1:
+            return f"{self.block}.{self.port}[{self.start}]"
+        return f"{self.block}.{self.port}[{self.start}:{self.stop}]"
+
+    def indices(self, size: int) -> list[int]:
+        if self.start is None:
+            return list(range(size))
+        return list(range(self.start, self.stop))
+
+
+def parse_ref(text: Any) -> SignalRef | None:
+    """Parse ``block.port``, ``block.port[i]`` or ``block.port[a:b]``; ``None`` if malformed."""
+    if not isinstance(text, str):
+        return None
+    m = _REF.match(text)
+    if not m:
+        return None
+    blk, port, a, b = m.groups()
+    if a is None:
+        return SignalRef(blk, port)
+    start = int(a)
+    stop = int(b) if b is not None else start + 1
+    if stop <= start:
+        return None
+    return SignalRef(blk, port, start, stop)
+
+
+@dataclass
+class BlockSpec:
+    name: str
+    type: str
+    params: dict[str, Any]
+    initial: dict[str, Any]
+    loc: Location
+    param_loc: dict[str, Location] = field(default_factory=dict)
+    initial_loc: dict[str, Location] = field(default_factory=dict)
+
+
+@dataclass
+class ConnectionSpec:
+    src: SignalRef
+    dst: SignalRef
+    delayed: bool
+    initial: Any
+    loc: Location
+
+
+@dataclass
+class LoopSettings:
+    mode: str = "error"  # error | iterate
+    method: str = "newton"  # newton | fixed_point
+    tolerance: float = 1e-10
+    max_iterations: int = 50
+    relaxation: float = 1.0
+
+
+@dataclass
+class SolverSpec:
+    step: float = 1e-3
+    stop: float = 1.0
+    start: float = 0.0
+    algorithm: str = "gauss-seidel"
+    record_every: int = 1
+    loops: LoopSettings = field(default_factory=LoopSettings)
+    loc: Location = field(default_factory=Location)
+
+
+@dataclass
+class MetricSpec:
+    name: str
+    kind: str
+    signals: list[SignalRef]
+    loc: Location
+
+
+@dataclass
+class PlotSpec:
+    name: str
+    signals: list[SignalRef]
+    error: bool
+    title: str
+    ylabel: str
+    loc: Location
+
+
+@dataclass
+class Scenario:
+    """A parsed scenario: the raw merged tree plus the checked pieces."""
+
+    path: Path | None
+    raw: YMap
+    description: str
+    blocks: dict[str, BlockSpec]
+    connections: list[ConnectionSpec]
+    solver: SolverSpec
+    record: list[tuple[SignalRef, Location]] | None  # None = all outputs
+    metrics: list[MetricSpec]
+    plots: list[PlotSpec]
+
+    @property
+    def base_dir(self) -> str:
+        return str(self.path.parent) if self.path else "."
+
+    @property
+    def file(self) -> str:
+        return str(self.path) if self.path else "<scenario>"
+
+
+# --------------------------------------------------------------------------------------------
+# loading and merging
+
+
+def load_raw(path: str | Path, _depth: int = 0, _seen: tuple[str, ...] = ()) -> YMap:
+    """Load ``path`` and everything it ``extends``, merged (no parsing beyond that)."""
+    path = Path(path)
+    key = str(path.resolve())
+    if key in _seen:
+        chain = " -> ".join([*_seen, key])
+        raise ScenarioError([Problem("extends", f"circular extends: {chain}", Location(str(path)))])
+    if _depth > MAX_EXTENDS_DEPTH:
+        raise ScenarioError([Problem("extends", f"extends nested deeper than {MAX_EXTENDS_DEPTH}",
+                                     Location(str(path)))])
+    doc = load_yaml_file(path)
+    return _resolve_extends(doc, path.parent, str(path), _depth, (*_seen, key))
+
+
+def load_raw_text(text: str, filename: str = "<scenario>", base_dir: str = ".") -> YMap:
+    doc = load_yaml_text(text, filename)
+    return _resolve_extends(doc, Path(base_dir), filename, 0, ())
+
+
+def _resolve_extends(doc: Any, base_dir: Path, filename: str, depth: int, seen) -> YMap:
+    if doc is None:
+        doc = ymap({}, Location(filename, 1))
+    if not isinstance(doc, YMap):
+        raise ScenarioError([Problem("structure", "a scenario file must be a mapping (keys "
+                                     "blocks, connections, solver, ...)", where(doc) if
+                                     isinstance(doc, YList) else Location(filename, 1))])
+    ext = doc.get("extends")
+    if ext is None:
+        return doc
+    bases = ext if isinstance(ext, list) else [ext]
+    merged: YMap | None = None
+    for b in bases:
+        if not isinstance(b, str):
+            raise ScenarioError([Problem("extends", "extends must be a file name or a list of "
+                                         "file names", doc.where("extends"))])
+        bp = base_dir / b
+        if not bp.is_file():
+            raise ScenarioError([Problem("extends", f"base scenario '{b}' not found (looked for "
+                                         f"{bp})", doc.where("extends"))])
+        base = load_raw(bp, depth + 1, seen)
+        merged = base if merged is None else merge(merged, base)
+    child = YMap({k: v for k, v in doc.items() if k != "extends"})
+    child.loc, child.key_loc = doc.loc, dict(doc.key_loc)
+    return merge(merged, child)
+
+
+def merge(base: Any, over: Any, path: tuple = ()) -> Any:
+    """Merge ``over`` onto ``base`` (both raw YAML trees); see the module docstring."""
+    if isinstance(base, YMap) and isinstance(over, YMap):
+        out = YMap(base)
+        out.loc, out.key_loc = base.loc, dict(base.key_loc)
+        for k, v in over.items():
+            if v is None and path and path[0] in ("blocks", "metrics", "plots"):
+                out.pop(k, None)
+                out.key_loc.pop(k, None)
+                continue
+            if path == () and k == "connections":
+                out[k] = _merge_connections(base.get(k), v)
+            elif k in out and isinstance(out[k], YMap) and isinstance(v, YMap) and not (
+                path[-1:] == ("params",) or path[-1:] == ("initial",)
+            ):
+                out[k] = merge(out[k], v, (*path, k))
+            else:
+                out[k] = v
+            out.key_loc[k] = over.where(k)
+        return out
+    return over
+
+
+def _conn_dest(c: Any) -> str | None:
+    if isinstance(c, str) and "->" in c:
+        return c.split("->", 1)[1].strip()
+    if isinstance(c, dict) and isinstance(c.get("to"), str):
+        return c["to"].replace(" ", "")
+    return None
+
+
+def _merge_connections(base: Any, over: Any) -> Any:
+    if not isinstance(base, YList) or not isinstance(over, YList):
+        return over
+    out = YList()
+    out.loc = over.loc
+    out.item_loc = []
+    by_dest = {}
+    for i, c in enumerate(base):
+        d = _conn_dest(c)
+        by_dest[d] = len(out)
+        out.append(c)
+        out.item_loc.append(base.where(i))
+    removed = set()
+    for i, c in enumerate(over):
+        d = _conn_dest(c)
+        is_removal = isinstance(c, dict) and "from" in c and c["from"] is None
+        if d is not None and d in by_dest and by_dest[d] not in removed:
+            j = by_dest[d]
+            if is_removal:
+                removed.add(j)
+            else:
+                out[j] = c
+                out.item_loc[j] = over.where(i)
+            continue
+        if is_removal:
+            continue  # removing something the base does not have: nothing to do
+        out.append(c)
+        out.item_loc.append(over.where(i))
+    keep = [j for j in range(len(out)) if j not in removed]
+    res = YList(out[j] for j in keep)
+    res.loc, res.item_loc = out.loc, [out.item_loc[j] for j in keep]
+    return res
+
+
+# --------------------------------------------------------------------------------------------
+# command-line overrides
+
+
+def apply_overrides(raw: YMap, sets: list[str]) -> YMap:
+    """Apply ``--set`` overrides: ``block.param=value``, ``block.initial.state=value``,
+    ``solver.key=value`` (``solver.loops.key=value``). Values are YAML (``[1, 2]``, ``1e-3``)."""
+    raw = copy.deepcopy(raw)
+    problems: list[Problem] = []
+    cl = Location("<command line>")
+    for s in sets:
+        if "=" not in s:
+            problems.append(Problem("override", f"'--set {s}': expected NAME.PARAM=VALUE", cl))
+            continue
+        lhs, rhs = s.split("=", 1)
+        try:
+            value = load_yaml_text(rhs, "<command line>") if rhs.strip() else None
+        except ScenarioError as e:
+            problems.append(Problem("override", f"'--set {s}': bad value: {e.problems[0].message}",
+                                    cl))
+            continue
+        parts = lhs.strip().split(".")
+        if len(parts) < 2 or not all(parts):
+            problems.append(Problem("override", f"'--set {s}': expected NAME.PARAM=VALUE", cl))
+            continue
+        if parts[0] == "solver":
+            target = raw.setdefault("solver", ymap({}, cl))
+            if not isinstance(target, dict):
+                problems.append(Problem("override", "solver is not a mapping", cl))
+                continue
+            for part in parts[1:-1]:
+                target = target.setdefault(part, ymap({}, cl))
+                if not isinstance(target, dict):
+                    break
+            if isinstance(target, YMap):
+                target[parts[-1]] = value
+                target.key_loc[parts[-1]] = cl
+            continue
+        blocks = raw.get("blocks")
+        if not isinstance(blocks, dict) or parts[0] not in blocks:
+            names = list(blocks) if isinstance(blocks, dict) else []
+            close = difflib.get_close_matches(parts[0], names, n=3)
+            hint = f" (did you mean {', '.join(close)}?)" if close else ""
+            problems.append(Problem("override", f"'--set {s}': no block '{parts[0]}'{hint}; "
+                                    f"blocks: {', '.join(names) or 'none'}", cl))
+            continue
+        blk = blocks[parts[0]]
+        if not isinstance(blk, YMap):
+            problems.append(Problem("override", f"'--set {s}': block '{parts[0]}' is not a "
+                                    "mapping", cl))
+            continue
+        section, key = ("initial", parts[2]) if (len(parts) == 3 and parts[1] == "initial") \
+            else ("params", ".".join(parts[1:]))
+        sec = blk.get(section)
+        if not isinstance(sec, YMap):
+            sec = ymap({} if not isinstance(sec, dict) else dict(sec), cl)
+            blk[section] = sec
+            blk.key_loc[section] = cl
+        sec[key] = value
+        sec.key_loc[key] = cl
+    if problems:
+        raise ScenarioError(problems)
+    return raw
+
+
+# --------------------------------------------------------------------------------------------
+# parsing
+
+
+def _is_num(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def _unknown_keys(node: YMap, allowed: tuple[str, ...], what: str, problems: list[Problem]):
+    for k in node:
+        if k not in allowed:
+            close = difflib.get_close_matches(str(k), allowed, n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            problems.append(Problem("unknown-key", f"unknown key '{k}' in {what}{hint}; "
+                                    f"allowed: {', '.join(allowed)}", node.where(k)))
+
+
+def parse(raw: YMap, path: Path | None = None) -> Scenario:
+    """Check the structure of a merged scenario tree; raise :class:`ScenarioError` with every
+    problem found. Block types, ports and sizes are checked later by the diagram builder."""
+    problems: list[Problem] = []
+    fname = str(path) if path else "<scenario>"
+    if not isinstance(raw, YMap):
+        raise ScenarioError([Problem("structure", "a scenario must be a mapping", Location(fname))])
+    _unknown_keys(raw, TOP_KEYS, "the scenario", problems)
+
+    desc = raw.get("description", "")
+    if not isinstance(desc, str):
+        problems.append(Problem("structure", "description must be text", raw.where("description")))
+        desc = ""
+
+    blocks: dict[str, BlockSpec] = {}
+    bnode = raw.get("blocks")
+    if bnode is None or (isinstance(bnode, dict) and not bnode):
+        problems.append(Problem("structure", "the scenario has no blocks: add a 'blocks:' mapping "
+                                "of name -> {type: ..., params: ...}", raw.where("blocks")))
+    elif not isinstance(bnode, YMap):
+        problems.append(Problem("structure", "'blocks' must be a mapping of name -> block",
+                                raw.where("blocks")))
+    else:
+        for name, spec in bnode.items():
+            loc = bnode.where(name)
+            if not isinstance(name, str) or not re.match(r"^[A-Za-z_][A-Za-z0-9_]*$", name):
+                problems.append(Problem("block-name", f"block name {name!r} must be an identifier "
+                                        "(letters, digits, _)", loc))
+                continue
+            if isinstance(spec, str):
+                spec = ymap({"type": spec}, loc)
+            if not isinstance(spec, YMap):
+                problems.append(Problem("structure", f"block '{name}' must be a mapping with a "
+                                        "'type'", loc))
+                continue
+            _unknown_keys(spec, BLOCK_KEYS, f"block '{name}'", problems)
+            btype = spec.get("type")
+            if not isinstance(btype, str):
+                problems.append(Problem("structure", f"block '{name}' needs 'type: <block type>' "
+                                        "(see `cosim blocks`)", spec.where("type")))
+                continue
+            params = spec.get("params") or ymap({}, loc)
+            initial = spec.get("initial") or ymap({}, loc)
+            ok = True
+            for sec_name, sec in (("params", params), ("initial", initial)):
+                if not isinstance(sec, dict):
+                    problems.append(Problem("structure", f"block '{name}': '{sec_name}' must be a "
+                                            "mapping", spec.where(sec_name)))
+                    ok = False
+            if not ok:
+                continue
+            blocks[name] = BlockSpec(
+                name, btype, dict(params), dict(initial), spec.where("type"),
+                {k: where(params, k) if isinstance(params, YMap) else loc for k in params},
+                {k: where(initial, k) if isinstance(initial, YMap) else loc for k in initial},
+            )
+
+    connections = _parse_connections(raw, problems)
+    solver = _parse_solver(raw, problems)
+    record = _parse_record(raw, problems)
+    metrics = _parse_metrics(raw, problems)
+    plots = _parse_plots(raw, problems)
+    if problems:
+        raise ScenarioError(problems)
+    return Scenario(path, raw, desc, blocks, connections, solver, record, metrics, plots)
+
+
+def _ref(value: Any, loc: Location, what: str, problems: list[Problem]) -> SignalRef | None:
+    r = parse_ref(value)
+    if r is None:
+        problems.append(Problem("signal", f"{what} {value!r} is not a signal: expected "
+                                "'block.port', 'block.port[i]' or 'block.port[a:b]' (0-based)",
+                                loc))
+    return r
+
+
+def _parse_connections(raw: YMap, problems: list[Problem]) -> list[ConnectionSpec]:
+    node = raw.get("connections")
+    if node is None:
+        return []
+    if not isinstance(node, YList):
+        problems.append(Problem("structure", "'connections' must be a list", raw.where(
+            "connections")))
+        return []
+    out = []
+    for i, c in enumerate(node):
+        loc = node.where(i)
+        if isinstance(c, str):
+            if "->" not in c:
+                problems.append(Problem("connection", f"connection {c!r}: expected "
+                                        "'from.port -> to.port' or {from: ..., to: ...}", loc))
+                continue
+            a, b = c.split("->", 1)
+            c = ymap({"from": a.strip(), "to": b.strip()}, loc)
+        if not isinstance(c, dict):
+            problems.append(Problem("connection", "a connection must be 'a.y -> b.u' or a mapping "
+                                    "with 'from' and 'to'", loc))
+            continue
+        if isinstance(c, YMap):
+            _unknown_keys(c, CONNECTION_KEYS, "a connection", problems)
+        if "from" not in c or "to" not in c:
+            problems.append(Problem("connection", "a connection needs both 'from' and 'to'", loc))
+            continue
+        if c["from"] is None:
+            continue  # a removal that matched nothing in a base file
+        src = _ref(c["from"], loc, "'from'", problems)
+        dst = _ref(c["to"], loc, "'to'", problems)
+        delayed = c.get("delayed", False)
+        if not isinstance(delayed, bool):
+            problems.append(Problem("connection", "'delayed' must be true or false", loc))
+            delayed = False
+        init = c.get("initial", 0.0)
+        if not (_is_num(init) or (isinstance(init, list) and all(_is_num(v) for v in init))):
+            problems.append(Problem("connection", "'initial' must be a number or a list of numbers",
+                                    loc))
+            init = 0.0
+        if "initial" in c and not delayed:
+            problems.append(Problem("connection", "'initial' only applies to a delayed connection: "
+                                    "add 'delayed: true' or remove 'initial'", loc))
+        if src and dst:
+            out.append(ConnectionSpec(src, dst, delayed, init, loc))
+    return out
+
+
+def _parse_solver(raw: YMap, problems: list[Problem]) -> SolverSpec:
+    node = raw.get("solver")
+    s = SolverSpec(loc=raw.where("solver") if "solver" in raw else raw.loc)
+    if node is None:
+        problems.append(Problem("solver", "the scenario has no 'solver:' section; add e.g. "
+                                "solver: {step: 0.001, stop: 10}", raw.loc))
+        return s
+    if not isinstance(node, YMap):
+        problems.append(Problem("solver", "'solver' must be a mapping", s.loc))
+        return s
+    _unknown_keys(node, SOLVER_KEYS, "solver", problems)
+    for key in ("step", "stop", "start"):
+        if key in node:
+            v = node[key]
+            if not _is_num(v) or v != v or abs(v) == float("inf"):
+                problems.append(Problem("solver", f"solver.{key} must be a number (s), got {v!r}",
+                                        node.where(key)))
+            else:
+                setattr(s, key, float(v))
+        elif key in ("step", "stop"):
+            problems.append(Problem("solver", f"solver.{key} is required (s)", s.loc))
+    if s.step <= 0:
+        problems.append(Problem("solver", f"solver.step must be positive, got {s.step}",
+                                node.where("step")))
+    elif s.stop <= s.start:
+        problems.append(Problem("solver", f"solver.stop ({s.stop}) must be after solver.start "
+                                f"({s.start})", node.where("stop")))
+    else:
+        n = (s.stop - s.start) / s.step
+        if abs(n - round(n)) > 1e-6 * max(1.0, n):
+            problems.append(Problem("solver", f"solver.stop - solver.start ({s.stop - s.start}) "
+                                    f"is not a whole number of steps of {s.step} s",
+                                    node.where("stop")))
+        elif round(n) > 1e9:
+            problems.append(Problem("solver", f"{round(n)} steps is too many (limit 1e9)",
+                                    node.where("stop")))
+    alg = node.get("algorithm", s.algorithm)
+    if alg not in ALGORITHMS:
+        problems.append(Problem("solver", f"solver.algorithm must be one of {', '.join(ALGORITHMS)}"
+                                f", got {alg!r}", node.where("algorithm")))
+    else:
+        s.algorithm = alg
+    re_ = node.get("record_every", 1)
+    if isinstance(re_, bool) or not isinstance(re_, int) or re_ < 1:
+        problems.append(Problem("solver", f"solver.record_every must be an integer >= 1, got "
+                                f"{re_!r}", node.where("record_every")))
+    else:
+        s.record_every = re_
+    loops = node.get("loops")
+    if loops is not None:
+        if not isinstance(loops, YMap):
+            problems.append(Problem("solver", "solver.loops must be a mapping",
+                                    node.where("loops")))
+        else:
+            _unknown_keys(loops, LOOP_KEYS, "solver.loops", problems)
+            ls = s.loops
+            mode = loops.get("mode", ls.mode)
+            if mode not in ("error", "iterate"):
+                problems.append(Problem("solver", "solver.loops.mode must be 'error' or "
+                                        f"'iterate', got {mode!r}", loops.where("mode")))
+            else:
+                ls.mode = mode
+            method = loops.get("method", ls.method)
+            if method not in ("newton", "fixed_point"):
+                problems.append(Problem("solver", "solver.loops.method must be 'newton' or "
+                                        f"'fixed_point', got {method!r}", loops.where("method")))
+            else:
+                ls.method = method
+            tol = loops.get("tolerance", ls.tolerance)
+            if not _is_num(tol) or not tol > 0:
+                problems.append(Problem("solver", f"solver.loops.tolerance must be a positive "
+                                        f"number, got {tol!r}", loops.where("tolerance")))
+            else:
+                ls.tolerance = float(tol)
+            mi = loops.get("max_iterations", ls.max_iterations)
+            if isinstance(mi, bool) or not isinstance(mi, int) or mi < 1:
+                problems.append(Problem("solver", "solver.loops.max_iterations must be an integer "
+                                        f">= 1, got {mi!r}", loops.where("max_iterations")))
+            else:
+                ls.max_iterations = mi
+            rel = loops.get("relaxation", ls.relaxation)
+            if not _is_num(rel) or not 0 < rel <= 1:
+                problems.append(Problem("solver", "solver.loops.relaxation must be in (0, 1], got "
+                                        f"{rel!r}", loops.where("relaxation")))
+            else:
+                ls.relaxation = float(rel)
+    return s
+
+
+def _parse_record(raw: YMap, problems: list[Problem]):
+    node = raw.get("record", "all")
+    if node == "all" or node is None:
+        return None
+    if not isinstance(node, YList):
+        problems.append(Problem("record", "'record' must be 'all' or a list of signals",
+                                raw.where("record")))
+        return None
+    out = []
+    for i, r in enumerate(node):
+        ref = _ref(r, node.where(i), "recorded signal", problems)
+        if ref:
+            out.append((ref, node.where(i)))
+    return out
+
+
+def _parse_metrics(raw: YMap, problems: list[Problem]) -> list[MetricSpec]:
+    node = raw.get("metrics")
+    if node is None:
+        return []
+    if not isinstance(node, YMap):
+        problems.append(Problem("metric", "'metrics' must be a mapping of name -> {rmse: [a, b]}",
+                                raw.where("metrics")))
+        return []
+    out = []
+    for name, spec in node.items():
+        loc = node.where(name)
+        if not isinstance(spec, dict) or len(spec) != 1 or next(iter(spec)) not in METRIC_KINDS:
+            problems.append(Problem("metric", f"metric '{name}': expected one of "
+                                    f"{', '.join(f'{k}: [a, b]' for k in METRIC_KINDS)}", loc))
+            continue
+        kind, sigs = next(iter(spec.items()))
+        if not isinstance(sigs, list) or len(sigs) != 2:
+            problems.append(Problem("metric", f"metric '{name}': {kind} takes a list of two "
+                                    "signals [a, b]", loc))
+            continue
+        refs = [_ref(v, loc, f"metric '{name}' signal", problems) for v in sigs]
+        if all(refs):
+            out.append(MetricSpec(str(name), kind, refs, loc))
+    return out
+
+
+def _parse_plots(raw: YMap, problems: list[Problem]) -> list[PlotSpec]:
+    node = raw.get("plots")
+    if node is None:
+        return []
+    if not isinstance(node, YMap):
+        problems.append(Problem("plot", "'plots' must be a mapping of name -> {signals: [...]}",
+                                raw.where("plots")))
+        return []
+    out = []
+    for name, spec in node.items():
+        loc = node.where(name)
+        if not isinstance(name, str) or not re.match(r"^[A-Za-z0-9_.-]+$", name):
+            problems.append(Problem("plot", f"plot name {name!r}: use letters, digits, _ . -", loc))
+            continue
+        if not isinstance(spec, YMap) or not isinstance(spec.get("signals"), list) or not spec[
+            "signals"
+        ]:
+            problems.append(Problem("plot", f"plot '{name}' needs 'signals: [a, b, ...]'", loc))
+            continue
+        _unknown_keys(spec, PLOT_KEYS, f"plot '{name}'", problems)
+        refs = [_ref(v, loc, f"plot '{name}' signal", problems) for v in spec["signals"]]
+        err = spec.get("error", False)
+        if not isinstance(err, bool):
+            problems.append(Problem("plot", f"plot '{name}': 'error' must be true or false", loc))
+            err = False
+        title = spec.get("title", name)
+        ylabel = spec.get("ylabel", "")
+        if all(refs):
+            out.append(PlotSpec(name, refs, err, str(title), str(ylabel), loc))
+    return out
+
+
+def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:
+    """Load, merge ``extends``, apply ``--set`` overrides and parse a scenario file."""
+    path = Path(path)
+    raw = load_raw(path)
+    if overrides:
+        raw = apply_overrides(raw, overrides)
+    return parse(raw, path)
+
+
+def load_scenario_text(text: str, filename: str = "<scenario>", base_dir: str = ".",
+                       overrides: list[str] | None = None) -> Scenario:
+    """Like :func:`load_scenario` for a YAML string (tests, notebooks)."""
+    raw = load_raw_text(text, filename, base_dir)
+    if overrides:
+        raw = apply_overrides(raw, overrides)
+    path = Path(base_dir) / filename if filename != "<scenario>" else None
+    return parse(raw, path)

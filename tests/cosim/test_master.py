@@ -1,0 +1,184 @@
+"""The master algorithm against exact solutions: order of convergence, loops, delays, NaN."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+from cosim import api
+from tests.cosim.conftest import scenario
+
+M, B, K = 1.0, 0.4, 2.0  # plant
+KP, KD, TF = 6.0, 1.5, 0.05  # PD with filtered derivative
+
+MSD_PD = f"""\
+blocks:
+  plant: {{type: mass_spring_damper, params: {{m: {M}, b: {B}, k: {K}}}, initial: {{q: 1.0}}}}
+  pd: {{type: pd_controller, params: {{Kp: {KP}, Kd: {KD}, Tf: {TF}}}}}
+connections: [plant.q -> pd.q, pd.f -> plant.f]
+solver: {{step: 0.01, stop: 2.0}}
+record: [plant.q, plant.qd, pd.f]
+"""
+
+
+def exact_msd_pd(t: np.ndarray) -> np.ndarray:
+    """Closed loop x = [q, qd, z] with r = 0: e = -q, f = Kp e + Kd (e - z)/Tf,
+    Tf z' = e - z, m q'' = f - b qd - k q. Returns q(t)."""
+    A = np.array([
+        [0.0, 1.0, 0.0],
+        [(-KP - KD / TF - K) / M, -B / M, -KD / TF / M],
+        [-1.0 / TF, 0.0, -1.0 / TF],
+    ])
+    x0 = np.array([1.0, 0.0, 0.0])
+    return np.array([(expm(A * ti) @ x0)[0] for ti in t])
+
+
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+def test_linear_loop_converges_at_first_order(algorithm):
+    errs = []
+    hs = [0.004, 0.002, 0.001]
+    for h in hs:
+        res = api.run(scenario(MSD_PD, overrides=[f"solver.step={h}",
+                                                 f"solver.algorithm={algorithm}"]))
+        assert res.status == "complete"
+        q = res["plant.q[0]"]
+        errs.append(np.max(np.abs(q - exact_msd_pd(res.time))))
+    orders = [math.log2(errs[i] / errs[i + 1]) for i in range(len(errs) - 1)]
+    # zero-order-hold coupling of the inputs over a step: first order
+    assert all(0.85 < o < 1.15 for o in orders), (errs, orders)
+    assert errs[-1] < 2e-2
+
+
+def test_gauss_seidel_and_jacobi_differ_but_agree_in_the_limit():
+    a = api.run(scenario(MSD_PD, overrides=["solver.algorithm=gauss-seidel"]))
+    b = api.run(scenario(MSD_PD, overrides=["solver.algorithm=jacobi"]))
+    d = np.max(np.abs(a["plant.q[0]"] - b["plant.q[0]"]))
+    assert d > 1e-6  # they really are different schemes
+    a2 = api.run(scenario(MSD_PD, overrides=["solver.algorithm=gauss-seidel",
+                                             "solver.step=0.001"]))
+    b2 = api.run(scenario(MSD_PD, overrides=["solver.algorithm=jacobi", "solver.step=0.001"]))
+    d2 = np.max(np.abs(a2["plant.q[0]"] - b2["plant.q[0]"]))
+    assert d2 < d / 5
+
+
+STATIC_LOOP = """\
+blocks:
+  c: {type: constant, params: {value: 3.0}}
+  s: {type: sum, params: {signs: "++"}}
+  g: {type: gain, params: {k: K}}
+connections: [c.y -> s.u0, s.y -> g.u, g.y -> s.u1]
+solver: {step: 0.1, stop: 0.5, loops: {mode: iterate, method: METHOD}}
+"""
+
+
+@pytest.mark.parametrize("k", [0.5, 2.0, -4.0])
+def test_static_loop_newton_equals_analytic(k):
+    # y = c + k y  =>  y = c / (1 - k)
+    res = api.run(scenario(STATIC_LOOP.replace("K}", f"{k}}}").replace("METHOD", "newton")))
+    assert res.status == "complete"
+    assert np.allclose(res["s.y[0]"], 3.0 / (1.0 - k), rtol=1e-12, atol=1e-12)
+
+
+def test_static_loop_fixed_point_converges_when_contractive():
+    res = api.run(scenario(STATIC_LOOP.replace("K}", "0.5}").replace("METHOD", "fixed_point")))
+    assert np.allclose(res["s.y[0]"], 6.0, rtol=1e-9)
+
+
+def test_static_loop_fixed_point_diverges_with_clear_error():
+    res = api.run(scenario(STATIC_LOOP.replace("K}", "2.0}").replace("METHOD", "fixed_point")))
+    assert res.status == "failed"
+    assert "did not converge at t=0" in res.run["error"]
+    assert "max_iterations" in res.run["error"]
+
+
+def test_delayed_connection_is_exactly_one_step_late():
+    res = api.run(scenario("""\
+blocks:
+  s: {type: expression, params: {expr: "sin(3*t) + t*t"}}
+  g: {type: gain, params: {k: 1.0}}
+  g2: {type: gain, params: {k: 1.0}}
+connections:
+  - {from: s.y, to: g.u, delayed: true, initial: [7.5]}
+  - s.y -> g2.u
+solver: {step: 0.01, stop: 1.0}
+"""))
+    y, d = res["g2.y[0]"], res["g.y[0]"]
+    assert d[0] == 7.5
+    assert np.array_equal(d[1:], y[:-1])
+
+
+def test_delayed_connection_breaks_a_loop():
+    res = api.run(scenario("""\
+blocks:
+  c: {type: constant, params: {value: 1.0}}
+  s: {type: sum, params: {signs: "++"}}
+  g: {type: gain, params: {k: 0.5}}
+connections: [c.y -> s.u0, s.y -> g.u, {from: g.y, to: s.u1, delayed: true}]
+solver: {step: 1.0, stop: 5.0}
+"""))
+    # y_k = 1 + 0.5 y_{k-1}, y_0 = 1 + 0.5 * 0
+    expect = [1.0]
+    for _ in range(5):
+        expect.append(1 + 0.5 * expect[-1])
+    assert np.allclose(res["s.y[0]"], expect, rtol=0, atol=1e-15)
+
+
+def test_element_selection_and_assembled_ports():
+    res = api.run(scenario("""\
+blocks:
+  a: {type: constant, params: {n: 3, value: [1, 2, 3]}}
+  b: {type: expression, params: {expr: ["t", "10*t"]}}
+  g: {type: gain, params: {n: 2, k: [1, 1]}}
+connections:
+  - a.y[2] -> g.u[0]
+  - b.y[1] -> g.u[1]
+solver: {step: 0.5, stop: 1.0}
+"""))
+    assert np.allclose(res["g.y[0]"], 3.0)
+    assert np.allclose(res["g.y[1]"], 10 * res.time)
+
+
+def test_nonfinite_stops_the_run_naming_block_and_keeping_results(tmp_path):
+    text = """\
+blocks:
+  i: {type: integrator, initial: {x: 1.0}}
+  g: {type: gain, params: {k: 1.0e5}}
+connections: [i.y -> g.u, g.y -> i.u]
+solver: {step: 0.01, stop: 10.0}
+"""
+    res = api.run(scenario(text), out_dir=tmp_path)
+    assert res.status == "failed"
+    assert "non-finite value" in res.run["error"] and "block" not in res.run["error"][:0]
+    assert "i.state x[0]" in res.run["error"] or "i.y[0]" in res.run["error"]
+    rows = (tmp_path / "signals.csv").read_text().strip().splitlines()
+    assert rows[0].startswith("time,")
+    assert len(rows) - 1 == len(res.time) > 3
+    assert np.all(np.isfinite(res.data))
+    import json
+
+    run = json.loads((tmp_path / "run.json").read_text())
+    assert run["status"] == "failed" and run["t_end"] == pytest.approx(res.time[-1])
+    assert 0 < run["t_end"] < 10
+
+
+def test_record_every_keeps_every_kth_point_and_the_last():
+    res = api.run(scenario(MSD_PD, overrides=["solver.step=0.01", "solver.record_every=7"]))
+    assert np.allclose(np.diff(res.time)[:-1], 0.07)
+    assert res.time[-1] == pytest.approx(2.0)
+
+
+def test_metrics_rmse_per_element():
+    res = api.run(scenario("""\
+blocks:
+  a: {type: expression, params: {expr: ["sin(t)", "1"]}}
+  b: {type: constant, params: {n: 2, value: 0}}
+solver: {step: 0.001, stop: 6.283}
+metrics:
+  e: {rmse: [a.y, b.y]}
+  e0: {rmse: ["a.y[0]", "b.y[0]"]}
+"""))
+    assert res.metrics["e[1]"] == pytest.approx(1.0)
+    assert res.metrics["e0"] == pytest.approx(math.sqrt(0.5), rel=1e-3)
