@@ -72,6 +72,9 @@ class Integrator(ContinuousBlock):
     def derivative(self, t, x, u, p):
         return list(u[0])
 
+    def step(self, t, h, x, u, p):
+        return [xi + h * ui for xi, ui in zip(x, u[0])]  # exact with u held over the step
+
 
 @register("first_order")
 class FirstOrder(ContinuousBlock):

@@ -6,6 +6,7 @@ Exit codes: 0 success, 1 invalid scenario or failed run, 2 usage error.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import shutil
 import subprocess
@@ -99,10 +100,8 @@ def describe_block(name: str, cls) -> str:
 
     blk = cls()
     p, _ = blk.resolve_params({})
-    try:
+    with contextlib.suppress(CosimError):
         blk.configure(name, p, ".")
-    except CosimError:
-        pass
     lines = [f"{name} ({cls.kind}): {cls.__module__}.{cls.__name__}", ""]
     lines += ["  " + s for s in inspect.cleandoc(cls.__doc__ or "").splitlines()]
 
