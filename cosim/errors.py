@@ -95,8 +95,9 @@ class NonFiniteError(CosimError):
     def __init__(self, block: str, port: str, t: float, value: float):
         self.block, self.port, self.t, self.value = block, port, t, value
         super().__init__(
-            f"non-finite value {value} in {block}.{port} at t={t:.6g} s; the run stopped and "
-            "everything up to the previous recorded step is kept. Reduce the step "
+            f"non-finite value {value} in block '{block}', {port}, at t={t:.6g} s; the run "
+            "stopped and "
+            "everything recorded before is kept. Reduce the step "
             "(solver.step), raise the block's substeps, or check its parameters."
         )
 

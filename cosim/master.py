@@ -621,5 +621,5 @@ class Master:
             for o, port in enumerate(c.blocks[b].outputs):
                 for j, v in enumerate(c.Y[b][o]):
                     if not math.isfinite(v):
-                        raise NonFiniteError(name, f"{port.name}[{j}]", t, v)
+                        raise NonFiniteError(name, f"output {port.name}[{j}]", t, v)
         raise NonFiniteError("<unknown>", "<unknown>", t, math.nan)

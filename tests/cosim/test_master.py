@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -151,8 +152,9 @@ solver: {step: 0.01, stop: 10.0}
 """
     res = api.run(scenario(text), out_dir=tmp_path)
     assert res.status == "failed"
-    assert "non-finite value" in res.run["error"] and "block" not in res.run["error"][:0]
-    assert "i.state x[0]" in res.run["error"] or "i.y[0]" in res.run["error"]
+    err = res.run["error"]
+    assert re.search(r"non-finite value -?(inf|nan) in block '(g', output y|i', state x)\[0\]",
+                     err), err
     rows = (tmp_path / "signals.csv").read_text().strip().splitlines()
     assert rows[0].startswith("time,")
     assert len(rows) - 1 == len(res.time) > 3
