@@ -1,3 +1,15 @@
 """The block library. Importing this package registers every block type."""
 
-from blocks import linear, sources  # noqa: F401
+from blocks import (  # noqa: F401
+    conventional_controller,
+    deadzone,
+    discrete,
+    force,
+    impedance,
+    linear,
+    lyapunov,
+    master_controller,
+    robot,
+    slave_controller,
+    sources,
+)
