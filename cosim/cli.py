@@ -228,12 +228,54 @@ def build_parser() -> argparse.ArgumentParser:
     add_set(p)
     p.set_defaults(fn=cmd_graph)
 
-    for hook in _EXTRA_COMMANDS:
-        hook(sub)
+    p = sub.add_parser("fmu", help="build or inspect FMUs")
+    fsub = p.add_subparsers(dest="fmu_command", required=True)
+    b = fsub.add_parser("build", help="compile a built-in plant FMU with gcc")
+    b.add_argument("plant", nargs="?", default="robot2dof")
+    b.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version")
+    b.add_argument("--set", action="append", default=[], metavar="PARAM=VALUE",
+                   help="parameter start value baked into the FMU (repeatable)")
+    b.add_argument("--out", help="folder to copy the FMU to (default: the build cache)")
+    b.set_defaults(fn=cmd_fmu_build)
+    i = fsub.add_parser("inspect", help="variables, FMI version and capabilities of an FMU")
+    i.add_argument("fmu")
+    i.set_defaults(fn=cmd_fmu_inspect)
     return ap
 
 
-_EXTRA_COMMANDS: list = []
+def cmd_fmu_build(args) -> int:
+    from cosim.errors import FMUError
+    from cosim.yamlio import load_yaml_text
+
+    try:
+        from fmus import build as fb
+    except ImportError as e:  # pragma: no cover
+        raise FMUError(f"built-in FMU sources missing: {e}") from None
+    params = {}
+    for s in args.set:
+        if "=" not in s:
+            print(f"error: --set {s}: expected PARAM=VALUE", file=sys.stderr)
+            return 2
+        k, v = s.split("=", 1)
+        params[k.strip()] = load_yaml_text(v)
+    if args.plant not in fb.list_plants():
+        raise FMUError(f"unknown plant '{args.plant}'; available: {', '.join(fb.list_plants())}")
+    try:
+        r = fb.build(args.plant, fmi_version=args.fmi, params=params or None,
+                     out_dir=Path(args.out) if args.out else None)
+    except fb.CompilerNotFoundError as e:
+        raise FMUError(str(e)) from None
+    except (fb.FMUBuildError, fb.FMUParameterError, ValueError) as e:
+        raise FMUError(f"build failed: {e}") from None
+    print(f"{r.path}  ({'built' if r.rebuilt else 'cached'}, FMI {r.fmi_version}.0)")
+    return 0
+
+
+def cmd_fmu_inspect(args) -> int:
+    from cosim.fmu_block import inspect_fmu
+
+    print(inspect_fmu(Path(args.fmu)))
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -570,6 +570,7 @@ class Master:
                     except CosimError as e:  # keep the first error
                         if status == "complete":
                             status, err, err_type = "failed", str(e), type(e).__name__
+        self.X = X  # final states (handles of FMUs are closed by now)
         rows = len(data) // ncol
         t_end = data[(rows - 1) * ncol] if rows else t0
         steps_done = k

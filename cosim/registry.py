@@ -29,6 +29,7 @@ def _load() -> None:
     if not _LOADED:
         _LOADED = True
         importlib.import_module("blocks")
+        importlib.import_module("cosim.fmu_block")
 
 
 def block_types() -> dict[str, type[Block]]:

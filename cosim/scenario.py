@@ -19,7 +19,8 @@ A scenario is a YAML mapping::
     plots:
       position: {signals: [plant.q, ref.y], error: true, title: ..., ylabel: ...}
 
-``extends`` merges mappings recursively (the extending file wins; ``null`` deletes a key), and
+``extends`` merges mappings recursively (the extending file wins; ``null`` deletes a key; a
+block given another ``type`` is replaced whole, its parameters starting afresh), and
 merges ``connections`` by destination: a connection to the same ``to`` replaces the base's,
 ``{to: x.u, from: null}`` removes it. Everything keeps its file and line for error messages.
 """
@@ -233,6 +234,9 @@ def merge(base: Any, over: Any, path: tuple = ()) -> Any:
                 continue
             if path == () and k == "connections":
                 out[k] = _merge_connections(base.get(k), v)
+            elif (path == ("blocks",) and isinstance(v, YMap) and isinstance(out.get(k), YMap)
+                  and "type" in v and v["type"] != out[k].get("type")):
+                out[k] = v  # a block of another type: its parameters start afresh
             elif k in out and isinstance(out[k], YMap) and isinstance(v, YMap) and not (
                 path[-1:] == ("params",) or path[-1:] == ("initial",)
             ):

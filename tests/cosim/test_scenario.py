@@ -80,6 +80,18 @@ blocks:
     assert p.where.file.endswith("child.yaml") and p.where.line == 4
 
 
+def test_extends_block_of_another_type_is_replaced_whole(tmp_path):
+    write(tmp_path, "base.yaml", BASE)
+    child = write(tmp_path, "child.yaml", """\
+extends: base.yaml
+blocks:
+  h: {type: first_order, params: {T: 0.5}}
+""")
+    sc = api.load(child)
+    assert sc.blocks["h"].params == {"T": 0.5}  # no stale 'k' from the gain
+    api.validate(sc)
+
+
 def test_circular_extends(tmp_path):
     write(tmp_path, "a.yaml", "extends: b.yaml\n")
     write(tmp_path, "b.yaml", "extends: a.yaml\n")

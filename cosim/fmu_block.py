@@ -1,0 +1,538 @@
+"""Block type ``fmu``: any FMI 2.0 or 3.0 co-simulation FMU, through fmpy.
+
+The FMU is the stateful exception of the block interface (:class:`ExternalStateBlock`): its
+state lives inside the FMU and ``x`` is a handle. Ports come from the model description:
+inputs and outputs by causality, vector ports grouped from names like ``q[1]``, ``q[2]`` or
+``q_1``, ``q_2`` (element order by index), or named explicitly with ``ports: {tau: [tau1,
+tau2]}``. Feedthrough comes from ``<ModelStructure>`` output dependencies where the FMU gives
+them, else every output depends on every input (the safe default).
+
+Parameters::
+
+    fmu:  {path: plant.fmu}                       # relative to the scenario file
+    fmu:  {plant: robot2dof, fmi_version: 3}      # a built-in plant, built on first use
+          parameters: {alpha1: 0.07, b: [0, 0]}   # start values (vectors fill q[1], q[2], ...)
+          ports: {tau: [tau1, tau2]}              # explicit port map
+    initial: {q: [0.5, 1.5]}                      # start values by port name
+
+Every FMI call goes through fmpy's checked functions; a non-OK status raises
+:class:`~cosim.errors.FMUError` with the FMU's own log messages. Every FMU is terminated and
+freed, also when the run fails.
+
+Algebraic loops: the master iterates a loop at one communication point by setting inputs and
+reading outputs, never by stepping, so it does not need to roll an FMU back.
+``get_state``/``set_state`` (FMI get/set FMU state) are there for algorithms that do, and say
+so clearly when the FMU cannot.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import hashlib
+import re
+import tempfile
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from cosim.block import ExternalStateBlock, Param, Params, Port
+from cosim.errors import FMUError
+from cosim.registry import register
+
+_INDEXED = [re.compile(r"^(?P<base>.+)\[(?P<i>\d+)\]$"), re.compile(r"^(?P<base>.+)_(?P<i>\d+)$")]
+
+
+def platform_folders(fmi_version: int) -> list[str]:
+    """Binary folder names this machine can load, for FMI 2 (``linux64``) or 3."""
+    import fmpy
+
+    if fmi_version == 2:
+        return [fmpy.platform]
+    return [fmpy.platform_tuple]
+
+
+@dataclass
+class FMUInfo:
+    """What the model description says, reduced to what the master needs."""
+
+    path: Path
+    md: Any
+    fmi_version: int
+    inputs: list[tuple[str, list[Any]]]  # port name, variables in element order
+    outputs: list[tuple[str, list[Any]]]
+    feedthrough: dict[str, tuple[str, ...] | None]
+    can_get_set_state: bool
+    variables: dict[str, Any] = field(default_factory=dict)
+
+
+def _group(variables: list[Any], explicit: dict[str, list[str]], by_name: dict[str, Any],
+           problems: list[str], causality: str) -> list[tuple[str, list[Any]]]:
+    taken: set[str] = set()
+    ports: list[tuple[str, list[Any]]] = []
+    for port, names in explicit.items():
+        vs = [v for v in variables if v.name in names]
+        if not vs:
+            continue
+        missing = [n for n in names if n not in by_name]
+        if missing:
+            continue  # reported by the caller
+        order = {n: i for i, n in enumerate(names)}
+        ports.append((port, sorted(vs, key=lambda v: order[v.name])))
+        taken.update(names)
+    groups: dict[str, list[tuple[int, Any]]] = {}
+    for v in variables:
+        if v.name in taken:
+            continue
+        for pat in _INDEXED:
+            m = pat.match(v.name)
+            if m:
+                groups.setdefault(m["base"], []).append((int(m["i"]), v))
+                break
+        else:
+            groups.setdefault(v.name, []).append((0, v))
+    for base, items in groups.items():
+        name = re.sub(r"\W", "_", base)
+        if any(name == p for p, _ in ports):
+            problems.append(f"{causality} port '{name}' is both mapped and automatic; name the "
+                            "port differently in 'ports'")
+            continue
+        ports.append((name, [v for _, v in sorted(items, key=lambda iv: iv[0])]))
+    return ports
+
+
+def read_fmu(path: Path, port_map: dict[str, list[str]] | None = None) -> FMUInfo:
+    """Read and check an FMU for co-simulation; raise :class:`FMUError` with what to do."""
+    from fmpy import read_model_description
+
+    if not path.is_file():
+        raise FMUError(f"FMU file not found: {path}")
+    if not zipfile.is_zipfile(path):
+        raise FMUError(f"{path} is not an FMU (not a zip archive)")
+    try:
+        md = read_model_description(str(path), validate=False)
+    except Exception as e:
+        raise FMUError(f"{path}: cannot read modelDescription.xml: {e}") from None
+    version = int(str(md.fmiVersion).split(".")[0]) if md.fmiVersion else 0
+    if version not in (2, 3):
+        raise FMUError(f"{path}: FMI {md.fmiVersion} is not supported (FMI 2.0 and 3.0 are)")
+    cs = md.coSimulation
+    if cs is None:
+        kinds = "Model Exchange" if md.modelExchange is not None else "no interface"
+        raise FMUError(f"{path}: the FMU offers {kinds} only; teleop-cosim runs co-simulation "
+                       "FMUs: export it with Co-Simulation (a built-in solver) enabled")
+    with zipfile.ZipFile(path) as z:
+        names = z.namelist()
+    folders = platform_folders(version)
+    ident = cs.modelIdentifier
+    have = sorted({n.split("/")[1] for n in names if n.startswith("binaries/") and
+                   n.count("/") >= 2 and n.split("/")[1]})
+    ok = any(f"binaries/{f}/{ident}{ext}" in names for f in folders
+             for ext in (".so", ".dylib", ".dll"))
+    if not ok:
+        has_src = any(n.startswith("sources/") for n in names)
+        raise FMUError(
+            f"{path}: no binary for this platform ({', '.join(folders)}); it has "
+            f"{', '.join(have) or 'no binaries'}."
+            + (" It ships sources: rebuild it for this platform (e.g. fmpy's "
+               "compile_platform_binary)." if has_src else " Export it for this platform."))
+    by_name = {v.name: v for v in md.modelVariables}
+    problems: list[str] = []
+    explicit = dict(port_map or {})
+    for port, vnames in explicit.items():
+        for n in vnames:
+            if n not in by_name:
+                close = [c for c in by_name if c.lower().startswith(n.lower()[:2])][:5]
+                problems.append(f"ports: '{port}' maps variable '{n}', which the FMU does not "
+                                f"have; similar: {', '.join(close) or 'none'}")
+    ins = [v for v in md.modelVariables if v.causality == "input"]
+    outs = [v for v in md.modelVariables if v.causality == "output"]
+    real = ("Real", "Float64")
+    for v in ins + outs:
+        if v.type not in real:
+            problems.append(f"variable '{v.name}' has type {v.type}; only Real/Float64 ports "
+                            "are supported")
+    in_ports = _group(ins, explicit, by_name, problems, "input")
+    out_ports = _group(outs, explicit, by_name, problems, "output")
+    if problems:
+        raise FMUError(f"{path}: " + "; ".join(problems))
+    # feedthrough from <ModelStructure>
+    port_of_input = {v.name: p for p, vs in in_ports for v in vs}
+    deps: dict[str, set[str] | None] = {}
+    for unk in md.outputs or []:
+        d = unk.dependencies
+        deps[unk.variable.name] = None if d is None else {x.name for x in d}
+    feed: dict[str, tuple[str, ...] | None] = {}
+    for p, vs in out_ports:
+        acc: set[str] = set()
+        unknown = False
+        for v in vs:
+            dv = deps.get(v.name)
+            if dv is None:
+                unknown = True
+                break
+            acc.update(port_of_input[n] for n in dv if n in port_of_input)
+        feed[p] = None if unknown else tuple(sorted(acc))
+    can_state = bool(getattr(cs, "canGetAndSetFMUstate", False) or
+                     getattr(cs, "canGetAndSetFMUState", False))
+    return FMUInfo(path, md, version, in_ports, out_ports, feed, can_state, by_name)
+
+
+_EXTRACTED: dict[str, str] = {}
+
+
+def _extract(path: Path) -> str:
+    """Unzip once per file content (cached for the process)."""
+    from fmpy import extract
+
+    key = hashlib.sha256(path.read_bytes()).hexdigest()
+    d = _EXTRACTED.get(key)
+    if d is None or not Path(d).is_dir():
+        d = tempfile.mkdtemp(prefix="teleop-cosim-fmu-")
+        extract(str(path), d)
+        _EXTRACTED[key] = d
+    return d
+
+
+class FMUHandle:
+    """A running FMU instance with its preallocated value-reference and value buffers."""
+
+    def __init__(self, info: FMUInfo, name: str, p: Params, initial: dict[str, Any]):
+        from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions
+        from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE as AllocT
+        from fmpy.fmi2 import fmi2CallbackFreeMemoryTYPE as FreeT
+        from fmpy.fmi2 import fmi2CallbackLoggerTYPE as LoggerT
+        from fmpy.fmi3 import FMU3Slave
+
+        self.info = info
+        self.name = name
+        self.log: list[str] = []
+        self.fmu = None
+        self.instantiated = False
+        self.t_last = None
+        md = info.md
+        unzip = _extract(info.path)
+        ident = md.coSimulation.modelIdentifier
+        v3 = info.fmi_version == 3
+        cls = FMU3Slave if v3 else FMU2Slave
+        self.fmu = cls(guid=md.guid if not v3 else md.instantiationToken, unzipDirectory=unzip,
+                       modelIdentifier=ident, instanceName=name)
+        f = self.fmu
+        if v3:
+            def log3(env, status, category, message):
+                self._log(status, category, message)
+            f.instantiate(loggingOn=True, logMessage=log3)
+        else:
+            import fmpy.fmi2 as f2
+
+            cb = fmi2CallbackFunctions()
+
+            def log2(env, inst, status, category, message):
+                self._log(status, category, message)
+            cb.logger = LoggerT(log2)
+            cb.allocateMemory = AllocT(f2.calloc)
+            cb.freeMemory = FreeT(f2.free)
+            # not fmpy's native logger proxy: it keeps one global callback, which would
+            # dangle once this instance is gone (messages arrive unformatted instead)
+            self._callbacks = cb
+            f.instantiate(callbacks=cb, loggingOn=True)
+        self.instantiated = True
+        try:
+            t0 = p.start_time
+            starts = self._start_values(p, initial)
+            if v3:
+                f.enterInitializationMode(startTime=t0)
+            else:
+                f.setupExperiment(startTime=t0)
+                f.enterInitializationMode()
+            for vr, val, typ in starts:
+                self._set_start(vr, val, typ)
+            f.exitInitializationMode()
+        except FMUError:
+            self.close()
+            raise
+        except Exception as e:
+            err = _fmu_error(self, "initialization", e)
+            self.close()
+            raise err from None
+        # value-reference and value buffers, built once
+        in_vars = [v for _, vs in info.inputs for v in vs]
+        out_vars = [v for _, vs in info.outputs for v in vs]
+        self.n_in, self.n_out = len(in_vars), len(out_vars)
+        VR = ctypes.c_uint32 if v3 else ctypes.c_uint
+        self.in_vr = (VR * max(1, self.n_in))(*[v.valueReference for v in in_vars])
+        self.out_vr = (VR * max(1, self.n_out))(*[v.valueReference for v in out_vars])
+        self.in_val = (ctypes.c_double * max(1, self.n_in))()
+        self.out_val = (ctypes.c_double * max(1, self.n_out))()
+        self.out_slices = []
+        k = 0
+        for _, vs in info.outputs:
+            self.out_slices.append((k, k + len(vs)))
+            k += len(vs)
+        comp = f.component
+        if v3:
+            set_f, get_f = f.fmi3SetFloat64, f.fmi3GetFloat64
+            ni, no = self.n_in, self.n_out
+            self._set = lambda: set_f(comp, self.in_vr, ni, self.in_val, ni)
+            self._get = lambda: get_f(comp, self.out_vr, no, self.out_val, no)
+        else:
+            set_f, get_f = f.fmi2SetReal, f.fmi2GetReal
+            ni, no = self.n_in, self.n_out
+            self._set = lambda: set_f(comp, self.in_vr, ni, self.in_val)
+            self._get = lambda: get_f(comp, self.out_vr, no, self.out_val)
+        self._last_in: tuple | None = None
+        self._cached: tuple | None = None
+
+    def _log(self, status, category, message) -> None:
+        def s(b):
+            return b.decode("utf-8", "replace") if isinstance(b, bytes) else str(b)
+        labels = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
+        lab = labels[status] if 0 <= status < len(labels) else str(status)
+        self.log.append(f"[{lab}] {s(category)}: {s(message)}")
+        del self.log[:-50]
+
+    def _start_values(self, p: Params, initial: dict[str, Any]) -> list[tuple[int, Any, str]]:
+        info = self.info
+        out = []
+        problems = []
+        groups = {name: vs for name, vs in (*info.inputs, *info.outputs)}
+        for key, value in {**(p.parameters or {}), **initial}.items():
+            if key in info.variables:
+                v = info.variables[key]
+                out.append((v.valueReference, value, v.type))
+                continue
+            vs = groups.get(key)
+            if vs is None:
+                vs = [v for n, v in info.variables.items()
+                      if any((m := pat.match(n)) and m["base"] == key for pat in _INDEXED)]
+                vs.sort(key=lambda v: int(re.findall(r"\d+", v.name)[-1]))
+            if not vs:
+                problems.append(f"no variable or port '{key}'")
+                continue
+            vals = value if isinstance(value, list | tuple) else [value] * len(vs)
+            if len(vals) != len(vs):
+                problems.append(f"'{key}' has {len(vs)} elements, got {len(vals)} values")
+                continue
+            out.extend((v.valueReference, val, v.type) for v, val in zip(vs, vals))
+        if problems:
+            raise FMUError(f"FMU block '{self.name}': " + "; ".join(problems))
+        return out
+
+    def _set_start(self, vr: int, value: Any, typ: str) -> None:
+        f = self.fmu
+        if typ in ("Real", "Float64"):
+            (f.setFloat64 if self.info.fmi_version == 3 else f.setReal)([vr], [float(value)])
+        elif typ in ("Integer", "Int32", "Int64", "Enumeration"):
+            setter = f.setInt32 if self.info.fmi_version == 3 else f.setInteger
+            setter([vr], [int(value)])
+        elif typ == "Boolean":
+            f.setBoolean([vr], [bool(value)])
+        elif typ == "String":
+            f.setString([vr], [str(value)])
+
+    # -- hot path -----------------------------------------------------------------------------
+    def set_inputs(self, u) -> None:
+        key = tuple(u)
+        if key == self._last_in:
+            return
+        vals = self.in_val
+        k = 0
+        for port in u:
+            for v in port:
+                vals[k] = v
+                k += 1
+        self._set()
+        self._last_in = key
+        self._cached = None
+
+    def outputs(self) -> tuple:
+        if self._cached is None:
+            self._get()
+            vals = self.out_val[: self.n_out]
+            self._cached = tuple(tuple(vals[a:b]) for a, b in self.out_slices)
+        return self._cached
+
+    def do_step(self, t: float, h: float) -> None:
+        self._cached = None
+        if self.info.fmi_version == 3:
+            _, terminate, _, _ = self.fmu.doStep(t, h)
+            if terminate:
+                raise FMUError(f"FMU '{self.name}' asked to terminate at t={t + h:.6g} s")
+        else:
+            self.fmu.doStep(t, h)
+
+    def close(self) -> None:
+        f = self.fmu
+        if f is None:
+            return
+        self.fmu = None
+        try:
+            if self.instantiated:
+                with contextlib.suppress(Exception):  # free it regardless
+                    f.terminate()
+                f.freeInstance()
+            else:
+                f.freeLibrary()
+        except Exception:
+            pass
+
+
+def _fmu_error(handle: FMUHandle | None, what: str, e: Exception) -> FMUError:
+    log = ""
+    if handle is not None and handle.log:
+        log = "\n  FMU log:\n    " + "\n    ".join(handle.log[-10:])
+    name = handle.name if handle is not None else "?"
+    return FMUError(f"FMU block '{name}': {what} failed: {e}{log}")
+
+
+@register("fmu")
+class FMUBlock(ExternalStateBlock):
+    """An FMI 2.0 / 3.0 co-simulation FMU (ports from its model description).
+
+    Give ``path`` (relative to the scenario file) or ``plant`` (a built-in plant, built with
+    gcc on first use; ``fmi_version`` 2 or 3). ``parameters`` sets start values by variable
+    name (a list fills ``name[1]``, ``name[2]``, ...); ``ports`` maps port names to variable
+    lists. ``initial`` (beside ``params`` in the scenario) sets start values by port name.
+    """
+
+    params = (
+        Param("path", "", "FMU file, relative to the scenario file", "str"),
+        Param("plant", "", "built-in plant to build and use instead of a path (e.g. robot2dof)",
+              "str"),
+        Param("fmi_version", 2, "FMI version of the built-in plant (2 or 3)", "int"),
+        Param("parameters", None, "start values by variable name (mapping)", "any"),
+        Param("ports", None, "explicit port map {port: [variable, ...]}", "any"),
+        Param("start_time", 0.0, "start time passed to the FMU (s)"),
+    )
+
+    def __init__(self) -> None:
+        self.info: FMUInfo | None = None
+        self.inputs = ()
+        self.outputs = ()
+
+    def check_params(self, p: Params) -> list[str]:
+        out = []
+        if bool(p.path) == bool(p.plant):
+            out.append("parameters 'path' / 'plant': give exactly one (an FMU file, or a built-in "
+                       "plant such as robot2dof)")
+        if p.fmi_version not in (2, 3):
+            out.append(f"parameter 'fmi_version': expected 2 or 3, got {p.fmi_version}")
+        if p.parameters is not None and not isinstance(p.parameters, dict):
+            out.append("parameter 'parameters': expected a mapping of variable name -> value")
+        if p.ports is not None and not (isinstance(p.ports, dict) and all(
+                isinstance(v, list) and all(isinstance(n, str) for n in v)
+                for v in p.ports.values())):
+            out.append("parameter 'ports': expected a mapping {port: [variable, ...]}")
+        return out
+
+    def configure(self, name: str, p: Params, base_dir: str) -> list[str]:
+        try:
+            if p.plant:
+                path = build_builtin(p.plant, p.fmi_version)
+            else:
+                path = (Path(base_dir) / p.path).resolve()
+            self.info = read_fmu(path, p.ports)
+        except FMUError as e:
+            return [str(e)]
+        def default(vs):  # the FMU's start values serve as the default of an unwired input
+            starts = [v.start for v in vs]
+            return None if any(s is None for s in starts) else tuple(float(s) for s in starts)
+
+        self.inputs = tuple(Port(n, len(vs), ", ".join(v.name for v in vs), default=default(vs))
+                            for n, vs in self.info.inputs)
+        self.outputs = tuple(Port(n, len(vs), ", ".join(v.name for v in vs),
+                                  feedthrough=self.info.feedthrough[n])
+                             for n, vs in self.info.outputs)
+        self.can_get_set_state = self.info.can_get_set_state
+        self.name = name
+        return []
+
+    def initial_state(self, p: Params, given: dict[str, Any]) -> FMUHandle:
+        try:
+            return FMUHandle(self.info, self.name, p, dict(given or {}))
+        except FMUError:
+            raise
+        except Exception as e:
+            raise _fmu_error(None, "instantiation", e) from None
+
+    def output(self, t, x: FMUHandle, u, p):
+        try:
+            x.set_inputs(u)
+            return x.outputs()
+        except FMUError:
+            raise
+        except Exception as e:
+            raise _fmu_error(x, f"reading outputs at t={t:.6g} s", e) from None
+
+    def step(self, t, h, x: FMUHandle, u, p):
+        try:
+            x.set_inputs(u)
+            x.do_step(t, h)
+        except FMUError:
+            raise
+        except Exception as e:
+            raise _fmu_error(x, f"doStep from t={t:.6g} s", e) from None
+        return x
+
+    def get_state(self, x: FMUHandle):
+        if not self.can_get_set_state:
+            raise FMUError(f"FMU '{x.name}' cannot get and set its state "
+                           "(canGetAndSetFMUstate is false): the master cannot roll it back")
+        return x.fmu.getFMUState() if x.info.fmi_version == 3 else x.fmu.getFMUstate()
+
+    def set_state(self, x: FMUHandle, state) -> None:
+        x._cached = None
+        x._last_in = None
+        if x.info.fmi_version == 3:
+            x.fmu.setFMUState(state)
+        else:
+            x.fmu.setFMUstate(state)
+
+    def terminate(self, x) -> None:
+        if isinstance(x, FMUHandle):
+            x.close()
+
+
+def build_builtin(plant: str, fmi_version: int) -> Path:
+    """Build (or take from the cache) a built-in plant FMU; clear errors for a missing gcc."""
+    try:
+        from fmus import build as fb
+    except ImportError as e:  # pragma: no cover - packaging problem
+        raise FMUError(f"the built-in FMU sources are missing ({e})") from None
+    if plant not in fb.list_plants():
+        raise FMUError(f"unknown built-in plant '{plant}'; available: "
+                       f"{', '.join(fb.list_plants())}")
+    try:
+        return fb.build(plant, fmi_version=fmi_version).path
+    except fb.CompilerNotFoundError as e:
+        raise FMUError(str(e)) from None
+    except (fb.FMUBuildError, fb.FMUParameterError) as e:
+        raise FMUError(f"building the {plant} FMU failed: {e}") from None
+
+
+def inspect_fmu(path: Path) -> str:
+    """Text for ``cosim fmu inspect``: variables, FMI version, capabilities, ports."""
+    info = read_fmu(path)
+    md = info.md
+    cs = md.coSimulation
+    lines = [f"{path}", f"  FMI {md.fmiVersion}, model '{md.modelName}', generated by "
+             f"{md.generationTool or '?'}",
+             f"  interfaces: co-simulation{' + model exchange' if md.modelExchange else ''}",
+             f"  can get/set FMU state: {'yes' if info.can_get_set_state else 'no'}; "
+             f"serialize: {'yes' if getattr(cs, 'canSerializeFMUstate', False) or getattr(cs, 'canSerializeFMUState', False) else 'no'}",  # noqa: E501
+             "", f"  {'name':<16} {'causality':<12} {'variability':<12} {'type':<8} "
+             f"{'unit':<10} start"]
+    for v in md.modelVariables:
+        lines.append(f"  {v.name:<16} {v.causality or '':<12} {v.variability or '':<12} "
+                     f"{v.type:<8} {v.unit or '':<10} "
+                     f"{v.start if v.start is not None else ''}")
+    lines += ["", "  ports:"]
+    for n, vs in info.inputs:
+        lines.append(f"    input  {n}[{len(vs)}] = {', '.join(v.name for v in vs)}")
+    for n, vs in info.outputs:
+        ft = info.feedthrough[n]
+        fts = "all inputs" if ft is None else (", ".join(ft) or "none")
+        lines.append(f"    output {n}[{len(vs)}] = {', '.join(v.name for v in vs)}  "
+                     f"(feedthrough: {fts})")
+    return "\n".join(lines)
