@@ -73,6 +73,10 @@ class AdaptiveMasterController(ContinuousBlock):
         Port("s_m", 2, "virtual velocity error s_m (rad/s)",
              feedthrough=("q_m", "qd_m", "q_s", "qd_s")),
         Port("theta_hat_m", 3, "parameter estimate (kg m^2)", feedthrough=()),
+        Port("tau_pos", 2, "adaptive position control part of (11), -K_m s_m + Y_mr "
+             "theta_hat_m (N m): wire it with force channel C2 and local feedback C6 to build "
+             "tau_m in the diagram (Fig. 2)",
+             feedthrough=("q_m", "qd_m", "q_s", "qd_s", "qdd_s")),
     )
     states = (State("theta_hat_m", 3, THETA_HAT0, "estimate of [alpha1, alpha2, alpha3] "
                     "(kg m^2)"),)
@@ -82,9 +86,9 @@ class AdaptiveMasterController(ContinuousBlock):
         s_m, qd_mr, qdd_mr = master_signals(q_m, qd_m, q_s, qd_s, qdd_s, p.Lambda_m)
         Ymr_th = regressor_times(Y_mr(q_m, qd_m, qd_mr, qdd_mr, p.coriolis), x)  # Y_mr theta_hat
         C2 = p.C2
-        tau_m = [-K * s + yt + C2 * (h - e) - h  # (11)
-                 for K, s, yt, h, e in zip(p.K_m, s_m, Ymr_th, tau_h, tau_e)]
-        return (tau_m, s_m, x[0:3])
+        tau_pos = [-K * s + yt for K, s, yt in zip(p.K_m, s_m, Ymr_th)]  # (11), first two terms
+        tau_m = [tp + C2 * (h - e) - h for tp, h, e in zip(tau_pos, tau_h, tau_e)]  # (11)
+        return (tau_m, s_m, x[0:3], tau_pos)
 
     def derivative(self, t, x, u, p):
         q_m, qd_m, q_s, qd_s, qdd_s, _, _, qdd_m = u

@@ -54,6 +54,7 @@ class Loop:
     jac_inv: list[list[float]] | None = None
     evaluations: int = 0
     jacobians: int = 0
+    history: list[list[float]] = field(default_factory=list)  # solutions of the last 2 steps
 
 
 @dataclass
@@ -305,7 +306,9 @@ def _make_loop(dg: Diagram, comp, bidx, edges) -> Loop:
         if w.delayed:
             continue
         s, d = bidx[w.src], bidx[w.dst]
-        if s in pos and d in pos and pos[s] >= pos[d]:
+        # only wires whose source output is itself in the loop: the block's other outputs
+        # (a plant's q, qd) are evaluated before the loop and are not unknowns of it
+        if (w.src, w.src_port) in in_comp and pos[s] >= pos[d] and d in pos:
             dn = dg.nodes[w.dst]
             in_name = dn.block.inputs[w.dst_port].name
             affects = any((w.dst, j) in in_comp and in_name in dn.block.feedthrough_of(out)
@@ -397,9 +400,13 @@ class Master:
     def _solve_loop(self, loop: Loop, t: float, X: list) -> None:
         cfg = self.loop_cfg
         U = self.c.U
-        z: list[float] = []
-        for d, i, _ in loop.torn:
-            z.extend(U[d][i])
+        hist = loop.history
+        if len(hist) == 2:  # linear extrapolation of the last two solutions
+            z = [2.0 * a - b for a, b in zip(hist[1], hist[0])]
+        else:
+            z = []
+            for d, i, _ in loop.torn:
+                z.extend(U[d][i])
         tol = cfg.tolerance
         last_norm = math.inf
         for it in range(1, cfg.max_iterations + 1):
@@ -408,6 +415,8 @@ class Master:
             norm = max((abs(v) for v in r), default=0.0)
             scale = 1.0 + max((abs(v) for v in z), default=0.0)
             if norm <= tol * scale:
+                hist.append(z)
+                del hist[:-2]
                 return
             if not math.isfinite(norm):
                 break

@@ -125,7 +125,7 @@ def write_json(path: Path, obj: Any) -> None:
 
 def make_plots(specs: list[PlotSpec], res: Results, out_dir: Path) -> list[Path]:
     """One PNG per plot: the signals drawn together; with ``error: true`` a second panel of
-    the differences (each signal minus the first)."""
+    the differences (the first signal minus each other one, like the paper's q_m - q_s)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -158,8 +158,8 @@ def make_plots(specs: list[PlotSpec], res: Results, out_dir: Path) -> list[Path]
                 base_name, base = sigs[0]
                 for name, s in sigs[1:]:
                     if e < s.shape[1] and e < base.shape[1]:
-                        ax2.plot(t, s[:, e] - base[:, e], linewidth=1.0,
-                                 label=f"{name} - {base_name}")
+                        ax2.plot(t, base[:, e] - s[:, e], linewidth=1.0,
+                                 label=f"{base_name} - {name}")
                 ax2.set_ylabel("error")
                 ax2.grid(True, alpha=0.3)
                 ax2.legend(fontsize=8)

@@ -132,7 +132,7 @@ def closed_loop(coriolis, regressor, T=2.0, h=0.002, K=(0.01, 0.01)):
     def f(t, z, u, p):
         q_s, qd_s, qdd_s = slave_motion(t)
         u_c = [z[0:2], z[2:4], q_s, qd_s, qdd_s, tau_h, tau_e, (0.0, 0.0)]
-        tau_m, s_m, _ = ctrl.output(t, z[4:7], u_c, pc)
+        tau_m, s_m, _, _ = ctrl.output(t, z[4:7], u_c, pc)
         u_r = [tau_m, tau_h]  # master: M qdd + C qd = tau_m + tau_h (eq. 1)
         u_c[7] = robot.output(t, z[0:4], u_r, pr)[2]  # qdd_m, for the printed Y_m
         s = np.array(s_m)
@@ -164,3 +164,17 @@ def test_lyapunov_identity_holds_with_y_mr_and_derived_c():
 def test_lyapunov_identity_fails_for_printed_choices(coriolis, regressor):
     res, work = closed_loop(coriolis, regressor)
     assert np.abs(res).max() > 1e-2 * work
+
+
+def test_tau_pos_plus_force_channels_is_tau_m():
+    """Fig. 2 wiring: tau_pos + C2 (tau_h - tau_e) + C6 tau_h (C6 = -1) rebuilds (11)."""
+    from blocks.master_controller import AdaptiveMasterController
+    from cosim.testing import run_block
+
+    rng = np.random.default_rng(7)
+    ins = {n: rng.normal(size=2) for n in ("q_m", "qd_m", "q_s", "qd_s", "qdd_s", "tau_h",
+                                            "tau_e")}
+    out = run_block(AdaptiveMasterController(), inputs=ins, C2=0.7, x=[0.05, 0.002, 0.03])
+    rebuilt = (np.array(out["tau_pos"]) + 0.7 * (ins["tau_h"] - ins["tau_e"]) - ins["tau_h"])
+    assert np.allclose(rebuilt, out["tau_m"], rtol=0, atol=1e-15)
+    assert not np.allclose(out["tau_pos"], out["tau_m"])
