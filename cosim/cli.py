@@ -228,6 +228,12 @@ def build_parser() -> argparse.ArgumentParser:
     add_set(p)
     p.set_defaults(fn=cmd_graph)
 
+    p = sub.add_parser("report", help="metrics of runs side by side, beside the paper's Table 3")
+    p.add_argument("runs", nargs="+", help="run folders written by `cosim run --out`")
+    p.add_argument("--no-paper", action="store_true", help="leave out the paper's columns")
+    p.add_argument("--markdown", action="store_true", help="a markdown table")
+    p.set_defaults(fn=cmd_report)
+
     p = sub.add_parser("fmu", help="build or inspect FMUs")
     fsub = p.add_subparsers(dest="fmu_command", required=True)
     b = fsub.add_parser("build", help="compile a built-in plant FMU with gcc")
@@ -241,6 +247,14 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("fmu")
     i.set_defaults(fn=cmd_fmu_inspect)
     return ap
+
+
+def cmd_report(args) -> int:
+    from cosim.report import report
+
+    print(report([Path(d) for d in args.runs], paper=not args.no_paper,
+                 markdown=args.markdown))
+    return 0
 
 
 def cmd_fmu_build(args) -> int:
