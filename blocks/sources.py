@@ -48,7 +48,11 @@ class Expression(SourceBlock):
         return p.replace(n=len(p.expr), fns=tuple(fns)), problems
 
     def output(self, t, x, u, p):
-        return ([f(t) for f in p.fns],)
+        try:
+            return ([f(t) for f in p.fns],)
+        except (ArithmeticError, ValueError, TypeError) as e:
+            raise ExpressionError(f"expression(s) {list(p.expr)} failed at t={t:.6g} s: {e}") \
+                from None
 
 
 @register("step")

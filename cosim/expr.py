@@ -21,7 +21,8 @@ FUNCTIONS: dict[str, Callable[..., float]] = {
     "sin": math.sin, "cos": math.cos, "tan": math.tan, "exp": math.exp, "log": math.log,
     "sqrt": math.sqrt, "abs": abs, "tanh": math.tanh, "atan": math.atan, "atan2": math.atan2,
     "asin": math.asin, "acos": math.acos, "sinh": math.sinh, "cosh": math.cosh,
-    "floor": math.floor, "ceil": math.ceil, "min": min, "max": max,
+    "floor": lambda v: float(math.floor(v)), "ceil": lambda v: float(math.ceil(v)),
+    "min": min, "max": max,
     "sign": lambda v: math.copysign(1.0, v) if v != 0 else 0.0,
     "step": lambda v: 1.0 if v >= 0 else 0.0,
 }
@@ -42,7 +43,9 @@ class ExpressionError(CosimError):
 
 
 def compile_expr(text: str) -> Callable[[float], float]:
-    """Compile ``text`` into a function of time ``t`` (s)."""
+    """Compile ``text`` into a function of time ``t`` (s). Arithmetic errors at evaluation
+    (``log(-1)``) raise :class:`ArithmeticError`/:class:`ValueError`; wrap with :func:`checked`
+    for an :class:`ExpressionError`."""
     if not isinstance(text, str):
         raise ExpressionError(f"expected an expression string, got {text!r}")
     if len(text) > MAX_EXPR_LENGTH:
@@ -56,14 +59,19 @@ def compile_expr(text: str) -> Callable[[float], float]:
         fn = _build(tree.body, text)
     except RecursionError:
         raise ExpressionError(f"expression {text!r} is nested too deeply") from None
+    return fn
 
-    def checked(t: float) -> float:
+
+def checked(fn: Callable[[float], float], text: str) -> Callable[[float], float]:
+    """``fn`` with its arithmetic errors turned into :class:`ExpressionError`."""
+
+    def call(t: float) -> float:
         try:
             return float(fn(t))
         except (ArithmeticError, ValueError, TypeError) as e:
             raise ExpressionError(f"expression {text!r} failed at t={t:.6g}: {e}") from None
 
-    return checked
+    return call
 
 
 def _build(node: ast.AST, text: str) -> Callable[[float], float]:
@@ -91,6 +99,12 @@ def _build(node: ast.AST, text: str) -> Callable[[float], float]:
                     raise ValueError("exponent too large")
                 return base**ex
             return power
+        if isinstance(node.left, ast.Constant):
+            c = a(0.0)
+            return lambda t: op(c, b(t))
+        if isinstance(node.right, ast.Constant):
+            c = b(0.0)
+            return lambda t: op(a(t), c)
         return lambda t: op(a(t), b(t))
     if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub | ast.UAdd):
         a = _build(node.operand, text)
@@ -109,6 +123,8 @@ def _build(node: ast.AST, text: str) -> Callable[[float], float]:
             )
         f = FUNCTIONS[node.func.id]
         args = [_build(a, text) for a in node.args]
+        if len(args) == 1 and isinstance(node.args[0], ast.Name) and node.args[0].id == "t":
+            return f  # sin(t): the function itself
         if len(args) == 1:
             a0 = args[0]
             return lambda t: f(a0(t))

@@ -195,6 +195,22 @@ def _extract(path: Path) -> str:
     return d
 
 
+_STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
+
+
+def _checked(fname: str, cfunc):
+    """The one place the hot path's FMI calls go through: call, check the status (OK and
+    Warning pass), raise :class:`FMUError` naming the function and the status."""
+
+    def call(*args):
+        status = cfunc(*args)
+        if status > 1:
+            label = _STATUS[status] if 0 <= status < len(_STATUS) else "illegal status"
+            raise FMUError(f"{fname} returned status {status} ({label})")
+
+    return call
+
+
 class FMUHandle:
     """A running FMU instance with its preallocated value-reference and value buffers."""
 
@@ -271,18 +287,35 @@ class FMUHandle:
             self.out_slices.append((k, k + len(vs)))
             k += len(vs)
         comp = f.component
+        fns = f._functions  # the raw ctypes functions; status checked by _checked below
         if v3:
-            set_f, get_f = f.fmi3SetFloat64, f.fmi3GetFloat64
+            set_f = _checked("fmi3SetFloat64", fns["fmi3SetFloat64"])
+            get_f = _checked("fmi3GetFloat64", fns["fmi3GetFloat64"])
             ni, no = self.n_in, self.n_out
             self._set = lambda: set_f(comp, self.in_vr, ni, self.in_val, ni)
             self._get = lambda: get_f(comp, self.out_vr, no, self.out_val, no)
         else:
-            set_f, get_f = f.fmi2SetReal, f.fmi2GetReal
+            set_f = _checked("fmi2SetReal", fns["fmi2SetReal"])
+            get_f = _checked("fmi2GetReal", fns["fmi2GetReal"])
             ni, no = self.n_in, self.n_out
             self._set = lambda: set_f(comp, self.in_vr, ni, self.in_val)
             self._get = lambda: get_f(comp, self.out_vr, no, self.out_val)
-        self._last_in: tuple | None = None
+        self._last_in: list | None = None
         self._cached: tuple | None = None
+        if v3:
+            flags = [ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()]
+            last_t = ctypes.c_double()
+            refs = [ctypes.byref(b) for b in flags]
+            do3 = _checked("fmi3DoStep", fns["fmi3DoStep"])
+
+            def do_step3(t: float, h: float) -> None:
+                do3(comp, t, h, True, refs[0], refs[1], refs[2], ctypes.byref(last_t))
+                if flags[1].value:
+                    raise FMUError(f"FMU '{name}' asked to terminate at t={t + h:.6g} s")
+            self._do_step = do_step3
+        else:
+            do2 = _checked("fmi2DoStep", fns["fmi2DoStep"])
+            self._do_step = lambda t, h: do2(comp, t, h, 1)
 
     def _log(self, status, category, message) -> None:
         def s(b):
@@ -333,17 +366,13 @@ class FMUHandle:
 
     # -- hot path -----------------------------------------------------------------------------
     def set_inputs(self, u) -> None:
-        key = tuple(u)
-        if key == self._last_in:
+        # the master hands over the same tuples while a value is unchanged: list equality
+        # short-cuts on identity, so an unchanged input costs one comparison, no FMI call
+        if u == self._last_in:
             return
-        vals = self.in_val
-        k = 0
-        for port in u:
-            for v in port:
-                vals[k] = v
-                k += 1
+        self.in_val[: self.n_in] = [v for port in u for v in port]
         self._set()
-        self._last_in = key
+        self._last_in = u[:]
         self._cached = None
 
     def outputs(self) -> tuple:
@@ -355,12 +384,7 @@ class FMUHandle:
 
     def do_step(self, t: float, h: float) -> None:
         self._cached = None
-        if self.info.fmi_version == 3:
-            _, terminate, _, _ = self.fmu.doStep(t, h)
-            if terminate:
-                raise FMUError(f"FMU '{self.name}' asked to terminate at t={t + h:.6g} s")
-        else:
-            self.fmu.doStep(t, h)
+        self._do_step(t, h)
 
     def close(self) -> None:
         f = self.fmu
@@ -460,8 +484,6 @@ class FMUBlock(ExternalStateBlock):
         try:
             x.set_inputs(u)
             return x.outputs()
-        except FMUError:
-            raise
         except Exception as e:
             raise _fmu_error(x, f"reading outputs at t={t:.6g} s", e) from None
 
@@ -469,8 +491,6 @@ class FMUBlock(ExternalStateBlock):
         try:
             x.set_inputs(u)
             x.do_step(t, h)
-        except FMUError:
-            raise
         except Exception as e:
             raise _fmu_error(x, f"doStep from t={t:.6g} s", e) from None
         return x

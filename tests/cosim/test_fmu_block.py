@@ -190,7 +190,7 @@ record: [plant.q]
     assert res.status == "failed"
     err = res.run["error"]
     # Gauss-Seidel: the plant steps from 0.49 s with the source's value at 0.5 s
-    assert "FMU block 'plant': doStep from t=0.49 s failed" in err
+    assert "FMU block 'plant': doStep from t=0.49 s failed: fmi2SetReal returned status 3" in err
     assert "FMU log" in err and 'value inf for variable "tau[1]" is not finite' in err
     assert len(res.time) == 50 and res.time[-1] == pytest.approx(0.49)
     rows = (tmp_path / "out" / "signals.csv").read_text().strip().splitlines()

@@ -9,7 +9,7 @@ import pytest
 
 from cosim import api
 from cosim.errors import ScenarioError
-from cosim.expr import ExpressionError, compile_expr
+from cosim.expr import ExpressionError, checked, compile_expr
 from cosim.yamlio import load_yaml_text
 
 BASE = """\
@@ -141,4 +141,4 @@ def test_expressions(text, t, value):
                                   "open('x')", "x + 1", "2 ** 99999", "(1).__class__"])
 def test_expressions_outside_the_allowed_set(text):
     with pytest.raises(ExpressionError):
-        compile_expr(text)(1.0)
+        checked(compile_expr(text), text)(1.0)
