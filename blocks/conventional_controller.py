@@ -33,6 +33,7 @@ from blocks.robot import CORIOLIS_PARAM, Y_mr, Y_s, regressor_times, regressor_t
 from blocks.slave_controller import (
     LAMBDA_S_PAPER,
     LAMBDA_TS_PAPER,
+    SLAVE_CONTROLLER_INPUTS,
     check_lambda_pair,
     s_eps_of,
     slave_signals,
@@ -68,15 +69,7 @@ class ConventionalSlaveController(ContinuousBlock):
         CORIOLIS_PARAM,
         SUBSTEPS,
     )
-    inputs = (
-        Port("q_s", 2, "slave positions (rad)"),
-        Port("qd_s", 2, "slave velocities (rad/s)"),
-        Port("q_m", 2, "master positions (rad)"),
-        Port("qd_m", 2, "master velocities (rad/s)"),
-        Port("qdd_m", 2, "master accelerations (rad/s^2)"),
-        Port("tau_h", 2, "operator torque (N m)", default=0.0),
-        Port("tau_e", 2, "environment torque (N m)", default=0.0),
-    )
+    inputs = SLAVE_CONTROLLER_INPUTS
     _MOTION = ("q_s", "qd_s", "q_m", "qd_m")
     outputs = (
         Port("v", 2, "command to the dead-zone (N m)", feedthrough=(*_MOTION, "qdd_m")),

@@ -140,6 +140,18 @@ def stability_condition(K_s, K_s_star, eps: float, alpha: float, beta: float = 0
     return StabilityCheck(lhs, alpha / m + beta / (2.0 * m))  # alpha/m + beta/2m
 
 
+# The inputs of every slave controller (a conventional one is a drop-in replacement).
+SLAVE_CONTROLLER_INPUTS = (
+    Port("q_s", 2, "slave positions (rad)"),
+    Port("qd_s", 2, "slave velocities (rad/s)"),
+    Port("q_m", 2, "master positions (rad)"),
+    Port("qd_m", 2, "master velocities (rad/s)"),
+    Port("qdd_m", 2, "master accelerations (rad/s^2), for E_s"),
+    Port("tau_h", 2, "operator torque (N m)", default=0.0),
+    Port("tau_e", 2, "environment torque (N m)", default=0.0),
+)
+
+
 @register("adaptive_slave_controller")
 class AdaptiveSlaveController(ContinuousBlock):
     """Adaptive slave control law (19)-(20), adaptation laws (21)-(22); states
@@ -177,15 +189,7 @@ class AdaptiveSlaveController(ContinuousBlock):
         CORIOLIS_PARAM,
         SUBSTEPS,
     )
-    inputs = (
-        Port("q_s", 2, "slave positions (rad)"),
-        Port("qd_s", 2, "slave velocities (rad/s)"),
-        Port("q_m", 2, "master positions (rad)"),
-        Port("qd_m", 2, "master velocities (rad/s)"),
-        Port("qdd_m", 2, "master accelerations (rad/s^2), for E_s"),
-        Port("tau_h", 2, "operator torque (N m)", default=0.0),
-        Port("tau_e", 2, "environment torque (N m)", default=0.0),
-    )
+    inputs = SLAVE_CONTROLLER_INPUTS
     _MOTION = ("q_s", "qd_s", "q_m", "qd_m")
     outputs = (
         Port("v", 2, "dead-zone input v (N m), eq. (20)", feedthrough=(*_MOTION, "qdd_m")),
