@@ -49,6 +49,8 @@ class ConventionalSlaveController(ContinuousBlock):
     """Conventional adaptive slave controller (no dead-zone compensation); state
     ``theta_hat`` (kg m^2). See the module docstring for the two ``variant`` laws."""
 
+    derivative_of_inputs_only = True  # the adaptation law depends on the inputs alone
+
     params = (
         Param("variant", "slotine_li", "'slotine_li' or 'proposed_frozen'", "choice",
               choices=VARIANTS),

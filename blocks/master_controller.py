@@ -45,6 +45,8 @@ class AdaptiveMasterController(ContinuousBlock):
     velocities; ``theta_hat_m`` (kg m^2) is the state.
     """
 
+    derivative_of_inputs_only = True  # the adaptation law depends on the inputs alone
+
     params = (
         Param("K_m", 0.01, "feedback gain diag(K_m) (N m s/rad)", "vector", size=2),
         Param("Gamma_m", 0.1, "adaptation gain diag(Gamma_m)", "vector", size=3),

@@ -161,6 +161,8 @@ class AdaptiveSlaveController(ContinuousBlock):
     ``tau_ff`` (N m) from ``tau_h``, ``tau_e``.
     """
 
+    derivative_of_inputs_only = True  # the adaptation law depends on the inputs alone
+
     params = (
         Param("K_s", 10.0, "feedback gain diag(K_s) (N m per unit of s_s)", "vector", size=2),
         Param("K_s_star", 10.0,

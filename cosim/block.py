@@ -312,9 +312,14 @@ class ContinuousBlock(Block):
     """State advanced by RK4 over ``derivative(t, x, u, p)`` with ``p.substeps`` substeps.
 
     Subclasses must declare an ``int`` parameter ``substeps`` (use :data:`SUBSTEPS`).
+    A block whose derivative is a function of its inputs alone (not of ``t`` or ``x``: an
+    adaptation law ``dtheta/dt = -Gamma Y(u)' s(u)``) sets ``derivative_of_inputs_only``; with
+    the inputs held over the step the exact step is then ``x + h f(u)``, one evaluation
+    instead of four (RK4 gives the same up to rounding).
     """
 
     kind = "continuous"
+    derivative_of_inputs_only: ClassVar[bool] = False
 
     def derivative(
         self, t: float, x: list[float], u: Sequence[Sequence[float]], p: Params
@@ -325,6 +330,8 @@ class ContinuousBlock(Block):
     def step(
         self, t: float, h: float, x: list[float], u: Sequence[Sequence[float]], p: Params
     ) -> list[float]:
+        if self.derivative_of_inputs_only:
+            return [xi + h * di for xi, di in zip(x, self.derivative(t, x, u, p))]
         return rk4(self.derivative, t, h, x, u, p, p.substeps)
 
 

@@ -49,12 +49,24 @@ class Loop:
     """An algebraic loop solved at each communication point."""
 
     names: list[str]
-    members: list[int]  # block indices in evaluation order
-    torn: list[tuple[int, int, int]]  # (dst block, input index, size)
+    # evaluation sequence: (block index, torn outputs to pin back to z after it)
+    sequence: list[tuple[int, list[int]]]
+    torn: list[tuple[int, int, int]]  # torn outputs: (block, output index, size)
+    routes: list[tuple[list, list]] = field(default_factory=list)  # per torn output
     jac_inv: list[list[float]] | None = None
     evaluations: int = 0
     jacobians: int = 0
     history: list[list[float]] = field(default_factory=list)  # solutions of the last 2 steps
+
+
+    @property
+    def members(self) -> list[int]:
+        """Blocks of the loop in order of first evaluation."""
+        out: list[int] = []
+        for b, _ in self.sequence:
+            if b not in out:
+                out.append(b)
+        return out
 
 
 @dataclass
@@ -115,6 +127,11 @@ def compile_diagram(dg: Diagram) -> Compiled:
     delayed_pieces: list = []  # (wire index, getter): pieces of assembled ports
     delayed_rebuild: list = []  # (target list, index, builder) of assembled ports
     DV: dict[int, tuple] = {}  # committed delayed pieces, read by the builders
+    # routes by source output, for loops that set one torn output at a time
+    out_routes: dict[tuple[int, int], tuple[list, list]] = {}
+
+    def routes_of(s: int, o: int) -> tuple[list, list]:
+        return out_routes.setdefault((s, o), ([], []))
 
     by_port: dict[tuple[int, int], list] = {}
     for wi, w in enumerate(dg.wires):
@@ -132,8 +149,10 @@ def compile_diagram(dg: Diagram) -> Compiled:
                 delayed_whole.append((U[d], i, getter))
             elif w.src_idx == list(range(ssize)):
                 simple[s].append((w.src_port, U[d], i))
+                routes_of(s, w.src_port)[0].append((U[d], i))
             else:
                 general[s].append((U[d], i, getter))
+                routes_of(s, w.src_port)[1].append((U[d], i, getter))
             continue
         # assembled port: elements from several wires (and possibly its default)
         buf = list(U[d][i])
@@ -162,10 +181,13 @@ def compile_diagram(dg: Diagram) -> Compiled:
         for _wi, w in ws:
             if not w.delayed:
                 general[bidx[w.src]].append((U[d], i, build))
+                routes_of(bidx[w.src], w.src_port)[1].append((U[d], i, build))
         if has_delayed:
             delayed_rebuild.append((U[d], i, build))
 
     schedule, loops = _schedule(dg, bidx)
+    for lp in loops:
+        lp.routes = [routes_of(b, o) for b, o, _ in lp.torn]
     # Gauss-Seidel order: order of first evaluation in the output pass
     seen: list[int] = []
     for item in schedule:
@@ -262,60 +284,108 @@ def _schedule(dg: Diagram, bidx: dict[str, int]) -> tuple[list[Any], list[Loop]]
     return items, loops
 
 
+def _acyclic(nodes: list, edges: dict, removed: set) -> bool:
+    """Whether the graph on ``nodes`` stays acyclic with the out-edges of ``removed`` cut."""
+    indeg = dict.fromkeys(nodes, 0)
+    for v in nodes:
+        if v in removed:
+            continue
+        for w in edges[v]:
+            indeg[w] += 1
+    ready = [v for v in nodes if indeg[v] == 0]
+    seen = 0
+    while ready:
+        v = ready.pop()
+        seen += 1
+        if v in removed:
+            continue
+        for w in edges[v]:
+            indeg[w] -= 1
+            if indeg[w] == 0:
+                ready.append(w)
+    return seen == len(nodes)
+
+
+def _tear_set(nodes: list, edges: dict, weight: dict) -> set:
+    """A feedback vertex set of small total weight (scalar unknowns): exhaustive over sets of
+    up to 3 outputs (4 for small loops), else greedy."""
+    from itertools import combinations
+
+    limit = 4 if len(nodes) <= 16 else 3
+    best: tuple[float, tuple] | None = None
+    for k in range(1, min(limit, len(nodes)) + 1):
+        for cand in combinations(nodes, k):
+            wsum = sum(weight[v] for v in cand)
+            if best is not None and wsum >= best[0]:
+                continue
+            if _acyclic(nodes, edges, set(cand)):
+                best = (wsum, cand)
+        if best is not None and k >= 2 and len(nodes) > 16:
+            break
+    if best is not None:
+        return set(best[1])
+    removed: set = set()
+    while not _acyclic(nodes, edges, removed):
+        live = [v for v in nodes if v not in removed]
+        indeg = {v: 0 for v in live}
+        for v in live:
+            for w in edges[v]:
+                if w in indeg:
+                    indeg[w] += 1
+        removed.add(max(live, key=lambda v: (indeg[v] * len(edges[v]), -weight[v])))
+    return removed
+
+
 def _make_loop(dg: Diagram, comp, bidx, edges) -> Loop:
-    members_set = sorted({bidx[b] for b, _ in comp})
+    """Tear the loop at a few outputs (the unknowns), order the rest topologically."""
     names = list(dg.nodes)
     in_comp = set(comp)
-    # block-level edges inside the loop (a wire whose source output and an affected output of
-    # the destination are both in the component)
-    bed: dict[int, set[int]] = {b: set() for b in members_set}
-    for v in comp:
-        for w in edges[v]:
-            if w in in_comp:
-                bed[bidx[v[0]]].add(bidx[w[0]])
-    # Eades-Lin-Smyth ordering: few backward (torn) edges
-    remaining = set(members_set)
-    left, right = [], []
-    while remaining:
-        changed = True
-        while changed:
-            changed = False
-            for b in sorted(remaining):
-                outs = {c for c in bed[b] if c in remaining and c != b}
-                ins = {a for a in remaining if b in bed[a] and a != b}
-                if not outs:
-                    right.insert(0, b)
-                    remaining.discard(b)
-                    changed = True
-                elif not ins:
-                    left.append(b)
-                    remaining.discard(b)
-                    changed = True
-        if remaining:
-            def score(b):
-                outs = len([c for c in bed[b] if c in remaining])
-                ins = len([a for a in remaining if b in bed[a]])
-                return (outs - ins, -b)
-            b = max(remaining, key=score)
-            left.append(b)
-            remaining.discard(b)
-    order = left + right
-    pos = {b: k for k, b in enumerate(order)}
-    torn = []
-    for w in dg.wires:
-        if w.delayed:
-            continue
-        s, d = bidx[w.src], bidx[w.dst]
-        # only wires whose source output is itself in the loop: the block's other outputs
-        # (a plant's q, qd) are evaluated before the loop and are not unknowns of it
-        if (w.src, w.src_port) in in_comp and pos[s] >= pos[d] and d in pos:
-            dn = dg.nodes[w.dst]
-            in_name = dn.block.inputs[w.dst_port].name
-            affects = any((w.dst, j) in in_comp and in_name in dn.block.feedthrough_of(out)
-                          for j, out in enumerate(dn.block.outputs))
-            if affects and (d, w.dst_port) not in [(t[0], t[1]) for t in torn]:
-                torn.append((d, w.dst_port, dn.in_sizes[in_name]))
-    return Loop([names[b] for b in order], order, torn)
+    nodes = sorted(comp)
+    sub = {v: sorted(w for w in edges[v] if w in in_comp) for v in nodes}
+    weight = {v: dg.nodes[v[0]].out_sizes[dg.nodes[v[0]].block.outputs[v[1]].name]
+              for v in nodes}
+    torn_nodes = _tear_set(nodes, sub, weight)
+    # topological order with the torn outputs' out-edges cut: they become sources of values z
+    indeg = dict.fromkeys(nodes, 0)
+    for v in nodes:
+        if v not in torn_nodes:
+            for w in sub[v]:
+                indeg[w] += 1
+    ready = sorted(v for v in nodes if indeg[v] == 0 and v not in torn_nodes)
+    order = []
+    last = None
+    while ready:
+        pick = next((v for v in ready if v[0] == last), ready[0])
+        ready.remove(pick)
+        order.append(pick)
+        last = pick[0]
+        for w in sub[pick]:
+            indeg[w] -= 1
+            if indeg[w] == 0 and w not in torn_nodes:
+                ready.append(w)
+        ready.sort()
+    torn = sorted(torn_nodes)
+    torn_index = {v: k for k, v in enumerate(torn)}
+    body: list[int] = []
+    for v in order:
+        b = bidx[v[0]]
+        if not body or body[-1] != b:
+            body.append(b)
+    tail: list[int] = []  # the torn outputs' blocks, last: their evaluation gives G(z)
+    for v in torn:
+        if bidx[v[0]] not in tail:
+            tail.append(bidx[v[0]])
+    if body and body[-1] == tail[0]:
+        body.pop()  # the same evaluation at the same place
+    # a torn output's block evaluated before the end routes G(z) onward: pin it back to z
+    seq: list[tuple[int, list[int]]] = [
+        (b, [torn_index[v] for v in torn if bidx[v[0]] == b]) for b in body]
+    seq += [(b, []) for b in tail]
+    member_names = []
+    for b, _ in seq:
+        if names[b] not in member_names:
+            member_names.append(names[b])
+    return Loop(member_names, seq, [(bidx[b], o, weight[(b, o)]) for b, o in torn])
 
 
 # --------------------------------------------------------------------------------------------
@@ -338,6 +408,19 @@ def _solve_inverse(J: list[list[float]]) -> list[list[float]] | None:
                 f = A[r][c]
                 A[r] = [a - f * b for a, b in zip(A[r], A[c])]
     return [row[n:] for row in A]
+
+
+def _broyden(Ji: list[list[float]], dz: list[float], dr: list[float]) -> list[list[float]]:
+    """Broyden's ("good") update of an inverse Jacobian after the step ``dz`` changed the
+    residual by ``dr`` (Sherman-Morrison): ``Ji + (dz - Ji dr) dz' Ji / (dz' Ji dr)``."""
+    Jdr = [sum(a * b for a, b in zip(row, dr)) for row in Ji]
+    n = len(dz)
+    dzJ = [sum(dz[i] * Ji[i][j] for i in range(n)) for j in range(n)]
+    den = sum(a * b for a, b in zip(dz, Jdr))
+    if den == 0.0 or not math.isfinite(den):
+        return Ji
+    u = [(a - b) / den for a, b in zip(dz, Jdr)]
+    return [[Ji[i][j] + u[i] * dzJ[j] for j in range(n)] for i in range(n)]
 
 
 @dataclass
@@ -383,32 +466,51 @@ class Master:
         for tgt, i, fn in c.general_routes[b]:
             tgt[i] = fn()
 
+    def _set_torn(self, loop: Loop, k: int, value: tuple) -> None:
+        """Give torn output ``k`` the value ``value`` and route it to its consumers."""
+        b, o, _ = loop.torn[k]
+        Y = self.c.Y
+        ys = Y[b]
+        Y[b] = (*ys[:o], value, *ys[o + 1:])
+        simple, general = loop.routes[k]
+        for tgt, i in simple:
+            tgt[i] = value
+        for tgt, i, fn in general:
+            tgt[i] = fn()
+
     def _loop_G(self, loop: Loop, z: list[float], t: float, X: list) -> list[float]:
-        U = self.c.U
+        """The torn outputs' values after one pass through the loop with them set to ``z``."""
+        vals = []
         k = 0
-        for d, i, n in loop.torn:
-            U[d][i] = tuple(z[k:k + n])
+        for _, _, n in loop.torn:
+            vals.append(tuple(z[k:k + n]))
             k += n
-        for b in loop.members:
+        for j, v in enumerate(vals):
+            self._set_torn(loop, j, v)
+        for b, pins in loop.sequence:
             self._eval_block(b, t, X)
+            for j in pins:
+                self._set_torn(loop, j, vals[j])
         loop.evaluations += 1
+        Y = self.c.Y
         out: list[float] = []
-        for d, i, _ in loop.torn:
-            out.extend(U[d][i])
+        for b, o, _ in loop.torn:
+            out.extend(Y[b][o])
         return out
 
     def _solve_loop(self, loop: Loop, t: float, X: list) -> None:
         cfg = self.loop_cfg
-        U = self.c.U
         hist = loop.history
         if len(hist) == 2:  # linear extrapolation of the last two solutions
             z = [2.0 * a - b for a, b in zip(hist[1], hist[0])]
         else:
             z = []
-            for d, i, _ in loop.torn:
-                z.extend(U[d][i])
+            for b, o, _ in loop.torn:
+                z.extend(self.c.Y[b][o])
         tol = cfg.tolerance
         last_norm = math.inf
+        norm = math.nan
+        prev = None  # (z, r, dz) of the last quasi-Newton step, for Broyden's update
         for it in range(1, cfg.max_iterations + 1):
             g = self._loop_G(loop, z, t, X)
             r = [gi - zi for gi, zi in zip(g, z)]
@@ -425,18 +527,25 @@ class Master:
                 z = [zi + w * ri for zi, ri in zip(z, r)]
                 continue
             if loop.jac_inv is None or norm > 0.5 * last_norm:
+                # not contracting fast enough: a fresh finite-difference Jacobian
                 loop.jac_inv = self._jacobian_inverse(loop, z, r, t, X)
                 loop.jacobians += 1
+                prev = None
                 if loop.jac_inv is None:
                     raise LoopConvergenceError(
                         t, loop.names, norm, it,
                         "The loop's Jacobian is singular; mark a connection in the loop "
                         "'delayed: true' or try solver.loops.method: fixed_point.")
+            elif prev is not None:
+                loop.jac_inv = _broyden(loop.jac_inv, prev[2], [a - b for a, b in
+                                                                 zip(r, prev[1])])
             last_norm = norm
             Ji = loop.jac_inv
-            z = [zi - sum(a * b for a, b in zip(row, r)) for zi, row in zip(z, Ji)]
+            dz = [-sum(a * b for a, b in zip(row, r)) for row in Ji]
+            prev = (z, r, dz)
+            z = [zi + d for zi, d in zip(z, dz)]
         raise LoopConvergenceError(
-            t, loop.names, norm if "norm" in locals() else math.nan, cfg.max_iterations,
+            t, loop.names, norm, cfg.max_iterations,
             "Raise solver.loops.max_iterations or tolerance, reduce the step, or break the loop "
             "with a delayed connection.")
 
