@@ -671,8 +671,13 @@ class Master:
             e = RunInterrupted(f"interrupted at t={t:.6g} s")
             status, err, err_type = "failed", str(e), "RunInterrupted"
             self.error = e
-        except (ArithmeticError, ValueError, TypeError, IndexError, KeyError) as e:
-            be = BlockRuntimeError(self._culprit(op, t, X), op, t, f"{type(e).__name__}: {e}")
+        except Exception as e:  # a bug in a block: name it, keep the results
+            import traceback
+
+            frame = traceback.extract_tb(e.__traceback__)[-1]
+            where = f" ({frame.filename}:{frame.lineno})"
+            be = BlockRuntimeError(self._culprit(op, t, X), op, t,
+                                   f"{type(e).__name__}: {e}{where}")
             status, err, err_type = "failed", str(be), "BlockRuntimeError"
             self.error = be
         finally:

@@ -184,3 +184,29 @@ metrics:
 """))
     assert res.metrics["e[1]"] == pytest.approx(1.0)
     assert res.metrics["e0"] == pytest.approx(math.sqrt(0.5), rel=1e-3)
+
+
+def test_a_bug_in_a_block_fails_the_run_naming_the_block(tmp_path):
+    from cosim.block import Port, StaticBlock
+    from cosim.registry import register
+
+    @register("test_buggy")
+    class Buggy(StaticBlock):
+        inputs = (Port("u", 1),)
+        outputs = (Port("y", 1),)
+
+        def output(self, t, x, u, p):
+            if t > 0.25:
+                raise RuntimeError("boom")
+            return (u[0],)
+
+    res = api.run(scenario("""\
+blocks:
+  s: {type: expression, params: {expr: "t"}}
+  b: {type: test_buggy}
+connections: [s.y -> b.u]
+solver: {step: 0.1, stop: 1.0}
+"""), out_dir=tmp_path)
+    assert res.status == "failed"
+    assert "block 'b' failed in output at t=0.3 s: RuntimeError: boom" in res.run["error"]
+    assert len(res.time) == 3
