@@ -54,6 +54,10 @@ class Sum(StaticBlock):
             a, b = u
             w0, w1 = w
             return ([w0 * ai + w1 * bi for ai, bi in zip(a, b)],)
+        if len(u) == 3:
+            a, b, c = u
+            w0, w1, w2 = w
+            return ([w0 * ai + w1 * bi + w2 * ci for ai, bi, ci in zip(a, b, c)],)
         return ([sum(wj * uj[i] for wj, uj in zip(w, u)) for i in range(p.n)],)
 
 

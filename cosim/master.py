@@ -30,7 +30,7 @@ import time
 from array import array
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from operator import itemgetter
+from operator import itemgetter, mul
 from typing import Any
 
 from cosim.block import ExternalStateBlock
@@ -53,6 +53,8 @@ class Loop:
     sequence: list[tuple[int, list[int]]]
     torn: list[tuple[int, int, int]]  # torn outputs: (block, output index, size)
     routes: list[tuple[list, list]] = field(default_factory=list)  # per torn output
+    passes: list[tuple] = field(default_factory=list)  # the sequence, resolved (Master)
+    slices: list[tuple[int, int]] = field(default_factory=list)  # of z, per torn output
     jac_inv: list[list[float]] | None = None
     evaluations: int = 0
     jacobians: int = 0
@@ -413,10 +415,10 @@ def _solve_inverse(J: list[list[float]]) -> list[list[float]] | None:
 def _broyden(Ji: list[list[float]], dz: list[float], dr: list[float]) -> list[list[float]]:
     """Broyden's ("good") update of an inverse Jacobian after the step ``dz`` changed the
     residual by ``dr`` (Sherman-Morrison): ``Ji + (dz - Ji dr) dz' Ji / (dz' Ji dr)``."""
-    Jdr = [sum(a * b for a, b in zip(row, dr)) for row in Ji]
+    Jdr = [sum(map(mul, row, dr)) for row in Ji]
     n = len(dz)
     dzJ = [sum(dz[i] * Ji[i][j] for i in range(n)) for j in range(n)]
-    den = sum(a * b for a, b in zip(dz, Jdr))
+    den = sum(map(mul, dz, Jdr))
     if den == 0.0 or not math.isfinite(den):
         return Ji
     u = [(a - b) / den for a, b in zip(dz, Jdr)]
@@ -455,6 +457,15 @@ class Master:
         self.record_every = s.record_every
         self.algorithm = s.algorithm
         self.loop_cfg = s.loops
+        c = self.c
+        for lp in c.loops:  # each pass through a loop, resolved once
+            lp.passes = [(c.blocks[b].output, b, c.U[b], c.params[b], c.simple_routes[b],
+                          c.general_routes[b], pins) for b, pins in lp.sequence]
+            k = 0
+            lp.slices = []
+            for _, _, n in lp.torn:
+                lp.slices.append((k, k + n))
+                k += n
 
     # -- loops --------------------------------------------------------------------------------
     def _eval_block(self, b: int, t: float, X: list) -> None:
@@ -480,23 +491,25 @@ class Master:
 
     def _loop_G(self, loop: Loop, z: list[float], t: float, X: list) -> list[float]:
         """The torn outputs' values after one pass through the loop with them set to ``z``."""
-        vals = []
-        k = 0
-        for _, _, n in loop.torn:
-            vals.append(tuple(z[k:k + n]))
-            k += n
+        vals = [tuple(z[a:b]) for a, b in loop.slices]
+        set_torn = self._set_torn
         for j, v in enumerate(vals):
-            self._set_torn(loop, j, v)
-        for b, pins in loop.sequence:
-            self._eval_block(b, t, X)
-            for j in pins:
-                self._set_torn(loop, j, vals[j])
-        loop.evaluations += 1
+            set_torn(loop, j, v)
         Y = self.c.Y
-        out: list[float] = []
+        for out, b, u, p, simple, general, pins in loop.passes:
+            ys = out(t, X[b], u, p)
+            Y[b] = ys
+            for o, tgt, i in simple:
+                tgt[i] = ys[o]
+            for tgt, i, fn in general:
+                tgt[i] = fn()
+            for j in pins:
+                set_torn(loop, j, vals[j])
+        loop.evaluations += 1
+        out_z: list[float] = []
         for b, o, _ in loop.torn:
-            out.extend(Y[b][o])
-        return out
+            out_z.extend(Y[b][o])
+        return out_z
 
     def _solve_loop(self, loop: Loop, t: float, X: list) -> None:
         cfg = self.loop_cfg
@@ -514,8 +527,8 @@ class Master:
         for it in range(1, cfg.max_iterations + 1):
             g = self._loop_G(loop, z, t, X)
             r = [gi - zi for gi, zi in zip(g, z)]
-            norm = max((abs(v) for v in r), default=0.0)
-            scale = 1.0 + max((abs(v) for v in z), default=0.0)
+            norm = max(map(abs, r), default=0.0)
+            scale = 1.0 + max(map(abs, z), default=0.0)
             if norm <= tol * scale:
                 hist.append(z)
                 del hist[:-2]
@@ -541,7 +554,7 @@ class Master:
                                                                  zip(r, prev[1])])
             last_norm = norm
             Ji = loop.jac_inv
-            dz = [-sum(a * b for a, b in zip(row, r)) for row in Ji]
+            dz = [-sum(map(mul, row, r)) for row in Ji]
             prev = (z, r, dz)
             z = [zi + d for zi, d in zip(z, dz)]
         raise LoopConvergenceError(
