@@ -30,6 +30,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from operator import mul
 
 from blocks.master_controller import THETA_HAT0
 from blocks.robot import CORIOLIS_PARAM, Y, Y_s, regressor_times, regressor_transpose_times
@@ -61,7 +62,7 @@ def s_eps_of(s: float, eps: float) -> float:
 
 
 def matvec(A: Sequence[Sequence[float]], v: Sequence[float]) -> list[float]:
-    return [sum(a * b for a, b in zip(row, v)) for row in A]
+    return [sum(map(mul, row, v)) for row in A]
 
 
 def slave_signals(q_s, qd_s, q_m, qd_m, qdd_m, Lambda_ts, Lambda_s):
