@@ -434,9 +434,18 @@ def parse(raw: YMap, path: Path | None = None) -> Scenario:
     record = _parse_record(raw, problems)
     metrics = _parse_metrics(raw, problems)
     plots = _parse_plots(raw, problems)
+    sc = Scenario(path, raw, desc, blocks, connections, solver, record, metrics, plots)
     if problems:
+        # report the blocks' and wiring's problems too, all at once
+        from cosim.diagram import build_diagram
+
+        sc.solver.loops.mode = "iterate"  # a loop is not a problem while others are fixed
+        try:
+            build_diagram(sc)
+        except ScenarioError as e:
+            problems.extend(p for p in e.problems if p not in problems)
         raise ScenarioError(problems)
-    return Scenario(path, raw, desc, blocks, connections, solver, record, metrics, plots)
+    return sc
 
 
 def _ref(value: Any, loc: Location, what: str, problems: list[Problem]) -> SignalRef | None:

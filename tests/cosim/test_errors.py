@@ -199,3 +199,15 @@ def test_scenario_error_is_the_only_exception_type_for_bad_files(tmp_path):
         api.load(p)
     with pytest.raises(ScenarioError, match="not found"):
         api.load(tmp_path / "missing.yaml")
+
+
+def test_structure_and_wiring_problems_reported_together():
+    probs = problems_of("""\
+blocks:
+  g: {type: gain, params: {k: x}}
+  c: {type: constant}
+connections: [c.y -> g.uu]
+solver: {step: -1, stop: 1}
+""")
+    kinds = {p.kind for p in probs}
+    assert {"solver", "parameter", "unknown-port"} <= kinds
