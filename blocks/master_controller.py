@@ -83,6 +83,12 @@ class AdaptiveMasterController(ContinuousBlock):
     states = (State("theta_hat_m", 3, THETA_HAT0, "estimate of [alpha1, alpha2, alpha3] "
                     "(kg m^2)"),)
 
+    def configure(self, name, p, base_dir):
+        if p.adaptation_regressor == "Y_m":  # then the master's acceleration must be wired
+            self.inputs = (*type(self).inputs[:7],
+                           Port("qdd_m", 2, "master accelerations (rad/s^2), for Y_m in (12)"))
+        return []
+
     def output(self, t, x, u, p):
         q_m, qd_m, q_s, qd_s, qdd_s, tau_h, tau_e, _ = u
         s_m, qd_mr, qdd_mr = master_signals(q_m, qd_m, q_s, qd_s, qdd_s, p.Lambda_m)

@@ -121,3 +121,11 @@ def test_fmu_plants_give_the_python_plants_metrics(name):
     assert py.status == fmu.status == "complete"
     for m in METRICS:
         assert fmu.metrics[m] == pytest.approx(py.metrics[m], rel=1e-6)
+
+
+def test_printed_adaptation_regressor_needs_the_master_acceleration_wired():
+    from cosim.errors import ScenarioError
+
+    with pytest.raises(ScenarioError, match=r"input 'master_ctrl.qdd_m' .* not connected"):
+        api.validate(api.load(PAPER / "proposed.yaml",
+                              ["master_ctrl.adaptation_regressor=Y_m"]))
