@@ -576,11 +576,11 @@ class Master:
         return _solve_inverse(J)
 
     # -- the run ------------------------------------------------------------------------------
-    def output_pass(self, t: float, X: list) -> None:
+    def output_pass(self, t: float, X: list, schedule: list | None = None) -> None:
         c = self.c
         blocks, params, U, Y = c.blocks, c.params, c.U, c.Y
         simple, general = c.simple_routes, c.general_routes
-        for item in c.schedule:
+        for item in c.schedule if schedule is None else schedule:
             if item.__class__ is int:
                 ys = blocks[item].output(t, X[item], U[item], params[item])
                 Y[item] = ys
@@ -615,6 +615,13 @@ class Master:
         record_every = self.record_every
         gs = self.algorithm == "gauss-seidel"
         gs_order = c.gs_order
+        schedule = c.schedule
+        if gs:
+            # a source re-evaluated at t + h in the sweep already holds (and has routed) its
+            # value for the next output pass: a function of time alone need not be called twice
+            swept = {b for b, _, reeval in gs_order if reeval}
+            schedule = [it for it in c.schedule if not (
+                it.__class__ is int and it in swept and blocks[it].kind == "source")]
         delayed = bool(c.delayed_whole or c.delayed_pieces)
         external = [b for b in range(len(blocks)) if isinstance(blocks[b], ExternalStateBlock)]
         check_states = [b for b in stepping if b not in external]
@@ -635,7 +642,7 @@ class Master:
             while True:
                 t = t0 + k * h
                 op = "output"
-                self.output_pass(t, X)
+                self.output_pass(t, X, schedule if k else None)
                 if k % record_every == 0 or k == n_steps:
                     row = [t]
                     row.extend([Y[b][o][j] for b, o, j in rec_get])
@@ -657,7 +664,7 @@ class Master:
                 if delayed:
                     captured = self._capture_delayed()
                 if gs:
-                    t1 = t + h
+                    t1 = t0 + (k + 1) * h  # the next point exactly as the next pass sees it
                     for b, st, reeval in gs_order:
                         if st:
                             X[b] = step_fns[b](t, h, X[b], U[b], params[b])
