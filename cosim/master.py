@@ -657,6 +657,8 @@ class Master:
                             sink_time += time.perf_counter() - ts
                         pending = []
                 if k == n_steps:
+                    if progress is not None:
+                        progress(t)
                     break
                 if progress is not None and progress_every and k % progress_every == 0:
                     progress(t)
