@@ -125,10 +125,15 @@ def run(
         sink_holder["sink"].close()
     res.run["started"] = started
     write_json(out / "metrics.json", res.metrics)
+    write_json(out / "run.json", res.run)  # the run's outcome, whatever the plots do
     if plots and len(res.time):
-        res.run["plots"] = [str(p.relative_to(out)) for p in make_plots(sc.plots, res,
-                                                                          out / "plots")]
-    write_json(out / "run.json", res.run)
+        try:
+            made = make_plots(sc.plots, res, out / "plots")
+        except (ValueError, OverflowError, MemoryError) as e:  # matplotlib on extreme data
+            res.run["plot_error"] = f"{type(e).__name__}: {e}"
+        else:
+            res.run["plots"] = [str(p.relative_to(out)) for p in made]
+        write_json(out / "run.json", res.run)
     return res
 
 

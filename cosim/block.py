@@ -28,6 +28,7 @@ An FMU is the stateful exception (:class:`ExternalStateBlock`): its state lives 
 from __future__ import annotations
 
 import math
+import reprlib
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
@@ -98,16 +99,24 @@ class Params:
         return f"Params({inner})"
 
 
+MAX_INT_PARAM = 1_000_000  # sizes, substeps, seeds beyond this are mistakes, not models
+
+
 class ParamValueError(ValueError):
     """A parameter value of the wrong kind; the message says what was expected."""
 
 
+def _short(v: Any) -> str:
+    """A value for an error message, cut to a readable length."""
+    return reprlib.repr(v)
+
+
 def _as_float(v: Any, what: str) -> float:
     if isinstance(v, bool) or not isinstance(v, int | float):
-        raise ParamValueError(f"{what}: expected a number, got {v!r}")
+        raise ParamValueError(f"{what}: expected a number, got {_short(v)}")
     f = float(v)
     if not math.isfinite(f):
-        raise ParamValueError(f"{what}: expected a finite number, got {v!r}")
+        raise ParamValueError(f"{what}: expected a finite number, got {_short(v)}")
     return f
 
 
@@ -122,20 +131,22 @@ def coerce_param(spec: Param, value: Any, sizes: Mapping[str, int]) -> Any:
             if isinstance(value, float) and value.is_integer():
                 value = int(value)
             else:
-                raise ParamValueError(f"{what}: expected an integer, got {value!r}")
+                raise ParamValueError(f"{what}: expected an integer, got {_short(value)}")
         out = int(value)
+        if abs(out) > MAX_INT_PARAM:
+            raise ParamValueError(f"{what}: {out} is out of range (at most {MAX_INT_PARAM:g})")
     elif kind == "bool":
         if not isinstance(value, bool):
-            raise ParamValueError(f"{what}: expected true or false, got {value!r}")
+            raise ParamValueError(f"{what}: expected true or false, got {_short(value)}")
         out = value
     elif kind == "str":
         if not isinstance(value, str):
-            raise ParamValueError(f"{what}: expected a string, got {value!r}")
+            raise ParamValueError(f"{what}: expected a string, got {_short(value)}")
         out = value
     elif kind == "choice":
         if value not in spec.choices:
             raise ParamValueError(
-                f"{what}: expected one of {', '.join(map(repr, spec.choices))}, got {value!r}"
+                f"{what}: expected one of {', '.join(map(repr, spec.choices))}, got {_short(value)}"
             )
         out = value
     elif kind == "vector":
@@ -149,12 +160,13 @@ def coerce_param(spec: Param, value: Any, sizes: Mapping[str, int]) -> Any:
             if n is not None and len(out) != n:
                 raise ParamValueError(f"{what}: expected {n} numbers, got {len(out)}")
         else:
-            raise ParamValueError(f"{what}: expected a number or a list of numbers, got {value!r}")
+            raise ParamValueError(
+                f"{what}: expected a number or a list of numbers, got {_short(value)}")
     elif kind == "matrix":
         if not isinstance(value, list | tuple) or not all(
             isinstance(r, list | tuple) for r in value
         ):
-            raise ParamValueError(f"{what}: expected a list of rows, got {value!r}")
+            raise ParamValueError(f"{what}: expected a list of rows, got {_short(value)}")
         rows = tuple(
             tuple(_as_float(v, f"{what}[{i}][{j}]") for j, v in enumerate(r))
             for i, r in enumerate(value)
@@ -411,6 +423,10 @@ class ExternalStateBlock(Block):
 
     kind = "external"
     can_get_set_state: bool = False
+
+    def check_initial(self, given: Mapping[str, Any]) -> list[str]:
+        """Problems with the ``initial:`` values, before the run (empty = fine)."""
+        return []
 
     def get_state(self, x: Any) -> Any:
         raise NotImplementedError

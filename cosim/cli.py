@@ -300,6 +300,13 @@ def main(argv: list[str] | None = None) -> int:
     except CosimError as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
+    except OSError as e:  # an output folder or file that cannot be written
+        name = f" {e.filename}" if getattr(e, "filename", None) else ""
+        print(f"error: cannot write{name}: {e.strerror or e}", file=sys.stderr)
+        return 1
+    except subprocess.CalledProcessError as e:
+        print(f"error: {e.cmd[0]} failed with exit code {e.returncode}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 1

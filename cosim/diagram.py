@@ -98,6 +98,8 @@ def build_diagram(sc: Scenario) -> Diagram:
             problems.append(Problem("parameter", f"block '{name}' ({bs.type}): {m}",
                                     bs.param_loc.get(key, bs.loc)))
         # with bad parameters replaced by their defaults, the wiring can still be checked
+        if msgs and isinstance(block, ExternalStateBlock):
+            continue  # its ports come from its parameters (an FMU file): nothing to check
         try:
             msgs = block.configure(name, p, sc.base_dir)
         except ScenarioError as e:
@@ -122,6 +124,9 @@ def build_diagram(sc: Scenario) -> Diagram:
         try:
             if isinstance(block, ExternalStateBlock):
                 x0 = dict(bs.initial)  # the handle is made at setup, from these start values
+                for m in block.check_initial(x0):
+                    problems.append(Problem("initial", f"block '{name}' ({bs.type}): {m}",
+                                            bs.loc))
             else:
                 x0 = None if bad_init else block.initial_state(p, bs.initial)
         except (ParamValueError, TypeError, ValueError) as e:

@@ -27,6 +27,8 @@ FUNCTIONS: dict[str, Callable[..., float]] = {
     "step": lambda v: 1.0 if v >= 0 else 0.0,
 }
 CONSTANTS = {"pi": math.pi, "e": math.e}
+# number of arguments: (least, most); every other function takes exactly one
+ARITY = {"atan2": (2, 2), "min": (2, 16), "max": (2, 16)}
 
 _BINOPS = {
     ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
@@ -122,6 +124,11 @@ def _build(node: ast.AST, text: str) -> Callable[[float], float]:
                 f"unknown function '{node.func.id}' in {text!r}; allowed: " + ", ".join(FUNCTIONS)
             )
         f = FUNCTIONS[node.func.id]
+        lo, hi = ARITY.get(node.func.id, (1, 1))
+        if not lo <= len(node.args) <= hi:
+            want = str(lo) if lo == hi else f"{lo} to {hi}"
+            raise ExpressionError(f"{node.func.id}() takes {want} argument(s), got "
+                                  f"{len(node.args)} in {text!r}")
         args = [_build(a, text) for a in node.args]
         if len(args) == 1 and isinstance(node.args[0], ast.Name) and node.args[0].id == "t":
             return f  # sin(t): the function itself

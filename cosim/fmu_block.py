@@ -470,7 +470,11 @@ class FMUBlock(ExternalStateBlock):
                              for n, vs in self.info.outputs)
         self.can_get_set_state = self.info.can_get_set_state
         self.name = name
-        return []
+        return check_start_values(self.info, dict(p.parameters or {}), "parameters")
+
+    def check_initial(self, given: dict[str, Any]) -> list[str]:
+        """Problems with ``initial:`` start values (by port or variable name)."""
+        return check_start_values(self.info, given, "initial") if self.info else []
 
     def initial_state(self, p: Params, given: dict[str, Any]) -> FMUHandle:
         try:
@@ -512,6 +516,47 @@ class FMUBlock(ExternalStateBlock):
     def terminate(self, x) -> None:
         if isinstance(x, FMUHandle):
             x.close()
+
+
+def _variables_of(info: FMUInfo, key: str) -> list[Any]:
+    groups = dict((*info.inputs, *info.outputs))
+    if key in info.variables:
+        return [info.variables[key]]
+    if key in groups:
+        return groups[key]
+    vs = [v for n, v in info.variables.items()
+          if any((m := pat.match(n)) and m["base"] == key for pat in _INDEXED)]
+    return sorted(vs, key=lambda v: int(re.findall(r"\d+", v.name)[-1]))
+
+
+def check_start_values(info: FMUInfo, values: dict[str, Any], what: str) -> list[str]:
+    """Names, sizes and types of start values against the model description."""
+    problems = []
+    for key, value in values.items():
+        vs = _variables_of(info, str(key))
+        if not vs:
+            close = [n for n in info.variables if n.lower().startswith(str(key).lower()[:2])]
+            problems.append(f"{what}: the FMU has no variable or port '{key}'"
+                            + (f"; similar: {', '.join(close[:6])}" if close else ""))
+            continue
+        vals = value if isinstance(value, list | tuple) else [value] * len(vs)
+        if len(vals) != len(vs):
+            problems.append(f"{what}: '{key}' has {len(vs)} element(s), got {len(vals)} values")
+            continue
+        for v, val in zip(vs, vals):
+            if v.causality in ("independent", "calculatedParameter") or (
+                    v.causality == "output" and v.initial != "exact"):
+                problems.append(f"{what}: '{v.name}' ({v.causality}) has no start value to set")
+            elif v.type in ("Real", "Float64", "Float32"):
+                if isinstance(val, bool) or not isinstance(val, int | float):
+                    problems.append(f"{what}: '{v.name}' expects a number, got {val!r:.40}")
+            elif v.type in ("Integer", "Int32", "Int64", "Enumeration"):
+                if isinstance(val, bool) or not isinstance(val, int) or abs(val) > 2**31 - 1:
+                    problems.append(f"{what}: '{v.name}' expects a 32-bit integer, got "
+                                    f"{val!r:.40}")
+            elif v.type == "Boolean" and not isinstance(val, bool):
+                problems.append(f"{what}: '{v.name}' expects true or false, got {val!r:.40}")
+    return problems
 
 
 def build_builtin(plant: str, fmi_version: int) -> Path:

@@ -646,7 +646,7 @@ class Master:
                 if k % record_every == 0 or k == n_steps:
                     row = [t]
                     row.extend([Y[b][o][j] for b, o, j in rec_get])
-                    if not math.isfinite(sum(row)):
+                    if not math.isfinite(sum(row)) and not all(map(math.isfinite, row)):
                         self._raise_nonfinite(t, X)
                     pending.extend(row)
                     if len(pending) >= flush_every:
@@ -681,7 +681,8 @@ class Master:
                     for b in stepping:
                         X[b] = step_fns[b](t, h, X[b], U[b], params[b])
                 for b in check_states:
-                    if not math.isfinite(sum(X[b])):
+                    xb = X[b]
+                    if not math.isfinite(sum(xb)) and not all(map(math.isfinite, xb)):
                         self._raise_nonfinite(t + h, X)
                 if delayed:
                     self._apply_delayed(captured)
@@ -768,4 +769,4 @@ class Master:
                 for j, v in enumerate(c.Y[b][o]):
                     if not math.isfinite(v):
                         raise NonFiniteError(name, f"output {port.name}[{j}]", t, v)
-        raise NonFiniteError("<unknown>", "<unknown>", t, math.nan)
+        # the sum overflowed but every value is finite: nothing to stop for

@@ -26,10 +26,21 @@ def load_run(d: Path) -> tuple[str, dict[str, float], dict]:
     try:
         metrics = json.loads(mf.read_text())
         run = json.loads(rf.read_text())
-    except (OSError, json.JSONDecodeError) as e:
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
         raise CosimError(f"{d}: cannot read the run's JSON files: {e}") from None
+    if not isinstance(run, dict) or not isinstance(metrics, dict):
+        raise CosimError(f"{d}: run.json and metrics.json must each hold a JSON object")
+    bad = [k for k, v in metrics.items() if v is not None and (
+        isinstance(v, bool) or not isinstance(v, int | float))]
+    if bad:
+        raise CosimError(f"{d}/metrics.json: not numbers: {', '.join(bad)}")
     name = Path(run.get("scenario", d.name)).stem
     return name, metrics, run
+
+
+def _when(run: dict) -> str:
+    t = run.get("t_end")
+    return f"{t:.6g} s" if isinstance(t, int | float) else "an unknown time"
 
 
 def report(dirs: list[Path], *, paper: bool = True, markdown: bool = False) -> str:
@@ -41,7 +52,7 @@ def report(dirs: list[Path], *, paper: bool = True, markdown: bool = False) -> s
         label = name if name not in [c for c, _ in cols] else f"{name} ({d})"
         cols.append((label, metrics))
         if run.get("status") != "complete":
-            notes.append(f"{label}: {run.get('status')} at t = {run.get('t_end')} s")
+            notes.append(f"{label}: {run.get('status')} at t = {_when(run)}")
     if paper:
         cols += list(PAPER_TABLE3.items())
     rows = list(TABLE3_ROWS) + sorted({k for _, m in cols for k in m} - set(TABLE3_ROWS))

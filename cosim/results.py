@@ -98,8 +98,10 @@ def compute_metrics(specs: list[MetricSpec], res: Results) -> dict[str, float]:
             continue
         if len(a) == 0:
             continue
-        d = a - b
-        vals = np.sqrt(np.mean(d * d, axis=0)) if m.kind == "rmse" else np.max(np.abs(d), axis=0)
+        with np.errstate(over="ignore", invalid="ignore"):  # huge signals give inf (null)
+            d = a - b
+            vals = (np.sqrt(np.mean(d * d, axis=0)) if m.kind == "rmse"
+                    else np.max(np.abs(d), axis=0))
         if len(vals) == 1:
             out[m.name] = float(vals[0])
         else:
@@ -117,9 +119,22 @@ def versions() -> dict[str, str]:
             "python": platform.python_version()}
 
 
+def _strict(obj: Any) -> Any:
+    """Non-finite floats as null: strict JSON has no NaN or Infinity."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _strict(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_strict(v) for v in obj]
+    return obj
+
+
 def write_json(path: Path, obj: Any) -> None:
+    """Write strict JSON atomically (a reader never sees half a file)."""
     tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(obj, indent=2, allow_nan=True) + "\n", encoding="utf-8")
+    tmp.write_text(json.dumps(_strict(obj), indent=2, allow_nan=False) + "\n",
+                   encoding="utf-8")
     os.replace(tmp, path)
 
 

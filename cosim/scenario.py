@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import copy
 import difflib
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -327,6 +328,9 @@ def apply_overrides(raw: YMap, sets: list[str]) -> YMap:
             if isinstance(target, YMap):
                 target[parts[-1]] = value
                 target.key_loc[parts[-1]] = cl
+            else:
+                problems.append(Problem("override", f"'--set {s}': '{'.'.join(parts[:-1])}' is "
+                                        "not a mapping", cl))
             continue
         blocks = raw.get("blocks")
         if not isinstance(blocks, dict) or parts[0] not in blocks:
@@ -534,12 +538,12 @@ def _parse_solver(raw: YMap, problems: list[Problem]) -> SolverSpec:
                                 f"({s.start})", node.where("stop")))
     else:
         n = (s.stop - s.start) / s.step
-        if abs(n - round(n)) > 1e-6 * max(1.0, n):
+        if not math.isfinite(n) or n > 1e9:
+            problems.append(Problem("solver", f"{n:.3g} steps is too many (limit 1e9)",
+                                    node.where("stop")))
+        elif abs(n - round(n)) > 1e-6 * max(1.0, n):
             problems.append(Problem("solver", f"solver.stop - solver.start ({s.stop - s.start}) "
                                     f"is not a whole number of steps of {s.step} s",
-                                    node.where("stop")))
-        elif round(n) > 1e9:
-            problems.append(Problem("solver", f"{round(n)} steps is too many (limit 1e9)",
                                     node.where("stop")))
     alg = node.get("algorithm", s.algorithm)
     if alg not in ALGORITHMS:

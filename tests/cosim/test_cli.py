@@ -133,3 +133,13 @@ def test_python_m_cosim_entry_point():
     r = subprocess.run([sys.executable, "-m", "cosim", "validate", str(DEMO)], cwd=ROOT,
                        capture_output=True, text=True)
     assert r.returncode == 0 and "valid" in r.stdout
+
+
+def test_unwritable_output_is_a_clear_error(tmp_path, capsys):
+    f = tmp_path / "file"
+    f.write_text("x")
+    assert main(["run", str(DEMO), "--out", str(f), "--no-plots"]) == 1
+    err = capsys.readouterr().err
+    assert "error: cannot write" in err and "Traceback" not in err
+    assert main(["graph", str(DEMO), "-o", str(tmp_path / "no" / "such" / "g.dot")]) == 1
+    assert "error: cannot write" in capsys.readouterr().err

@@ -211,3 +211,20 @@ solver: {step: -1, stop: 1}
 """)
     kinds = {p.kind for p in probs}
     assert {"solver", "parameter", "unknown-port"} <= kinds
+
+
+@pytest.mark.parametrize("text,pattern", [
+    ("blocks:\n  c: {type: constant, params: {n: 1000000000}}\nsolver: {step: 1, stop: 2}\n",
+     r"parameter 'n': 1000000000 is out of range"),
+    ("blocks:\n  c: {type: constant}\nsolver: {step: 1.0e-300, stop: 1.0e300}\n",
+     r"steps is too many"),
+])
+def test_absurd_sizes_are_problems_not_crashes(text, pattern):
+    probs = problems_of(text)
+    assert any(re.search(pattern, p.message) for p in probs), [str(p) for p in probs]
+
+
+def test_override_into_a_scalar_is_an_error():
+    with pytest.raises(ScenarioError, match=r"'solver.step' is not a mapping"):
+        scenario("blocks:\n  c: {type: constant}\nsolver: {step: 1, stop: 2}\n",
+                 overrides=["solver.step.x=1"])

@@ -244,3 +244,21 @@ def test_fmu_inspect_cli(capsys):
     out = capsys.readouterr().out
     assert "FMI 3.0" in out and "output qdd[2]" in out and "feedthrough: tau, tau_ext" in out
     assert main(["fmu", "inspect", "/nonexistent.fmu"]) == 1
+
+
+@pytest.mark.parametrize("params,initial,pattern", [
+    ("{plant: robot2dof, parameters: {nosuch: 1}}", "{}", "no variable or port 'nosuch'"),
+    ("{plant: robot2dof, parameters: {alpha1: abc}}", "{}", "'alpha1' expects a number"),
+    ("{plant: robot2dof, parameters: {substeps: 2.5}}", "{}", "'substeps' expects a 32-bit"),
+    ("{plant: robot2dof}", "{q: [1, 2, 3]}", "'q' has 2 element\\(s\\), got 3 values"),
+    ("{plant: robot2dof}", "{qdd: [1, 2]}", "'qdd\\[1\\]' \\(output\\) has no start value"),
+    ("{plant: robot2dof, ports: {tau: 5}}", "{}", "expected a mapping \\{port: \\[variable"),
+])
+def test_start_values_checked_before_the_run(tmp_path, params, initial, pattern):
+    text = f"""\
+blocks:
+  plant: {{type: fmu, params: {params}, initial: {initial}}}
+solver: {{step: 0.01, stop: 0.1}}
+"""
+    with pytest.raises(ScenarioError, match=pattern):
+        api.validate(api.loads(text, base_dir=str(tmp_path)))

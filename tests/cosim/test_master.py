@@ -210,3 +210,19 @@ solver: {step: 0.1, stop: 1.0}
     assert res.status == "failed"
     assert "block 'b' failed in output at t=0.3 s: RuntimeError: boom" in res.run["error"]
     assert len(res.time) == 3
+
+
+def test_finite_values_whose_sum_overflows_are_not_a_nonfinite_stop(tmp_path):
+    import json
+
+    res = api.run(scenario("""\
+blocks:
+  big: {type: constant, params: {n: 2, value: [1.0e308, 1.0e308]}}
+  neg: {type: constant, params: {n: 2, value: [-1.0e308, -1.0e308]}}
+solver: {step: 0.5, stop: 1.0}
+metrics:
+  d: {max_abs: [big.y, neg.y]}
+"""), out_dir=tmp_path, plots=False)
+    assert res.status == "complete"
+    metrics = json.loads((tmp_path / "metrics.json").read_text())  # strict JSON: inf -> null
+    assert metrics == {"d[0]": None, "d[1]": None}

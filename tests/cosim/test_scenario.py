@@ -138,7 +138,8 @@ def test_expressions(text, t, value):
 
 
 @pytest.mark.parametrize("text", ["__import__('os')", "t.real", "[1][0]", "lambda: 1",
-                                  "open('x')", "x + 1", "2 ** 99999", "(1).__class__"])
+                                  "open('x')", "x + 1", "2 ** 99999", "(1).__class__",
+                                  "max()", "atan2(t)", "sin(t, 1)", "step(t, 1, 2, 3)"])
 def test_expressions_outside_the_allowed_set(text):
     with pytest.raises(ExpressionError):
         checked(compile_expr(text), text)(1.0)
