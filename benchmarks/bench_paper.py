@@ -21,8 +21,8 @@ agree bit for bit (the printed metrics, trajectories and loop statistics are the
   step ``dz = -Ji r``; the start value extrapolated from the last two solutions (at ``t_0`` and
   ``t_1``: the torn outputs' current values); tolerance ``max|r| <= 1e-10 (1 + max|z|)``;
 * Gauss-Seidel stepping in the engine's order: master and slave robots by RK4 with their
-  inputs held, their accelerations re-evaluated at ``t + h`` with those inputs (the operator
-  too: its value at ``t + h`` only matters for the start value at ``t_1``), the noise samples
+  inputs held, their q, qd passed on at ``t + h`` (their accelerations, inside the algebraic
+  loop, keep the loop's solution at ``t_k``), the noise samples
   drawn, and the two adaptive controllers, whose derivatives depend on their inputs alone, by
   the exact step ``x + h f(u)`` with the robots' values at ``t + h``.
 
@@ -67,17 +67,19 @@ K_S, K_S_STAR, GAMMA_S, ETA, EPS, M_HAT0 = 10.0, 10.0, 10.0, 5.0, 0.1, 0.5  # C3
 B_R, B_L = 15.0, -15.0  # dead-zone break-points, slopes 1
 SIGMA, SEED_H, SEED_E = 0.1, 1, 2  # force-sensor noise, sample time = h
 # The engine's compiled structure that hand_written() mirrors (cosim.master.compile_diagram).
-SCHEDULE = ["tau_h_star", "tau_e_star", "master", "slave", "<loop>", "master_ctrl",
+SCHEDULE = ["master", "slave", "tau_e_star", "tau_h_star", "<loop>", "master_ctrl",
             "slave_ctrl"]
 TORN = [("environment", "tau", 2), ("master", "qdd", 2)]  # (block, output, size)
 SEQUENCE = [("operator", []), ("slave_ctrl", []), ("deadzone", []), ("tau_e_sensor", []),
             ("C5", []), ("tau_h_sensor", []), ("C2", []), ("C3", []), ("C6", []),
             ("slave_torque", []), ("slave", []), ("master_ctrl", []), ("master_torque", []),
             ("environment", []), ("master", [])]  # (block, torn outputs pinned after it)
-GS_ORDER = [("tau_h_star", False, True), ("master", True, True), ("slave", True, True),
-            ("operator", False, True), ("slave_ctrl", True, False),
-            ("tau_e_sensor", True, False), ("tau_h_sensor", True, False),
-            ("master_ctrl", True, False)]  # (block, steps, re-evaluated at t + h)
+GS_ORDER = [("tau_e_star", False, True, None), ("tau_h_star", False, True, None),
+            ("master", True, True, ("q", "qd")), ("tau_h_sensor", True, False, None),
+            ("slave", True, True, ("q", "qd")), ("slave_ctrl", True, False, None),
+            ("master_ctrl", True, False, None), ("tau_e_sensor", True, False, None)]
+# (block, steps, re-evaluated at t + h, the outputs passed on: None = all; a loop member passes
+# on only its state-only outputs, its accelerations keep the loop's solution at t_k)
 EXACT_STEP = {"master": False, "slave": False, "master_ctrl": True, "slave_ctrl": True}
 
 
@@ -132,7 +134,9 @@ def _check_scenario(dg) -> None:
     lp = loops[0] if len(loops) == 1 else Loop([], [], [])
     torn = [(c.names[b], c.blocks[b].outputs[o].name, n) for b, o, n in lp.torn]
     seq = [(c.names[b], list(pins)) for b, pins in lp.sequence]
-    gs = [(c.names[b], st, re) for b, st, re in c.gs_order]
+    gs = [(c.names[b], st, re, None if part is None else
+           tuple(c.blocks[b].outputs[o].name for o in part[0]))
+          for b, st, re, part in c.gs_order]
     exact = {n: c.blocks[c.names.index(n)].derivative_of_inputs_only for n in EXACT_STEP}
     if (bad or len(loops) != 1 or sched != SCHEDULE or torn != TORN or seq != SEQUENCE
             or gs != GS_ORDER or exact != EXACT_STEP):
@@ -236,6 +240,7 @@ def hand_written(h: float = 0.001, stop: float = 20.0, tol: float = 1e-10,
     # last pass's master torque and environment.tau (the start value at t_1)
     Fm1 = Fm2 = Fs1 = Fs2 = 0.0
     mt0 = mt1 = te0 = te1 = 0.0
+    Lm1 = Lm2 = Ls1 = Ls2 = 0.0  # the robots' accelerations of the last loop solution
     k = 0
     wall0 = time.perf_counter()
     while True:
@@ -279,13 +284,9 @@ def hand_written(h: float = 0.001, stop: float = 20.0, tol: float = 1e-10,
 
         if k > 0:
             # ---- finish the Gauss-Seidel step t_(k-1) -> t_k ----
-            # robots' accelerations at t_k with the inputs held (their outputs re-evaluated)
-            r1, r2 = Fm1 - cm1, Fm2 + cm2
-            qddm1 = (a3 * r1 + gsm * r2) / detm
-            qddm2 = (gsm * r1 + a1 * r2) / detm
-            r1, r2 = Fs1 - cs1, Fs2 + cs2
-            qdds1 = (a3 * r1 + gss * r2) / dets
-            qdds2 = (gss * r1 + a1 * r2) / dets
+            # the robots' accelerations: the loop's solution at t_(k-1) (the sweep passes on
+            # only their q, qd at t_k)
+            qddm1, qddm2, qdds1, qdds2 = Lm1, Lm2, Ls1, Ls2
             # slave controller (21), (22): exact step x + h f(u)
             se0 = s_s0 - eps if s_s0 > eps else (s_s0 + eps if s_s0 < -eps else 0.0)
             se1 = s_s1 - eps if s_s1 > eps else (s_s1 + eps if s_s1 < -eps else 0.0)
@@ -308,10 +309,6 @@ def hand_written(h: float = 0.001, stop: float = 20.0, tol: float = 1e-10,
             z0, z1, z2, z3 = 2.0 * n0 - o0, 2.0 * n1 - o1, 2.0 * n2 - o2, 2.0 * n3 - o3
         else:  # the torn outputs' current values: environment.tau of the last pass (0 before
             # t_0) and master.qdd of the output pass before the loop, with its inputs held
-            # (at t_1: the operator re-evaluated at t_1)
-            if k == 1:
-                Fm1 = mt0 + (tau_h_star - ((mh0 * qddm1 + bvh0) + kqh0))
-                Fm2 = mt1 + (tau_h_star - ((mh1 * qddm2 + bvh1) + kqh1))
             r1, r2 = Fm1 - cm1, Fm2 + cm2
             z0, z1 = te0, te1
             z2 = (a3 * r1 + gsm * r2) / detm
@@ -360,8 +357,10 @@ def hand_written(h: float = 0.001, stop: float = 20.0, tol: float = 1e-10,
             te1 = (me1 * qdds2 + bve1) + kqe1
             r1, r2 = (mt0 + th0) - cm1, (mt1 + th1) + cm2
             q0, q1 = te0 - z0, te1 - z1
-            q2 = (a3 * r1 + gsm * r2) / detm - z2
-            q3 = (gsm * r1 + a1 * r2) / detm - z3
+            am1 = (a3 * r1 + gsm * r2) / detm
+            am2 = (gsm * r1 + a1 * r2) / detm
+            q2 = am1 - z2
+            q3 = am2 - z3
             n_eval += 1
             if col >= 0:  # a Jacobian column
                 cols.append(((q0 - rb[0]) / dzj, (q1 - rb[1]) / dzj, (q2 - rb[2]) / dzj,
@@ -431,6 +430,7 @@ def hand_written(h: float = 0.001, stop: float = 20.0, tol: float = 1e-10,
             z0, z1, z2, z3 = z0 + pd0, z1 + pd1, z2 + pd2, z3 + pd3
         o0, o1, o2, o3 = n0, n1, n2, n3
         n0, n1, n2, n3 = z0, z1, z2, z3
+        Lm1, Lm2, Ls1, Ls2 = am1, am2, qdds1, qdds2  # the robots' accelerations at t_k
 
         append((t, mq1, mq2, sq1, sq2, th0, th1, te0, te1))
         if k == n_steps:

@@ -84,7 +84,8 @@ class Compiled:
     schedule: list[Any]  # items: int (block index) or Loop
     simple_routes: list[list[tuple[int, list, int]]]
     general_routes: list[list[tuple[list, int, Callable[[], tuple]]]]
-    gs_order: list[tuple[int, bool, bool]]  # (block, steps, re-evaluate outputs)
+    # (block, steps, re-evaluate outputs, None = pass on all | (outputs, simple, general))
+    gs_order: list[tuple[int, bool, bool, Any]]
     stepping: list[int]
     delayed_whole: list[tuple[list, int, Callable[[], tuple]]]
     delayed_pieces: list[tuple[int, Callable[[], tuple]]]
@@ -190,26 +191,63 @@ def compile_diagram(dg: Diagram) -> Compiled:
     schedule, loops = _schedule(dg, bidx)
     for lp in loops:
         lp.routes = [routes_of(b, o) for b, o, _ in lp.torn]
-    # Gauss-Seidel order: order of first evaluation in the output pass
-    seen: list[int] = []
+    # Gauss-Seidel order: producers before consumers along every (non-delayed) wire, ties in
+    # the output pass's order (itself by name, never by the order of the YAML file)
+    first: dict[int, int] = {}
     for item in schedule:
         for b in ([item] if isinstance(item, int) else item.members):
-            if b not in seen:
-                seen.append(b)
-    for b in range(len(names)):
-        if b not in seen:
-            seen.append(b)
-    stateful = [blocks[b].has_state for b in range(len(names))]
-    pos = {b: k for k, b in enumerate(seen)}
+            first.setdefault(b, len(first))
+    for b in sorted(range(len(names)), key=names.__getitem__):
+        first.setdefault(b, len(first))
+    preds: dict[int, set[int]] = {b: set() for b in range(len(names))}
     consumers: dict[int, set[int]] = {b: set() for b in range(len(names))}
     for w in dg.wires:
-        if not w.delayed:
+        if not w.delayed and w.src != w.dst:
+            preds[bidx[w.dst]].add(bidx[w.src])
             consumers[bidx[w.src]].add(bidx[w.dst])
+    # where a cycle must be cut: the block feeding the most of it through outputs that depend on
+    # its state alone (a plant's q, qd) goes first
+    state_fed: dict[int, set[int]] = {b: set() for b in range(len(names))}
+    for w in dg.wires:
+        src = dg.nodes[w.src].block
+        if not w.delayed and w.src != w.dst and not src.feedthrough_of(src.outputs[w.src_port]):
+            state_fed[bidx[w.src]].add(bidx[w.dst])
+    seen: list[int] = []
+    done: set[int] = set()
+    remaining = set(range(len(names)))
+    while remaining:
+        ready = [b for b in remaining if preds[b] <= done]
+        if ready:
+            pick = min(ready, key=first.__getitem__)
+        else:
+            pick = min(remaining, key=lambda b: (-len(state_fed[b] & remaining), first[b]))
+        seen.append(pick)
+        done.add(pick)
+        remaining.discard(pick)
+    stateful = [blocks[b].has_state for b in range(len(names))]
+    pos = {b: k for k, b in enumerate(seen)}
     needed: dict[int, bool] = {}
     for b in reversed(seen):
         needed[b] = any(pos[c] > pos[b] and (stateful[c] or needed.get(c, False))
                         for c in consumers[b])
-    gs_order = [(b, stateful[b], needed[b]) for b in seen if stateful[b] or needed[b]]
+    # in the sweep a block inside an algebraic loop passes on only its outputs that depend on
+    # its state alone: its feedthrough outputs keep the loop's solution at t_k
+    in_loop = {b for lp in loops for b in lp.members}
+    gs_order = []
+    for b in seen:
+        part = None
+        if needed[b] and b in in_loop:
+            blk = blocks[b]
+            part = [o for o, out in enumerate(blk.outputs) if not blk.feedthrough_of(out)]
+            if not part:
+                needed[b] = False
+        if stateful[b] or needed[b]:
+            routes = None
+            if part is not None and needed[b]:
+                rs = [routes_of(b, o) for o in part]
+                routes = (part, [(o, tgt, i) for o, (sl, _) in zip(part, rs) for tgt, i in sl],
+                          [g for _, gl in rs for g in gl])
+            gs_order.append((b, stateful[b], needed[b], routes))
     stepping = [b for b in range(len(names)) if stateful[b]]
 
     rec_names, rec_get = [], []
@@ -254,7 +292,11 @@ def _schedule(dg: Diagram, bidx: dict[str, int]) -> tuple[list[Any], list[Loop]]
                 cedges[a].add(b)
                 indeg[b] += 1
     is_loop = [len(c) > 1 or c[0] in edges[c[0]] for c in comps]
-    ready = sorted(ci for ci in indeg if indeg[ci] == 0)
+    # ties broken by (block name, output index), never by the order of the YAML file; outputs
+    # nothing reads at this instant (an estimate that is only recorded) wait for the end,
+    # where their block is evaluated anyway
+    key = [(not cedges[ci] and not is_loop[ci], min(c)) for ci, c in enumerate(comps)]
+    ready = sorted((ci for ci in indeg if indeg[ci] == 0), key=key.__getitem__)
     items: list[Any] = []
     loops: list[Loop] = []
     last_block = None
@@ -278,11 +320,11 @@ def _schedule(dg: Diagram, bidx: dict[str, int]) -> tuple[list[Any], list[Loop]]
             if b != last_block:
                 items.append(b)
             last_block = b
-        for nxt in sorted(cedges[pick]):
+        for nxt in cedges[pick]:
             indeg[nxt] -= 1
             if indeg[nxt] == 0:
                 ready.append(nxt)
-        ready.sort()
+        ready.sort(key=key.__getitem__)
     return items, loops
 
 
@@ -619,7 +661,7 @@ class Master:
         if gs:
             # a source re-evaluated at t + h in the sweep already holds (and has routed) its
             # value for the next output pass: a function of time alone need not be called twice
-            swept = {b for b, _, reeval in gs_order if reeval}
+            swept = {b for b, _, reeval, _ in gs_order if reeval}
             schedule = [it for it in c.schedule if not (
                 it.__class__ is int and it in swept and blocks[it].kind == "source")]
         delayed = bool(c.delayed_whole or c.delayed_pieces)
@@ -667,16 +709,27 @@ class Master:
                     captured = self._capture_delayed()
                 if gs:
                     t1 = t0 + (k + 1) * h  # the next point exactly as the next pass sees it
-                    for b, st, reeval in gs_order:
+                    for b, st, reeval, part in gs_order:
                         if st:
                             X[b] = step_fns[b](t, h, X[b], U[b], params[b])
                         if reeval:
                             ys = blocks[b].output(t1, X[b], U[b], params[b])
-                            Y[b] = ys
-                            for o, tgt, i in simple[b]:
-                                tgt[i] = ys[o]
-                            for tgt, i, fn in general[b]:
-                                tgt[i] = fn()
+                            if part is None:
+                                Y[b] = ys
+                                for o, tgt, i in simple[b]:
+                                    tgt[i] = ys[o]
+                                for tgt, i, fn in general[b]:
+                                    tgt[i] = fn()
+                            else:  # a loop member: only its state-only outputs
+                                outs, psimple, pgeneral = part
+                                old = list(Y[b])
+                                for o in outs:
+                                    old[o] = ys[o]
+                                Y[b] = tuple(old)
+                                for o, tgt, i in psimple:
+                                    tgt[i] = ys[o]
+                                for tgt, i, fn in pgeneral:
+                                    tgt[i] = fn()
                 else:
                     for b in stepping:
                         X[b] = step_fns[b](t, h, X[b], U[b], params[b])

@@ -226,3 +226,38 @@ metrics:
     assert res.status == "complete"
     metrics = json.loads((tmp_path / "metrics.json").read_text())  # strict JSON: inf -> null
     assert metrics == {"d[0]": None, "d[1]": None}
+
+
+CHAIN = {
+    "c": "  c: {type: constant, params: {value: 1.0}}",
+    "i1": "  i1: {type: integrator}",
+    "i2": "  i2: {type: integrator}",
+}
+
+
+@pytest.mark.parametrize("order", [("c", "i1", "i2"), ("i2", "i1", "c"), ("i1", "c", "i2")])
+def test_gauss_seidel_does_not_depend_on_the_order_blocks_are_listed(order):
+    text = "\n".join(["blocks:", *(CHAIN[b] for b in order),
+                      "connections: [c.y -> i1.u, i1.y -> i2.u]",
+                      "solver: {step: 0.1, stop: 0.3}", ""])
+    res = api.run(scenario(text))
+    # producers step first: i2 sees i1's value at t + h over each step
+    assert np.allclose(res["i2.y[0]"], [0.0, 0.01, 0.03, 0.06], atol=1e-15)
+
+
+def test_gauss_seidel_sweep_passes_on_no_unsolved_loop_values():
+    """i1 -> [s = i1 + 0.5 s] -> i2: s is a loop member; the sweep does not re-evaluate it
+    with a half-updated loop (which would give i1(t+h) + 0.5 s(t)); i2 steps with the loop's
+    solution at t_k, s = 2 i1(t_k)."""
+    res = api.run(scenario("""\
+blocks:
+  c: {type: constant, params: {value: 1.0}}
+  i1: {type: integrator}
+  s: {type: sum, params: {signs: "++"}}
+  g: {type: gain, params: {k: 0.5}}
+  i2: {type: integrator}
+connections: [c.y -> i1.u, i1.y -> s.u0, s.y -> g.u, g.y -> s.u1, s.y -> i2.u]
+solver: {step: 0.1, stop: 0.5, loops: {mode: iterate}}
+"""))
+    assert np.allclose(res["s.y[0]"], 2 * res["i1.y[0]"], rtol=1e-9, atol=1e-12)
+    assert np.allclose(res["i2.y[0]"], [0.0, 0.0, 0.02, 0.06, 0.12, 0.20], atol=1e-12)
