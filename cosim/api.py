@@ -48,10 +48,11 @@ def simulate(
     *,
     on_rows: Callable[[list[float]], None] | None = None,
     progress: Callable[[float], None] | None = None,
+    master: Master | None = None,
 ) -> tuple[RunResult, Results]:
     """Run a validated diagram in memory. A failed run returns what was computed so far with
     ``status == "failed"`` (it does not raise)."""
-    m = Master(dg)
+    m = master if master is not None else Master(dg)
     every = max(1, m.n_steps // 200)
     rr = m.run(on_rows=on_rows, progress=progress, progress_every=every)
     data = np.frombuffer(rr.data, dtype=float).copy()
@@ -101,7 +102,6 @@ def run(
     out.mkdir(parents=True, exist_ok=True)
     write_resolved(sc, out / "scenario.resolved.yaml")
     started = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
-    m_cols = None
     sink_holder: dict = {}
     last = [0.0]
 
@@ -114,13 +114,12 @@ def run(
             write_json(out / "run.json", run_info(sc, None, started=started,
                                                   t_end=flat[-sink.ncol]))
 
-    from cosim.master import compile_diagram  # columns are known before the run
-
-    m_cols = ["time", *compile_diagram(dg).rec_names]
+    master = Master(dg)  # compiled once: its columns open the CSV before the run
+    m_cols = ["time", *master.c.rec_names]
     sink_holder["sink"] = CsvSink(out / "signals.csv", m_cols)
     write_json(out / "run.json", run_info(sc, None, started=started))
     try:
-        _, res = simulate(dg, on_rows=on_rows, progress=progress)
+        _, res = simulate(dg, on_rows=on_rows, progress=progress, master=master)
     finally:
         sink_holder["sink"].close()
     res.run["started"] = started

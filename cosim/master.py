@@ -351,11 +351,12 @@ def _acyclic(nodes: list, edges: dict, removed: set) -> bool:
 
 
 def _tear_set(nodes: list, edges: dict, weight: dict) -> set:
-    """A feedback vertex set of small total weight (scalar unknowns): exhaustive over sets of
-    up to 3 outputs (4 for small loops), else greedy."""
+    """A feedback vertex set of small total weight (scalar unknowns): the lightest among all
+    sets of up to 4 outputs (loops of up to 16 outputs) or 3 (up to 40); for larger loops, or
+    when no such set breaks every cycle, a greedy one."""
     from itertools import combinations
 
-    limit = 4 if len(nodes) <= 16 else 3
+    limit = 4 if len(nodes) <= 16 else (3 if len(nodes) <= 40 else 0)  # bounded search
     best: tuple[float, tuple] | None = None
     for k in range(1, min(limit, len(nodes)) + 1):
         for cand in combinations(nodes, k):
