@@ -130,7 +130,8 @@ def build_diagram(sc: Scenario) -> Diagram:
             else:
                 x0 = None if bad_init else block.initial_state(p, bs.initial)
         except (ParamValueError, TypeError, ValueError) as e:
-            problems.append(Problem("initial", f"block '{name}' ({bs.type}): {e}", bs.loc))
+            loc = next(iter(bs.initial_loc.values()), bs.loc)
+            problems.append(Problem("initial", f"block '{name}' ({bs.type}): {e}", loc))
             x0 = None
         nodes[name] = Node(name, block, p, x0, in_sizes, out_sizes, bs.loc)
 

@@ -31,6 +31,7 @@ import copy
 import difflib
 import math
 import re
+import reprlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -455,7 +456,7 @@ def parse(raw: YMap, path: Path | None = None) -> Scenario:
 def _ref(value: Any, loc: Location, what: str, problems: list[Problem]) -> SignalRef | None:
     r = parse_ref(value)
     if r is None:
-        problems.append(Problem("signal", f"{what} {value!r} is not a signal: expected "
+        problems.append(Problem("signal", f"{what} {reprlib.repr(value)} is not a signal: expected "
                                 "'block.port', 'block.port[i]' or 'block.port[a:b]' (0-based)",
                                 loc))
     return r

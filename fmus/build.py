@@ -305,6 +305,10 @@ def _resolve_params(plant: Plant, params: dict | None) -> dict[str, float | int]
                 raise FMUParameterError(
                     f"parameter {name!r} of plant {plant.name!r} is an integer, got {value!r}")
             value = int(value)
+            if not -(2**31) <= value < 2**31:
+                raise FMUParameterError(
+                    f"parameter {name!r} of plant {plant.name!r} is a 32-bit integer, got "
+                    f"{value!r}")
         else:
             value = float(value)
         if (var.min is not None and value < var.min) or (var.max is not None and value > var.max):

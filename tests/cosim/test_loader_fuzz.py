@@ -21,6 +21,9 @@ BASE = {
                   "initial": {"q": 0.1}},
         "s": {"type": "sum", "params": {"signs": "+-", "n": 1}},
         "g": {"type": "gain", "params": {"n": 1, "k": [0.5]}},
+        "p": {"type": "fmu", "params": {"plant": "robot2dof", "parameters": {"alpha1": 0.07},
+                                         "ports": {"tau": ["tau[1]", "tau[2]"]}},
+              "initial": {"q": [0.1, 0.2]}},
     },
     "connections": [
         {"from": "ref.y", "to": "pd.r"},
@@ -39,9 +42,11 @@ BASE = {
 
 scalars = st.one_of(
     st.none(), st.booleans(), st.integers(-5, 5), st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from([0, -1, 10**7, 10**20, -(10**20), 1e300, -1e300, 1e-300]),
     st.text(max_size=12),
     st.sampled_from(["plant.q", "pd.f[0]", "x.y[9]", "gain", "sum", "0:1", "ref.y[0:1]",
                      "mass_spring_damper", "iterate", "newton", "fixed_point", "gauss-seidel",
+                     "fmu", "robot2dof", "nosuch.fmu", "tau[1]", "q",
                      "+-+", "sin(t)", "a -> b", "plant.q -> s.u1"]),
 )
 values = st.recursive(scalars, lambda inner: st.one_of(

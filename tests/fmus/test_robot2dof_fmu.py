@@ -243,6 +243,7 @@ def test_unknown_parameter_is_a_clear_error():
     ({"alpha1": float("nan")}, "finite"),
     ({"alpha1": "0.1"}, "number"),
     ({"ext_sign": True}, "number"),
+    ({"substeps": 10**12}, "32-bit integer"),
 ])
 def test_invalid_parameter_values(params, fragment):
     with pytest.raises(FMUParameterError, match=fragment):
