@@ -26,9 +26,16 @@ def chain(kind: str, n: int, steps: int, algorithm: str) -> str:
         else:
             lines.append(f"  b{i}: {{type: integrator}}")
         conns.append(f"  - b{i - 1}.y -> b{i}.u")
-    return "\n".join([*lines, "connections:", *conns,
-                      f"solver: {{step: 0.001, stop: {steps * 0.001}, algorithm: {algorithm}}}",
-                      f"record: [b{n - 1}.y]", ""])
+    return "\n".join(
+        [
+            *lines,
+            "connections:",
+            *conns,
+            f"solver: {{step: 0.001, stop: {steps * 0.001}, algorithm: {algorithm}}}",
+            f"record: [b{n - 1}.y]",
+            "",
+        ]
+    )
 
 
 def measure(kind: str, n: int, steps: int, algorithm: str, repeat: int = 3):
@@ -69,18 +76,23 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--steps", type=int, default=20000)
     args = ap.parse_args()
-    print(f"python {platform.python_version()} on {platform.machine()}, {args.steps} steps, "
-          "best of 3")
-    print(f"{'diagram':<12} {'blocks':>6} {'algorithm':<13} {'total us/blk-step':>18} "
-          f"{'blocks own':>11} {'master overhead':>16} {'steps/s':>10}")
+    print(
+        f"python {platform.python_version()} on {platform.machine()}, {args.steps} steps, best of 3"
+    )
+    print(
+        f"{'diagram':<12} {'blocks':>6} {'algorithm':<13} {'total us/blk-step':>18} "
+        f"{'blocks own':>11} {'master overhead':>16} {'steps/s':>10}"
+    )
     for kind in ("static", "integrator"):
         for n in (10, 100):
             for alg in ("gauss-seidel", "jacobi"):
                 steps = args.steps if n == 10 else args.steps // 10
                 wall, own = measure(kind, n, steps, alg)
                 per = 1e6 / (n * steps)
-                print(f"{kind:<12} {n:>6} {alg:<13} {wall * per:>18.2f} {own * per:>11.2f} "
-                      f"{(wall - own) * per:>16.2f} {steps / wall:>10.0f}")
+                print(
+                    f"{kind:<12} {n:>6} {alg:<13} {wall * per:>18.2f} {own * per:>11.2f} "
+                    f"{(wall - own) * per:>16.2f} {steps / wall:>10.0f}"
+                )
 
 
 if __name__ == "__main__":

@@ -38,8 +38,12 @@ def bare(path: str, steps: int) -> float:
     vr = {v.name: v.valueReference for v in md.modelVariables}
     ins = [vr["tau[1]"], vr["tau[2]"]]
     outs = [vr[n] for n in ("q[1]", "q[2]", "qd[1]", "qd[2]", "qdd[1]", "qdd[2]")]
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip,
-                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="bare")
+    fmu = FMU2Slave(
+        guid=md.guid,
+        unzipDirectory=unzip,
+        modelIdentifier=md.coSimulation.modelIdentifier,
+        instanceName="bare",
+    )
     fmu.instantiate()
     fmu.setupExperiment(startTime=0.0)
     fmu.enterInitializationMode()
@@ -75,8 +79,10 @@ def main() -> None:
     print(f"{'bare fmpy FMU2Slave loop':<34} {1e6 * b / n:8.2f} us/step")
     for alg in ("gauss-seidel", "jacobi"):
         m = min(in_master(path, n, alg) for _ in range(3))
-        print(f"{'master (' + alg + ')':<34} {1e6 * m / n:8.2f} us/step  "
-              f"overhead {100 * (m - b) / b:+.0f} %")
+        print(
+            f"{'master (' + alg + ')':<34} {1e6 * m / n:8.2f} us/step  "
+            f"overhead {100 * (m - b) / b:+.0f} %"
+        )
 
 
 if __name__ == "__main__":

@@ -67,17 +67,35 @@ K_S, K_S_STAR, GAMMA_S, ETA, EPS, M_HAT0 = 10.0, 10.0, 10.0, 5.0, 0.1, 0.5  # C3
 B_R, B_L = 15.0, -15.0  # dead-zone break-points, slopes 1
 SIGMA, SEED_H, SEED_E = 0.1, 1, 2  # force-sensor noise, sample time = h
 # The engine's compiled structure that hand_written() mirrors (cosim.master.compile_diagram).
-SCHEDULE = ["master", "slave", "tau_e_star", "tau_h_star", "<loop>", "master_ctrl",
-            "slave_ctrl"]
+SCHEDULE = ["master", "slave", "tau_e_star", "tau_h_star", "<loop>", "master_ctrl", "slave_ctrl"]
 TORN = [("environment", "tau", 2), ("master", "qdd", 2)]  # (block, output, size)
-SEQUENCE = [("operator", []), ("slave_ctrl", []), ("deadzone", []), ("tau_e_sensor", []),
-            ("C5", []), ("tau_h_sensor", []), ("C2", []), ("C3", []), ("C6", []),
-            ("slave_torque", []), ("slave", []), ("master_ctrl", []), ("master_torque", []),
-            ("environment", []), ("master", [])]  # (block, torn outputs pinned after it)
-GS_ORDER = [("tau_e_star", False, True, None), ("tau_h_star", False, True, None),
-            ("master", True, True, ("q", "qd")), ("tau_h_sensor", True, False, None),
-            ("slave", True, True, ("q", "qd")), ("slave_ctrl", True, False, None),
-            ("master_ctrl", True, False, None), ("tau_e_sensor", True, False, None)]
+SEQUENCE = [
+    ("operator", []),
+    ("slave_ctrl", []),
+    ("deadzone", []),
+    ("tau_e_sensor", []),
+    ("C5", []),
+    ("tau_h_sensor", []),
+    ("C2", []),
+    ("C3", []),
+    ("C6", []),
+    ("slave_torque", []),
+    ("slave", []),
+    ("master_ctrl", []),
+    ("master_torque", []),
+    ("environment", []),
+    ("master", []),
+]  # (block, torn outputs pinned after it)
+GS_ORDER = [
+    ("tau_e_star", False, True, None),
+    ("tau_h_star", False, True, None),
+    ("master", True, True, ("q", "qd")),
+    ("tau_h_sensor", True, False, None),
+    ("slave", True, True, ("q", "qd")),
+    ("slave_ctrl", True, False, None),
+    ("master_ctrl", True, False, None),
+    ("tau_e_sensor", True, False, None),
+]
 # (block, steps, re-evaluated at t + h, the outputs passed on: None = all; a loop member passes
 # on only its state-only outputs, its accelerations keep the loop's solution at t_k)
 EXACT_STEP = {"master": False, "slave": False, "master_ctrl": True, "slave_ctrl": True}
@@ -87,45 +105,81 @@ def _check_scenario(dg) -> None:
     """Fail if the diagram is not the model :func:`hand_written` implements."""
     blocks = {*SCHEDULE, *(b for b, _ in SEQUENCE)} - {"<loop>"}
     if set(dg.nodes) != blocks:
-        raise SystemExit(f"the scenario is not the model hand_written() implements: blocks "
-                         f"{sorted(dg.nodes)}, expected {sorted(blocks)}")
+        raise SystemExit(
+            f"the scenario is not the model hand_written() implements: blocks "
+            f"{sorted(dg.nodes)}, expected {sorted(blocks)}"
+        )
     P = {n: nd.params for n, nd in dg.nodes.items()}
     x0 = {n: nd.x0 for n, nd in dg.nodes.items()}
     s = dg.scenario.solver
     checks = [
-        (s.step, 0.001), (s.stop, 20.0), (s.start, 0.0), (s.algorithm, "gauss-seidel"),
-        (s.loops.mode, "iterate"), (s.loops.method, "newton"), (s.loops.tolerance, 1e-10),
-        (s.loops.max_iterations, 50), (s.record_every, 1),
-        (P["tau_h_star"].expr, ("sin(t)", "sin(t)")), (P["tau_e_star"].value, (0.0, 0.0)),
+        (s.step, 0.001),
+        (s.stop, 20.0),
+        (s.start, 0.0),
+        (s.algorithm, "gauss-seidel"),
+        (s.loops.mode, "iterate"),
+        (s.loops.method, "newton"),
+        (s.loops.tolerance, 1e-10),
+        (s.loops.max_iterations, 50),
+        (s.record_every, 1),
+        (P["tau_h_star"].expr, ("sin(t)", "sin(t)")),
+        (P["tau_e_star"].value, (0.0, 0.0)),
     ]
     for r, q0, sign in (("master", Q_M0, 1.0), ("slave", Q_S0, -1.0)):
         p = P[r]
-        checks += [((p.alpha1, p.alpha2, p.alpha3), ALPHA), (p.b, (0.0, 0.0)),
-                   (p.ext_sign, sign), (p.coriolis, "derived"), (p.substeps, 1),
-                   (x0[r], [*q0, 0.0, 0.0])]
-    for b, vals, role in (("operator", OPERATOR, "operator"),
-                          ("environment", ENVIRONMENT, "environment")):
+        checks += [
+            ((p.alpha1, p.alpha2, p.alpha3), ALPHA),
+            (p.b, (0.0, 0.0)),
+            (p.ext_sign, sign),
+            (p.coriolis, "derived"),
+            (p.substeps, 1),
+            (x0[r], [*q0, 0.0, 0.0]),
+        ]
+    for b, vals, role in (
+        ("operator", OPERATOR, "operator"),
+        ("environment", ENVIRONMENT, "environment"),
+    ):
         checks += [(getattr(P[b], k), v) for k, v in vals.items()]
         checks += [(P[b].role, role), (P[b].mass_term, "acceleration")]
     pm, ps = P["master_ctrl"], P["slave_ctrl"]
     checks += [
-        (pm.K_m, (K_M,) * 2), (pm.Gamma_m, (GAMMA_M,) * 3), (pm.Lambda_m, (1.0, 1.0)),
-        (pm.C2, 1.0), (pm.adaptation_regressor, "Y_mr"), (pm.coriolis, "derived"),
-        (pm.substeps, 1), (x0["master_ctrl"], list(THETA_M0)),
-        (ps.K_s, (K_S,) * 2), (ps.K_s_star, (K_S_STAR,) * 2), (ps.Gamma_s, (GAMMA_S,) * 3),
-        (ps.eta, ETA), (ps.eps, EPS), (ps.E_s_term, "printed"), (ps.coriolis, "derived"),
+        (pm.K_m, (K_M,) * 2),
+        (pm.Gamma_m, (GAMMA_M,) * 3),
+        (pm.Lambda_m, (1.0, 1.0)),
+        (pm.C2, 1.0),
+        (pm.adaptation_regressor, "Y_mr"),
+        (pm.coriolis, "derived"),
+        (pm.substeps, 1),
+        (x0["master_ctrl"], list(THETA_M0)),
+        (ps.K_s, (K_S,) * 2),
+        (ps.K_s_star, (K_S_STAR,) * 2),
+        (ps.Gamma_s, (GAMMA_S,) * 3),
+        (ps.eta, ETA),
+        (ps.eps, EPS),
+        (ps.E_s_term, "printed"),
+        (ps.coriolis, "derived"),
         (ps.Lambda_ts, ((1.0, 1.0, 1.0, 0.0), (1.0, 1.0, 0.0, 1.0))),
-        (ps.Lambda_s, ((0.0, 0.0, 1.0, 1.0), (0.0, 0.0, 1.0, 1.0))), (ps.substeps, 1),
+        (ps.Lambda_s, ((0.0, 0.0, 1.0, 1.0), (0.0, 0.0, 1.0, 1.0))),
+        (ps.substeps, 1),
         (x0["slave_ctrl"], [th / M_HAT0 for th in THETA_M0] + [1.0 / M_HAT0]),
-        (P["deadzone"].m_r, (1.0, 1.0)), (P["deadzone"].m_l, (1.0, 1.0)),
-        (P["deadzone"].b_r, (B_R,) * 2), (P["deadzone"].b_l, (B_L,) * 2),
-        (P["C2"].C, (1.0, 1.0)), (P["C3"].C, (1.0, 1.0)),
-        (P["C6"].gain, (-1.0, -1.0)), (P["C5"].gain, (1.0, 1.0)),
-        (P["master_torque"].signs, "+++"), (P["slave_torque"].signs, "+++"),
+        (P["deadzone"].m_r, (1.0, 1.0)),
+        (P["deadzone"].m_l, (1.0, 1.0)),
+        (P["deadzone"].b_r, (B_R,) * 2),
+        (P["deadzone"].b_l, (B_L,) * 2),
+        (P["C2"].C, (1.0, 1.0)),
+        (P["C3"].C, (1.0, 1.0)),
+        (P["C6"].gain, (-1.0, -1.0)),
+        (P["C5"].gain, (1.0, 1.0)),
+        (P["master_torque"].signs, "+++"),
+        (P["slave_torque"].signs, "+++"),
     ]
     for b, seed in (("tau_h_sensor", SEED_H), ("tau_e_sensor", SEED_E)):
-        checks += [(P[b].sigma, (SIGMA, SIGMA)), (P[b].mean, (0.0, 0.0)), (P[b].seed, seed),
-                   (P[b].sample_time, 0.001)]
+        checks += [
+            (P[b].sigma, (SIGMA, SIGMA)),
+            (P[b].mean, (0.0, 0.0)),
+            (P[b].seed, seed),
+            (P[b].sample_time, 0.001),
+        ]
     bad = [(got, want) for got, want in checks if got != want]
     # the engine's compiled structure: schedule, tear, loop pass, Gauss-Seidel order, steps
     c = Master(dg).c
@@ -134,15 +188,30 @@ def _check_scenario(dg) -> None:
     lp = loops[0] if len(loops) == 1 else Loop([], [], [])
     torn = [(c.names[b], c.blocks[b].outputs[o].name, n) for b, o, n in lp.torn]
     seq = [(c.names[b], list(pins)) for b, pins in lp.sequence]
-    gs = [(c.names[b], st, re, None if part is None else
-           tuple(c.blocks[b].outputs[o].name for o in part[0]))
-          for b, st, re, part in c.gs_order]
+    gs = [
+        (
+            c.names[b],
+            st,
+            re,
+            None if part is None else tuple(c.blocks[b].outputs[o].name for o in part[0]),
+        )
+        for b, st, re, part in c.gs_order
+    ]
     exact = {n: c.blocks[c.names.index(n)].derivative_of_inputs_only for n in EXACT_STEP}
-    if (bad or len(loops) != 1 or sched != SCHEDULE or torn != TORN or seq != SEQUENCE
-            or gs != GS_ORDER or exact != EXACT_STEP):
-        raise SystemExit(f"the scenario is not the model hand_written() implements: {bad} "
-                         f"schedule={sched} torn={torn} sequence={seq} gs_order={gs} "
-                         f"exact_step={exact}")
+    if (
+        bad
+        or len(loops) != 1
+        or sched != SCHEDULE
+        or torn != TORN
+        or seq != SEQUENCE
+        or gs != GS_ORDER
+        or exact != EXACT_STEP
+    ):
+        raise SystemExit(
+            f"the scenario is not the model hand_written() implements: {bad} "
+            f"schedule={sched} torn={torn} sequence={seq} gs_order={gs} "
+            f"exact_step={exact}"
+        )
 
 
 def _inverse(J: list[list[float]]) -> list[list[float]]:
@@ -165,8 +234,9 @@ def _inverse(J: list[list[float]]) -> list[list[float]]:
     return [row[n:] for row in A]
 
 
-def hand_written(h: float = 0.001, stop: float = 20.0, tol: float = 1e-10,
-                 max_iterations: int = 50) -> tuple[float, list[tuple], int, int]:
+def hand_written(
+    h: float = 0.001, stop: float = 20.0, tol: float = 1e-10, max_iterations: int = 50
+) -> tuple[float, list[tuple], int, int]:
     """Simulate the scenario; returns (wall s of the loop, recorded rows
     ``(t, q_m1, q_m2, q_s1, q_s2, tau_h1, tau_h2, tau_e1, tau_e2)``, loop evaluations,
     Jacobians)."""
@@ -187,7 +257,7 @@ def hand_written(h: float = 0.001, stop: float = 20.0, tol: float = 1e-10,
     n_steps = round(stop / h)
     half, sixth = 0.5 * h, h / 6.0  # RK4 with one substep
     mask = (1 << 64) - 1
-    two_m53, two_pi = 2.0 ** -53, 2.0 * math.pi
+    two_m53, two_pi = 2.0**-53, 2.0 * math.pi
     seed_h, seed_e = splitmix64(SEED_H & mask), splitmix64(SEED_E & mask)
 
     def noise(seed_hash: int, index: int) -> tuple[float, float]:
@@ -363,8 +433,9 @@ def hand_written(h: float = 0.001, stop: float = 20.0, tol: float = 1e-10,
             q3 = am2 - z3
             n_eval += 1
             if col >= 0:  # a Jacobian column
-                cols.append(((q0 - rb[0]) / dzj, (q1 - rb[1]) / dzj, (q2 - rb[2]) / dzj,
-                             (q3 - rb[3]) / dzj))
+                cols.append(
+                    ((q0 - rb[0]) / dzj, (q1 - rb[1]) / dzj, (q2 - rb[2]) / dzj, (q3 - rb[3]) / dzj)
+                )
                 col += 1
                 if col < 4:
                     z0, z1, z2, z3 = zb
@@ -376,8 +447,12 @@ def hand_written(h: float = 0.001, stop: float = 20.0, tol: float = 1e-10,
                     else:
                         z3 += dzj
                     continue
-                (j00, j01, j02, j03), (j10, j11, j12, j13), (j20, j21, j22, j23), \
-                    (j30, j31, j32, j33) = _inverse([list(r) for r in zip(*cols)])
+                (
+                    (j00, j01, j02, j03),
+                    (j10, j11, j12, j13),
+                    (j20, j21, j22, j23),
+                    (j30, j31, j32, j33),
+                ) = _inverse([list(r) for r in zip(*cols)])
                 have_J = True
                 n_jac += 1
                 col = -1
@@ -409,17 +484,13 @@ def hand_written(h: float = 0.001, stop: float = 20.0, tol: float = 1e-10,
                         w2 = pd0 * j02 + pd1 * j12 + pd2 * j22 + pd3 * j32
                         w3 = pd0 * j03 + pd1 * j13 + pd2 * j23 + pd3 * j33
                         u = (pd0 - u0) / den
-                        j00, j01, j02, j03 = j00 + u * w0, j01 + u * w1, j02 + u * w2, \
-                            j03 + u * w3
+                        j00, j01, j02, j03 = j00 + u * w0, j01 + u * w1, j02 + u * w2, j03 + u * w3
                         u = (pd1 - u1) / den
-                        j10, j11, j12, j13 = j10 + u * w0, j11 + u * w1, j12 + u * w2, \
-                            j13 + u * w3
+                        j10, j11, j12, j13 = j10 + u * w0, j11 + u * w1, j12 + u * w2, j13 + u * w3
                         u = (pd2 - u2) / den
-                        j20, j21, j22, j23 = j20 + u * w0, j21 + u * w1, j22 + u * w2, \
-                            j23 + u * w3
+                        j20, j21, j22, j23 = j20 + u * w0, j21 + u * w1, j22 + u * w2, j23 + u * w3
                         u = (pd3 - u3) / den
-                        j30, j31, j32, j33 = j30 + u * w0, j31 + u * w1, j32 + u * w2, \
-                            j33 + u * w3
+                        j30, j31, j32, j33 = j30 + u * w0, j31 + u * w1, j32 + u * w2, j33 + u * w3
             last = norm
             pq0, pq1, pq2, pq3 = q0, q1, q2, q3
             pd0 = -(j00 * q0 + j01 * q1 + j02 * q2 + j03 * q3)
@@ -466,14 +537,20 @@ def hand_written(h: float = 0.001, stop: float = 20.0, tol: float = 1e-10,
             s2 += w * as1
             s3 += w * as2
             if nxt:  # the next stage point, from the state at t_k
-                p1, p2, pv1, pv2 = mq1 + nxt * pv1, mq2 + nxt * pv2, mv1 + nxt * am1, \
-                    mv2 + nxt * am2
-                oq1, oq2, ov1, ov2 = sq1 + nxt * ov1, sq2 + nxt * ov2, sv1 + nxt * as1, \
-                    sv2 + nxt * as2
-        mq1, mq2, mv1, mv2 = mq1 + sixth * m0, mq2 + sixth * m1, mv1 + sixth * m2, \
-            mv2 + sixth * m3
-        sq1, sq2, sv1, sv2 = sq1 + sixth * s0, sq2 + sixth * s1, sv1 + sixth * s2, \
-            sv2 + sixth * s3
+                p1, p2, pv1, pv2 = (
+                    mq1 + nxt * pv1,
+                    mq2 + nxt * pv2,
+                    mv1 + nxt * am1,
+                    mv2 + nxt * am2,
+                )
+                oq1, oq2, ov1, ov2 = (
+                    sq1 + nxt * ov1,
+                    sq2 + nxt * ov2,
+                    sv1 + nxt * as1,
+                    sv2 + nxt * as2,
+                )
+        mq1, mq2, mv1, mv2 = mq1 + sixth * m0, mq2 + sixth * m1, mv1 + sixth * m2, mv2 + sixth * m3
+        sq1, sq2, sv1, sv2 = sq1 + sixth * s0, sq2 + sixth * s1, sv1 + sixth * s2, sv2 + sixth * s3
         k += 1
     wall = time.perf_counter() - wall0
     return wall, rec, n_eval, n_jac
@@ -497,8 +574,13 @@ def _profile(dg, rows: int) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--profile", type=int, default=0, metavar="N",
-                    help="also profile one engine run and print its top N functions")
+    ap.add_argument(
+        "--profile",
+        type=int,
+        default=0,
+        metavar="N",
+        help="also profile one engine run and print its top N functions",
+    )
     args = ap.parse_args()
     sc = api.load(SCENARIO)
     dg = api.validate(sc)
@@ -516,33 +598,53 @@ def main() -> None:
         hand = min(hand, wall)
 
     H = np.array(rows)
-    hm = {"rmse_q1": _rmse(H[:, 1], H[:, 3]), "rmse_q2": _rmse(H[:, 2], H[:, 4]),
-          "rmse_tau1": _rmse(H[:, 5], H[:, 7]), "rmse_tau2": _rmse(H[:, 6], H[:, 8])}
+    hm = {
+        "rmse_q1": _rmse(H[:, 1], H[:, 3]),
+        "rmse_q2": _rmse(H[:, 2], H[:, 4]),
+        "rmse_tau1": _rmse(H[:, 5], H[:, 7]),
+        "rmse_tau2": _rmse(H[:, 6], H[:, 8]),
+    }
     em = {m: res.metrics[m] for m in METRICS}
-    names = ["time", "master.q[0]", "master.q[1]", "slave.q[0]", "slave.q[1]",
-             "operator.tau[0]", "operator.tau[1]", "environment.tau[0]", "environment.tau[1]"]
+    names = [
+        "time",
+        "master.q[0]",
+        "master.q[1]",
+        "slave.q[0]",
+        "slave.q[1]",
+        "operator.tau[0]",
+        "operator.tau[1]",
+        "environment.tau[0]",
+        "environment.tau[1]",
+    ]
     E = np.column_stack([res.time] + [res.signal(n).ravel() for n in names[1:]])
     same = E.shape == H.shape
-    traj = float(np.max(np.abs(E - H) / np.maximum(1.0, np.abs(E)), initial=0.0)) \
-        if same else math.inf
+    traj = (
+        float(np.max(np.abs(E - H) / np.maximum(1.0, np.abs(E)), initial=0.0)) if same else math.inf
+    )
     identical = same and bool(np.array_equal(E, H))
     stats = rr.loop_stats[0]
 
-    print(f"{SCENARIO.name}, 20 s at h = 1 ms, best of {args.repeat} "
-          f"(python {platform.python_version()}, {platform.machine()})")
+    print(
+        f"{SCENARIO.name}, 20 s at h = 1 ms, best of {args.repeat} "
+        f"(python {platform.python_version()}, {platform.machine()})"
+    )
     print(f"engine (cosim)           {eng:6.2f} s")
     print(f"hand-written loop        {hand:6.2f} s")
     print(f"ratio engine/hand        {eng / hand:6.2f}   (target <= 1.0)")
-    print(f"loop evaluations, Jacobians: engine {stats['evaluations']}, {stats['jacobians']}; "
-          f"hand {n_eval}, {n_jac}")
+    print(
+        f"loop evaluations, Jacobians: engine {stats['evaluations']}, {stats['jacobians']}; "
+        f"hand {n_eval}, {n_jac}"
+    )
     print(f"{'metric':<11} {'engine':>22} {'hand-written':>22} {'rel. difference':>16}")
     worst = 0.0
     for m in METRICS:
         rel = abs(em[m] - hm[m]) / abs(em[m])
         worst = max(worst, rel)
         print(f"{m:<11} {em[m]:>22.16g} {hm[m]:>22.16g} {rel:>16.3g}")
-    print(f"metrics: max relative difference {worst:.3g}; recorded q, tau: max difference "
-          f"{traj:.3g} (relative to max(1, |engine|))")
+    print(
+        f"metrics: max relative difference {worst:.3g}; recorded q, tau: max difference "
+        f"{traj:.3g} (relative to max(1, |engine|))"
+    )
     print(f"recorded samples bit-identical: {identical}")
     if args.profile:
         _profile(dg, args.profile)

@@ -52,22 +52,31 @@ class ConventionalSlaveController(ContinuousBlock):
     derivative_of_inputs_only = True  # the adaptation law depends on the inputs alone
 
     params = (
-        Param("variant", "slotine_li", "'slotine_li' or 'proposed_frozen'", "choice",
-              choices=VARIANTS),
+        Param(
+            "variant", "slotine_li", "'slotine_li' or 'proposed_frozen'", "choice", choices=VARIANTS
+        ),
         Param("K", 10.0, "feedback gain diag(K) (N m s/rad)", "vector", size=2),
         Param("Gamma", 10.0, "adaptation gain diag(Gamma)", "vector", size=3),
         Param("Lambda", 1.0, "diag(Lambda) (1/s); slotine_li only", "vector", size=2),
         Param("C3", 1.0, "force-tracking channel C3 (dimensionless)"),
-        Param("theta_hat0", list(THETA_HAT0), "initial parameter estimate (kg m^2)", "vector",
-              size=3),
+        Param(
+            "theta_hat0", list(THETA_HAT0), "initial parameter estimate (kg m^2)", "vector", size=3
+        ),
         Param("phi", 1.0, "frozen phi_hat; proposed_frozen only"),
         Param("eps", 0.1, "boundary layer epsilon; proposed_frozen only", minimum=1e-12),
-        Param("Lambda_ts", [list(r) for r in LAMBDA_TS_PAPER],
-              "Lambda_ts (2 x 4); proposed_frozen only", "matrix"),
-        Param("Lambda_s", [list(r) for r in LAMBDA_S_PAPER],
-              "Lambda_s (2 x 4); proposed_frozen only", "matrix"),
-        Param("check_lambda", True, "reject a Lambda_ts, Lambda_s pair violating (15)",
-              "bool"),
+        Param(
+            "Lambda_ts",
+            [list(r) for r in LAMBDA_TS_PAPER],
+            "Lambda_ts (2 x 4); proposed_frozen only",
+            "matrix",
+        ),
+        Param(
+            "Lambda_s",
+            [list(r) for r in LAMBDA_S_PAPER],
+            "Lambda_s (2 x 4); proposed_frozen only",
+            "matrix",
+        ),
+        Param("check_lambda", True, "reject a Lambda_ts, Lambda_s pair violating (15)", "bool"),
         CORIOLIS_PARAM,
         SUBSTEPS,
     )
@@ -76,8 +85,9 @@ class ConventionalSlaveController(ContinuousBlock):
     outputs = (
         Port("v", 2, "command to the dead-zone (N m)", feedthrough=(*_MOTION, "qdd_m")),
         Port("tau_ff", 2, "tau_e + C3 (tau_h - tau_e) (N m)", feedthrough=("tau_h", "tau_e")),
-        Port("s", 2, "sliding variable: s (slotine_li) or s_s (proposed_frozen)",
-             feedthrough=_MOTION),
+        Port(
+            "s", 2, "sliding variable: s (slotine_li) or s_s (proposed_frozen)", feedthrough=_MOTION
+        ),
         Port("theta_hat", 3, "parameter estimate (kg m^2)", feedthrough=()),
     )
     states = (State("theta_hat", 3, THETA_HAT0, "parameter estimate (kg m^2)"),)
@@ -105,8 +115,10 @@ class ConventionalSlaveController(ContinuousBlock):
         Yreg = Y_s(q_s, qd_s, p.coriolis)
         Yth = regressor_times(Yreg, x)
         phi = p.phi
-        v = [-K * si + phi * E + yt  # (20) with phi_hat = phi frozen, K_s* = 0
-             for K, si, E, yt in zip(p.K, s_s, E_s, Yth)]
+        v = [
+            -K * si + phi * E + yt  # (20) with phi_hat = phi frozen, K_s* = 0
+            for K, si, E, yt in zip(p.K, s_s, E_s, Yth)
+        ]
         return v, s_s, [s_eps_of(si, p.eps) for si in s_s], Yreg
 
     def output(self, t, x, u, p):

@@ -49,8 +49,11 @@ def check_deadzone(m_r, m_l, b_r, b_l) -> list[str]:
             problems.append(
                 f"parameter '{name}': dead-zone slopes must be positive, got {', '.join(bad)}"
             )
-    bad = [f"b_l[{i}] = {lo:g} > b_r[{i}] = {hi:g}"
-           for i, (lo, hi) in enumerate(zip(b_l, b_r)) if lo > hi]
+    bad = [
+        f"b_l[{i}] = {lo:g} > b_r[{i}] = {hi:g}"
+        for i, (lo, hi) in enumerate(zip(b_l, b_r))
+        if lo > hi
+    ]
     if bad:
         problems.append(
             "parameters 'b_l', 'b_r': the left break-point must not exceed the right one, got "
@@ -65,19 +68,25 @@ class DeadZone(StaticBlock):
 
     params = (
         Param("n", 2, "number of joints", "int", minimum=1),
-        Param("m_r", 1.0, "right slope m_r (dimensionless; a number is broadcast)", "vector",
-              size="n"),
+        Param(
+            "m_r", 1.0, "right slope m_r (dimensionless; a number is broadcast)", "vector", size="n"
+        ),
         Param("m_l", 1.0, "left slope m_l (dimensionless)", "vector", size="n"),
         Param("b_r", 15.0, "right break-point b_r (N m)", "vector", size="n"),
         Param("b_l", -15.0, "left break-point b_l (N m)", "vector", size="n"),
     )
     inputs = (Port("v", "n", "dead-zone input, the controller's command (N m)"),)
-    outputs = (Port("tau", "n", "dead-zone output, torque applied to the joint (N m)",
-                    feedthrough=("v",)),)
+    outputs = (
+        Port("tau", "n", "dead-zone output, torque applied to the joint (N m)", feedthrough=("v",)),
+    )
 
     def check_params(self, p: Params) -> list[str]:
         return check_deadzone(p.m_r, p.m_l, p.b_r, p.b_l)
 
     def output(self, t, x, u, p):
-        return ([deadzone(v, mr, ml, br, bl)
-                 for v, mr, ml, br, bl in zip(u[0], p.m_r, p.m_l, p.b_r, p.b_l)],)
+        return (
+            [
+                deadzone(v, mr, ml, br, bl)
+                for v, mr, ml, br, bl in zip(u[0], p.m_r, p.m_l, p.b_r, p.b_l)
+            ],
+        )

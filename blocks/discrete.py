@@ -18,7 +18,7 @@ from cosim.block import DiscreteBlock, Param, Params, Port, State
 from cosim.registry import register
 
 _MASK64 = (1 << 64) - 1
-_TWO_POW_M53 = 2.0 ** -53
+_TWO_POW_M53 = 2.0**-53
 
 
 def splitmix64(x: int) -> int:
@@ -31,8 +31,7 @@ def splitmix64(x: int) -> int:
 
 def standard_normal(seed: int, index: int, element: int) -> float:
     """A N(0, 1) sample determined by ``(seed, index, element)`` (Box-Muller on two hashes)."""
-    h = splitmix64(splitmix64(splitmix64(seed & _MASK64) ^ (index & _MASK64))
-                   ^ (element & _MASK64))
+    h = splitmix64(splitmix64(splitmix64(seed & _MASK64) ^ (index & _MASK64)) ^ (element & _MASK64))
     u1 = ((h >> 11) + 1) * _TWO_POW_M53  # uniform on (0, 1]
     u2 = (splitmix64(h) >> 11) * _TWO_POW_M53  # uniform on [0, 1)
     return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)  # Box-Muller
@@ -47,10 +46,8 @@ class UnitDelay(DiscreteBlock):
 
     params = (
         Param("n", 1, "size", "int", minimum=1),
-        Param("sample_time", 0.0, "sample period (s); 0 = every communication step",
-              minimum=0.0),
-        Param("initial", 0.0, "output before the first sample (units of u)", "vector",
-              size="n"),
+        Param("sample_time", 0.0, "sample period (s); 0 = every communication step", minimum=0.0),
+        Param("initial", 0.0, "output before the first sample (units of u)", "vector", size="n"),
     )
     inputs = (Port("u", "n"),)
     outputs = (Port("y", "n", "the held previous sample", feedthrough=()),)
@@ -78,12 +75,16 @@ class Noise(DiscreteBlock):
 
     params = (
         Param("n", 2, "size", "int", minimum=1),
-        Param("sigma", 0.1, "standard deviation (units of u, e.g. N m); the paper gives none",
-              "vector", size="n"),
+        Param(
+            "sigma",
+            0.1,
+            "standard deviation (units of u, e.g. N m); the paper gives none",
+            "vector",
+            size="n",
+        ),
         Param("mean", 0.0, "mean (units of u)", "vector", size="n"),
         Param("seed", 0, "seed of the counter-based generator", "int"),
-        Param("sample_time", 0.0, "sample period (s); 0 = every communication step",
-              minimum=0.0),
+        Param("sample_time", 0.0, "sample period (s); 0 = every communication step", minimum=0.0),
     )
     inputs = (Port("u", "n", "the clean signal"),)
     outputs = (Port("y", "n", "u + w", feedthrough=("u",)),)
@@ -97,8 +98,10 @@ class Noise(DiscreteBlock):
         return ["parameter 'sigma': must be non-negative, got " + ", ".join(bad)] if bad else []
 
     def _sample(self, k: int, p: Params) -> list[float]:
-        return [mu + sg * standard_normal(p.seed, k, i)  # w = mean + sigma * N(0, 1)
-                for i, (mu, sg) in enumerate(zip(p.mean, p.sigma))]
+        return [
+            mu + sg * standard_normal(p.seed, k, i)  # w = mean + sigma * N(0, 1)
+            for i, (mu, sg) in enumerate(zip(p.mean, p.sigma))
+        ]
 
     def default_initial(self, s, p):
         return self._sample(-1, p) if s.name == "w" else -1.0

@@ -22,8 +22,13 @@ class ForceChannel(StaticBlock):
 
     params = (
         Param("n", 2, "number of joints", "int", minimum=1),
-        Param("C", 1.0, "channel gain C2 or C3 (dimensionless; a number is broadcast)",
-              "vector", size="n"),
+        Param(
+            "C",
+            1.0,
+            "channel gain C2 or C3 (dimensionless; a number is broadcast)",
+            "vector",
+            size="n",
+        ),
     )
     inputs = (
         Port("tau_h", "n", "operator torque (N m)"),
@@ -42,8 +47,13 @@ class LocalForceFeedback(StaticBlock):
 
     params = (
         Param("n", 2, "number of joints", "int", minimum=1),
-        Param("gain", 1.0, "C5 or C6 (dimensionless, signed; a number is broadcast)", "vector",
-              size="n"),
+        Param(
+            "gain",
+            1.0,
+            "C5 or C6 (dimensionless, signed; a number is broadcast)",
+            "vector",
+            size="n",
+        ),
     )
     inputs = (Port("tau", "n", "measured interaction torque (N m)"),)
     outputs = (Port("y", "n", "gain * tau (N m)", feedthrough=("tau",)),)
@@ -65,8 +75,11 @@ class Saturation(StaticBlock):
     outputs = (Port("y", "n", feedthrough=("u",)),)
 
     def check_params(self, p: Params) -> list[str]:
-        bad = [f"lo[{i}] = {a:g} > hi[{i}] = {b:g}"
-               for i, (a, b) in enumerate(zip(p.lo, p.hi)) if a > b]
+        bad = [
+            f"lo[{i}] = {a:g} > hi[{i}] = {b:g}"
+            for i, (a, b) in enumerate(zip(p.lo, p.hi))
+            if a > b
+        ]
         if bad:
             return ["parameters 'lo', 'hi': lower limit above upper limit, " + ", ".join(bad)]
         return []

@@ -54,36 +54,53 @@ class _ImpedanceBase(StaticBlock):
         d, role = cls._defaults, cls._role
         cls.params = (
             Param("n", 2, "number of joints", "int", minimum=1),
-            Param("role", role,
-                  "'operator': tau = tau* - Z(q); 'environment': tau = tau* + Z(q)",
-                  "choice", choices=ROLES),
-            Param("m", d["m"], "inertia per joint (kg m^2; Table 1 'kg')", "vector",
-                  size="n"),
-            Param("b", d["b"], "damping per joint (N m s/rad; Table 1 'N s/m')", "vector",
-                  size="n"),
-            Param("k", d["k"], "stiffness per joint (N m/rad; Table 1 'N/m')", "vector",
-                  size="n"),
+            Param(
+                "role",
+                role,
+                "'operator': tau = tau* - Z(q); 'environment': tau = tau* + Z(q)",
+                "choice",
+                choices=ROLES,
+            ),
+            Param("m", d["m"], "inertia per joint (kg m^2; Table 1 'kg')", "vector", size="n"),
+            Param(
+                "b", d["b"], "damping per joint (N m s/rad; Table 1 'N s/m')", "vector", size="n"
+            ),
+            Param("k", d["k"], "stiffness per joint (N m/rad; Table 1 'N/m')", "vector", size="n"),
             Param("x_rest", 0.0, "spring rest position per joint (rad)", "vector", size="n"),
-            Param("mass_term", "acceleration",
-                  "'acceleration': include m qdd (feedthrough from qdd); 'none': drop it",
-                  "choice", choices=MASS_TERMS),
+            Param(
+                "mass_term",
+                "acceleration",
+                "'acceleration': include m qdd (feedthrough from qdd); 'none': drop it",
+                "choice",
+                choices=MASS_TERMS,
+            ),
         )
 
     inputs = (
         Port("q", "n", "joint positions of the robot touched (rad)"),
         Port("qd", "n", "joint velocities (rad/s)"),
-        Port("qdd", "n", "joint accelerations (rad/s^2); used if mass_term is 'acceleration'",
-             default=0.0),
+        Port(
+            "qdd",
+            "n",
+            "joint accelerations (rad/s^2); used if mass_term is 'acceleration'",
+            default=0.0,
+        ),
         Port("tau_star", "n", "exogenous torque tau_h* or tau_e* (N m)", default=0.0),
     )
     outputs = (Port("tau", "n", "interaction torque tau_h or tau_e (N m)"),)
 
     def check_params(self, p: Params) -> list[str]:
-        bad = [f"{name}[{i}] = {v:g}" for name in ("m", "b", "k")
-               for i, v in enumerate(getattr(p, name)) if v < 0.0]
+        bad = [
+            f"{name}[{i}] = {v:g}"
+            for name in ("m", "b", "k")
+            for i, v in enumerate(getattr(p, name))
+            if v < 0.0
+        ]
         if bad:
-            return ["parameters 'm', 'b', 'k' must be non-negative (a passive impedance), got "
-                    + ", ".join(bad)]
+            return [
+                "parameters 'm', 'b', 'k' must be non-negative (a passive impedance), got "
+                + ", ".join(bad)
+            ]
         return []
 
     def resolve_params(self, given):
@@ -93,18 +110,27 @@ class _ImpedanceBase(StaticBlock):
         return p.replace(sign=sign, m_eff=m_eff), problems
 
     def configure(self, name, p, base_dir):
-        ft = ("q", "qd", "qdd", "tau_star") if p.mass_term == "acceleration" else (
-            "q", "qd", "tau_star")
-        self.outputs = (Port("tau", "n", "interaction torque tau_h or tau_e (N m)",
-                             feedthrough=ft),)
+        ft = (
+            ("q", "qd", "qdd", "tau_star")
+            if p.mass_term == "acceleration"
+            else ("q", "qd", "tau_star")
+        )
+        self.outputs = (
+            Port("tau", "n", "interaction torque tau_h or tau_e (N m)", feedthrough=ft),
+        )
         return []
 
     def output(self, t, x, u, p):
         q, qd, qdd, tau_star = u
         sg = p.sign
-        return ([ts + sg * (m * a + b * v + k * (qi - xr))  # tau* -/+ (m qdd + b qd + k dq)
-                 for ts, m, b, k, xr, qi, v, a in zip(tau_star, p.m_eff, p.b, p.k, p.x_rest,
-                                                      q, qd, qdd)],)
+        return (
+            [
+                ts + sg * (m * a + b * v + k * (qi - xr))  # tau* -/+ (m qdd + b qd + k dq)
+                for ts, m, b, k, xr, qi, v, a in zip(
+                    tau_star, p.m_eff, p.b, p.k, p.x_rest, q, qd, qdd
+                )
+            ],
+        )
 
 
 @register("impedance")

@@ -92,8 +92,9 @@ class FirstOrder(ContinuousBlock):
     params = (
         Param("n", 1, "size", "int", minimum=1),
         Param("T", 0.01, "time constant (s)", minimum=1e-12),
-        Param("mode", "lowpass", "lowpass or derivative", "choice",
-              choices=("lowpass", "derivative")),
+        Param(
+            "mode", "lowpass", "lowpass or derivative", "choice", choices=("lowpass", "derivative")
+        ),
         SUBSTEPS,
     )
     inputs = (Port("u", "n"),)

@@ -46,11 +46,17 @@ def lyapunov_terms(
     dth_m = [a - b for a, b in zip(theta_hat_m, theta_m)]  # dtheta_m = theta_hat_m - theta_m
     dth_s = [a - b / m for a, b in zip(theta_hat_s, theta_s_star)]  # theta_s = theta_s*/m
     dphi = phi_hat - 1.0 / m  # dphi = phi_hat - phi, phi = 1/m
-    V_m = 0.5 * C3 / C2 * (_quad(mass_matrix(q_m, theta_m), s_m)
-                           + sum(d * d / g for d, g in zip(dth_m, Gamma_m)))  # (27), master
-    V_s = 0.5 * (_quad(mass_matrix(q_s, theta_s_star), s_eps) / m
-                 + sum(d * d / g for d, g in zip(dth_s, Gamma_s))
-                 + dphi * dphi / eta)  # (27), slave
+    V_m = (
+        0.5
+        * C3
+        / C2
+        * (_quad(mass_matrix(q_m, theta_m), s_m) + sum(d * d / g for d, g in zip(dth_m, Gamma_m)))
+    )  # (27), master
+    V_s = 0.5 * (
+        _quad(mass_matrix(q_s, theta_s_star), s_eps) / m
+        + sum(d * d / g for d, g in zip(dth_s, Gamma_s))
+        + dphi * dphi / eta
+    )  # (27), slave
     return V_m, V_s
 
 
@@ -59,10 +65,14 @@ class Lyapunov(StaticBlock):
     """``V`` of eq. (27) from the controllers' signals and states (analysis only)."""
 
     params = (
-        Param("theta_m", list(ALPHA_PAPER), "true master [alpha1, alpha2, alpha3] (kg m^2)",
-              "vector", size=3),
-        Param("theta_s_star", list(ALPHA_PAPER), "true slave theta_s* (kg m^2)", "vector",
-              size=3),
+        Param(
+            "theta_m",
+            list(ALPHA_PAPER),
+            "true master [alpha1, alpha2, alpha3] (kg m^2)",
+            "vector",
+            size=3,
+        ),
+        Param("theta_s_star", list(ALPHA_PAPER), "true slave theta_s* (kg m^2)", "vector", size=3),
         Param("m", 1.0, "true dead-zone slope m", minimum=1e-12),
         Param("Gamma_m", 0.1, "diag(Gamma_m) of the master controller", "vector", size=3),
         Param("Gamma_s", 10.0, "diag(Gamma_s) of the slave controller", "vector", size=3),
@@ -88,7 +98,20 @@ class Lyapunov(StaticBlock):
     def output(self, t, x, u, p):
         s_m, q_m, th_m, s_eps, q_s, th_s, phi = u
         V_m, V_s = lyapunov_terms(
-            s_m=s_m, q_m=q_m, theta_hat_m=th_m, s_eps=s_eps, q_s=q_s, theta_hat_s=th_s,
-            phi_hat=phi[0], theta_m=p.theta_m, theta_s_star=p.theta_s_star, m=p.m,
-            Gamma_m=p.Gamma_m, Gamma_s=p.Gamma_s, eta=p.eta, C2=p.C2, C3=p.C3)
+            s_m=s_m,
+            q_m=q_m,
+            theta_hat_m=th_m,
+            s_eps=s_eps,
+            q_s=q_s,
+            theta_hat_s=th_s,
+            phi_hat=phi[0],
+            theta_m=p.theta_m,
+            theta_s_star=p.theta_s_star,
+            m=p.m,
+            Gamma_m=p.Gamma_m,
+            Gamma_s=p.Gamma_s,
+            eta=p.eta,
+            C2=p.C2,
+            C3=p.C3,
+        )
         return ((V_m + V_s,), (V_m,), (V_s,))

@@ -52,9 +52,13 @@ class AdaptiveMasterController(ContinuousBlock):
         Param("Gamma_m", 0.1, "adaptation gain diag(Gamma_m)", "vector", size=3),
         Param("Lambda_m", 1.0, "diag(Lambda_m) (1/s)", "vector", size=2),
         Param("C2", 1.0, "force-tracking channel C2 (dimensionless)"),
-        Param("adaptation_regressor", "Y_mr",
-              "regressor in (12): 'Y_mr' (what the proof needs) or 'Y_m' (as printed)",
-              "choice", choices=ADAPTATION_REGRESSORS),
+        Param(
+            "adaptation_regressor",
+            "Y_mr",
+            "regressor in (12): 'Y_mr' (what the proof needs) or 'Y_m' (as printed)",
+            "choice",
+            choices=ADAPTATION_REGRESSORS,
+        ),
         CORIOLIS_PARAM,
         SUBSTEPS,
     )
@@ -66,27 +70,44 @@ class AdaptiveMasterController(ContinuousBlock):
         Port("qdd_s", 2, "slave accelerations (rad/s^2), for qdd_mr"),
         Port("tau_h", 2, "operator torque (N m)", default=0.0),
         Port("tau_e", 2, "environment torque (N m)", default=0.0),
-        Port("qdd_m", 2, "master accelerations (rad/s^2); only for adaptation_regressor Y_m",
-             default=0.0),
+        Port(
+            "qdd_m",
+            2,
+            "master accelerations (rad/s^2); only for adaptation_regressor Y_m",
+            default=0.0,
+        ),
     )
     outputs = (
-        Port("tau_m", 2, "master control torque (N m)",
-             feedthrough=("q_m", "qd_m", "q_s", "qd_s", "qdd_s", "tau_h", "tau_e")),
-        Port("s_m", 2, "virtual velocity error s_m (rad/s)",
-             feedthrough=("q_m", "qd_m", "q_s", "qd_s")),
+        Port(
+            "tau_m",
+            2,
+            "master control torque (N m)",
+            feedthrough=("q_m", "qd_m", "q_s", "qd_s", "qdd_s", "tau_h", "tau_e"),
+        ),
+        Port(
+            "s_m",
+            2,
+            "virtual velocity error s_m (rad/s)",
+            feedthrough=("q_m", "qd_m", "q_s", "qd_s"),
+        ),
         Port("theta_hat_m", 3, "parameter estimate (kg m^2)", feedthrough=()),
-        Port("tau_pos", 2, "adaptive position control part of (11), -K_m s_m + Y_mr "
-             "theta_hat_m (N m): wire it with force channel C2 and local feedback C6 to build "
-             "tau_m in the diagram (Fig. 2)",
-             feedthrough=("q_m", "qd_m", "q_s", "qd_s", "qdd_s")),
+        Port(
+            "tau_pos",
+            2,
+            "adaptive position control part of (11), -K_m s_m + Y_mr "
+            "theta_hat_m (N m): wire it with force channel C2 and local feedback C6 to build "
+            "tau_m in the diagram (Fig. 2)",
+            feedthrough=("q_m", "qd_m", "q_s", "qd_s", "qdd_s"),
+        ),
     )
-    states = (State("theta_hat_m", 3, THETA_HAT0, "estimate of [alpha1, alpha2, alpha3] "
-                    "(kg m^2)"),)
+    states = (State("theta_hat_m", 3, THETA_HAT0, "estimate of [alpha1, alpha2, alpha3] (kg m^2)"),)
 
     def configure(self, name, p, base_dir):
         if p.adaptation_regressor == "Y_m":  # then the master's acceleration must be wired
-            self.inputs = (*type(self).inputs[:7],
-                           Port("qdd_m", 2, "master accelerations (rad/s^2), for Y_m in (12)"))
+            self.inputs = (
+                *type(self).inputs[:7],
+                Port("qdd_m", 2, "master accelerations (rad/s^2), for Y_m in (12)"),
+            )
         return []
 
     def output(self, t, x, u, p):

@@ -137,9 +137,11 @@ def alpha_params() -> tuple[Param, Param, Param]:
 
 
 CORIOLIS_PARAM = Param(
-    "coriolis", "derived",
+    "coriolis",
+    "derived",
     "Coriolis matrix: 'derived' (Christoffel symbols, Mdot - 2C skew) or 'printed' (paper)",
-    "choice", choices=CORIOLIS_VARIANTS,
+    "choice",
+    choices=CORIOLIS_VARIANTS,
 )
 
 
@@ -162,8 +164,7 @@ class Robot2DOF(ContinuousBlock):
     )
     inputs = (
         Port("tau", 2, "actuator torque tau_m or tau_s (N m)"),
-        Port("tau_ext", 2, "external torque: tau_h (master) or tau_e (slave) (N m)",
-             default=0.0),
+        Port("tau_ext", 2, "external torque: tau_h (master) or tau_e (slave) (N m)", default=0.0),
     )
     outputs = (
         Port("q", 2, "joint positions (rad)", feedthrough=()),

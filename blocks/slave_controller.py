@@ -88,8 +88,10 @@ def check_lambda_pair(Lambda_ts, Lambda_s, n: int = 2, consistency: bool = True)
     problems = []
     for name, L in (("Lambda_ts", Lambda_ts), ("Lambda_s", Lambda_s)):
         if len(L) != n or any(len(r) != 2 * n for r in L):
-            problems.append(f"parameter '{name}': expected a {n} x {2 * n} matrix, got "
-                            f"{len(L)} x {len(L[0]) if L else 0}")
+            problems.append(
+                f"parameter '{name}': expected a {n} x {2 * n} matrix, got "
+                f"{len(L)} x {len(L[0]) if L else 0}"
+            )
     if problems or not consistency:
         return problems
     right = [list(r[n:]) for r in Lambda_ts]
@@ -97,12 +99,14 @@ def check_lambda_pair(Lambda_ts, Lambda_s, n: int = 2, consistency: bool = True)
     if right != eye:
         problems.append(
             "parameter 'Lambda_ts': its right half (the velocity part) must be the identity "
-            f"for eq. (15) to hold, got {right}; or set check_lambda: false")
+            f"for eq. (15) to hold, got {right}; or set check_lambda: false"
+        )
     elif [list(r) for r in Lambda_s] != [list(r) for r in lambda_s_for(Lambda_ts)]:
         problems.append(
             f"parameter 'Lambda_s': eq. (15) needs Lambda_s = [0, A] = "
             f"{[list(r) for r in lambda_s_for(Lambda_ts)]} for this Lambda_ts = [A, I], got "
-            f"{[list(r) for r in Lambda_s]}; or set check_lambda: false")
+            f"{[list(r) for r in Lambda_s]}; or set check_lambda: false"
+        )
     return problems
 
 
@@ -122,8 +126,9 @@ class StabilityCheck:
         return self.lhs >= self.rhs
 
 
-def stability_condition(K_s, K_s_star, eps: float, alpha: float, beta: float = 0.0,
-                        m: float = 1.0) -> StabilityCheck:
+def stability_condition(
+    K_s, K_s_star, eps: float, alpha: float, beta: float = 0.0, m: float = 1.0
+) -> StabilityCheck:
     """Check the gain condition stated after eq. (20).
 
     ``K_s``, ``K_s_star``: a number, a diagonal (vector) or a matrix. ``alpha`` bounds
@@ -166,29 +171,46 @@ class AdaptiveSlaveController(ContinuousBlock):
 
     params = (
         Param("K_s", 10.0, "feedback gain diag(K_s) (N m per unit of s_s)", "vector", size=2),
-        Param("K_s_star", 10.0,
-              "robust gain diag(K_s*) (N m); Table 2 prints '101': 10 I assumed, 101 I the "
-              "alternative", "vector", size=2),
+        Param(
+            "K_s_star",
+            10.0,
+            "robust gain diag(K_s*) (N m); Table 2 prints '101': 10 I assumed, 101 I the "
+            "alternative",
+            "vector",
+            size=2,
+        ),
         Param("Gamma_s", 10.0, "adaptation gain diag(Gamma_s)", "vector", size=3),
         Param("C3", 1.0, "force-tracking channel C3 (dimensionless)"),
         Param("eta", 5.0, "dead-zone adaptation gain eta", minimum=0.0),
         Param("eps", 0.1, "boundary-layer width epsilon (units of s_s)", minimum=1e-12),
-        Param("Lambda_ts", [list(r) for r in LAMBDA_TS_PAPER], "Lambda_ts (2 x 4) of (14)",
-              "matrix"),
-        Param("Lambda_s", [list(r) for r in LAMBDA_S_PAPER], "Lambda_s (2 x 4) of (15)",
-              "matrix"),
-        Param("check_lambda", True, "reject a Lambda_ts, Lambda_s pair violating (15)",
-              "bool"),
-        Param("theta_s_star_hat0", list(THETA_HAT0), "theta_hat_s*(0) (kg m^2)", "vector",
-              size=3),
-        Param("m_hat0", 0.5, "initial dead-zone slope estimate m_hat(0); phi_hat(0) = 1/m_hat0",
-              minimum=1e-12),
-        Param("theta_s0_mode", "divide_by_m_hat",
-              "theta_hat_s(0): 'divide_by_m_hat' (theta_hat_s*(0)/m_hat0) or 'as_printed' "
-              "(theta_hat_s*(0))", "choice", choices=THETA_S0_MODES),
-        Param("E_s_term", "printed",
-              "'printed': phi_hat E_s + Y_s theta_hat_s (20); 'regressor': "
-              "Y(q_s, qd_s, E_s) theta_hat_s", "choice", choices=E_S_TERMS),
+        Param(
+            "Lambda_ts", [list(r) for r in LAMBDA_TS_PAPER], "Lambda_ts (2 x 4) of (14)", "matrix"
+        ),
+        Param("Lambda_s", [list(r) for r in LAMBDA_S_PAPER], "Lambda_s (2 x 4) of (15)", "matrix"),
+        Param("check_lambda", True, "reject a Lambda_ts, Lambda_s pair violating (15)", "bool"),
+        Param("theta_s_star_hat0", list(THETA_HAT0), "theta_hat_s*(0) (kg m^2)", "vector", size=3),
+        Param(
+            "m_hat0",
+            0.5,
+            "initial dead-zone slope estimate m_hat(0); phi_hat(0) = 1/m_hat0",
+            minimum=1e-12,
+        ),
+        Param(
+            "theta_s0_mode",
+            "divide_by_m_hat",
+            "theta_hat_s(0): 'divide_by_m_hat' (theta_hat_s*(0)/m_hat0) or 'as_printed' "
+            "(theta_hat_s*(0))",
+            "choice",
+            choices=THETA_S0_MODES,
+        ),
+        Param(
+            "E_s_term",
+            "printed",
+            "'printed': phi_hat E_s + Y_s theta_hat_s (20); 'regressor': "
+            "Y(q_s, qd_s, E_s) theta_hat_s",
+            "choice",
+            choices=E_S_TERMS,
+        ),
         CORIOLIS_PARAM,
         SUBSTEPS,
     )
@@ -196,19 +218,26 @@ class AdaptiveSlaveController(ContinuousBlock):
     _MOTION = ("q_s", "qd_s", "q_m", "qd_m")
     outputs = (
         Port("v", 2, "dead-zone input v (N m), eq. (20)", feedthrough=(*_MOTION, "qdd_m")),
-        Port("tau_ff", 2, "tau_e + C3 (tau_h - tau_e) (N m), eq. (19)",
-             feedthrough=("tau_h", "tau_e")),
+        Port(
+            "tau_ff",
+            2,
+            "tau_e + C3 (tau_h - tau_e) (N m), eq. (19)",
+            feedthrough=("tau_h", "tau_e"),
+        ),
         Port("s_s", 2, "sliding variable s_s, eq. (14)", feedthrough=_MOTION),
         Port("s_eps", 2, "s_eps, eq. (16)", feedthrough=_MOTION),
-        Port("E_s", 2, "E_s = qdd_m - Lambda_s dx_s (rad/s^2)",
-             feedthrough=(*_MOTION, "qdd_m")),
+        Port("E_s", 2, "E_s = qdd_m - Lambda_s dx_s (rad/s^2)", feedthrough=(*_MOTION, "qdd_m")),
         Port("theta_hat_s", 3, "estimate of theta_s = theta_s*/m (kg m^2)", feedthrough=()),
         Port("phi_hat", 1, "estimate of phi = 1/m", feedthrough=()),
     )
     states = (
-        State("theta_hat_s", 3, tuple(th / 0.5 for th in THETA_HAT0),
-              "estimate of theta_s = theta_s*/m (kg m^2); default from theta_s_star_hat0, "
-              "m_hat0, theta_s0_mode"),
+        State(
+            "theta_hat_s",
+            3,
+            tuple(th / 0.5 for th in THETA_HAT0),
+            "estimate of theta_s = theta_s*/m (kg m^2); default from theta_s_star_hat0, "
+            "m_hat0, theta_s0_mode",
+        ),
         State("phi_hat", 1, 2.0, "estimate of phi = 1/m (dimensionless); default 1/m_hat0"),
     )
 
@@ -237,8 +266,10 @@ class AdaptiveSlaveController(ContinuousBlock):
         eps = p.eps
         phi = x[3] if p.E_s_term == "printed" else 0.0  # 'regressor': E_s is inside Yreg
         Yth = regressor_times(Yreg, x[0:3])  # Y_s theta_hat_s
-        v = [-K * s + phi * E + yt - Ks * sat(s, eps)  # (20)
-             for K, Ks, s, E, yt in zip(p.K_s, p.K_s_star, s_s, E_s, Yth)]
+        v = [
+            -K * s + phi * E + yt - Ks * sat(s, eps)  # (20)
+            for K, Ks, s, E, yt in zip(p.K_s, p.K_s_star, s_s, E_s, Yth)
+        ]
         C3 = p.C3
         tau_ff = [e + C3 * (h - e) for h, e in zip(tau_h, tau_e)]  # (19): tau_e + C3 (h - e)
         s_eps = [s_eps_of(s, eps) for s in s_s]  # (16)

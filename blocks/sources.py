@@ -51,8 +51,9 @@ class Expression(SourceBlock):
         try:
             return ([f(t) for f in p.fns],)
         except (ArithmeticError, ValueError, TypeError) as e:
-            raise ExpressionError(f"expression(s) {list(p.expr)} failed at t={t:.6g} s: {e}") \
-                from None
+            raise ExpressionError(
+                f"expression(s) {list(p.expr)} failed at t={t:.6g} s: {e}"
+            ) from None
 
 
 @register("step")

@@ -31,8 +31,13 @@ def load(path: str | Path, overrides: list[str] | None = None) -> Scenario:
     return load_scenario(path, overrides)
 
 
-def loads(text: str, *, base_dir: str = ".", filename: str = "<scenario>",
-          overrides: list[str] | None = None) -> Scenario:
+def loads(
+    text: str,
+    *,
+    base_dir: str = ".",
+    filename: str = "<scenario>",
+    overrides: list[str] | None = None,
+) -> Scenario:
     """Load a scenario from a YAML string."""
     return load_scenario_text(text, filename, base_dir, overrides)
 
@@ -111,8 +116,9 @@ def run(
         now = time.monotonic()
         if now - last[0] > 1.0:  # say how far it got, at most once a second
             last[0] = now
-            write_json(out / "run.json", run_info(sc, None, started=started,
-                                                  t_end=flat[-sink.ncol]))
+            write_json(
+                out / "run.json", run_info(sc, None, started=started, t_end=flat[-sink.ncol])
+            )
 
     master = Master(dg)  # compiled once: its columns open the CSV before the run
     m_cols = ["time", *master.c.rec_names]

@@ -161,7 +161,8 @@ def coerce_param(spec: Param, value: Any, sizes: Mapping[str, int]) -> Any:
                 raise ParamValueError(f"{what}: expected {n} numbers, got {len(out)}")
         else:
             raise ParamValueError(
-                f"{what}: expected a number or a list of numbers, got {_short(value)}")
+                f"{what}: expected a number or a list of numbers, got {_short(value)}"
+            )
     elif kind == "matrix":
         if not isinstance(value, list | tuple) or not all(
             isinstance(r, list | tuple) for r in value
@@ -347,8 +348,9 @@ class ContinuousBlock(Block):
         return rk4(self.derivative, t, h, x, u, p, p.substeps)
 
 
-SUBSTEPS = Param("substeps", 1, "RK4 substeps per communication step (integer >= 1)", "int",
-                 minimum=1)
+SUBSTEPS = Param(
+    "substeps", 1, "RK4 substeps per communication step (integer >= 1)", "int", minimum=1
+)
 
 
 def rk4(

@@ -27,8 +27,9 @@ def _progress_bar(stop: float, start: float):
         frac = (t - start) / (stop - start) if stop > start else 1.0
         n = int(30 * frac)
         el = time.monotonic() - t_wall
-        sys.stderr.write(f"\r[{'#' * n}{'.' * (30 - n)}] {100 * frac:5.1f}%  t={t:8.3f} s  "
-                         f"{el:6.1f} s wall")
+        sys.stderr.write(
+            f"\r[{'#' * n}{'.' * (30 - n)}] {100 * frac:5.1f}%  t={t:8.3f} s  {el:6.1f} s wall"
+        )
         sys.stderr.flush()
 
     return show
@@ -57,8 +58,10 @@ def cmd_run(args) -> int:
             sys.stderr.write("\n")
     _print_metrics(res.metrics)
     info = res.run
-    print(f"status: {info['status']}  t_end: {info['t_end']:.6g} s  steps: {info['steps']}  "
-          f"sim_wall_s: {info['sim_wall_s']:.3f}  results: {out}")
+    print(
+        f"status: {info['status']}  t_end: {info['t_end']:.6g} s  steps: {info['steps']}  "
+        f"sim_wall_s: {info['sim_wall_s']:.3f}  results: {out}"
+    )
     if info["status"] != "complete":
         print(f"error: {info['error']}", file=sys.stderr)
         return 1
@@ -70,8 +73,11 @@ def cmd_validate(args) -> int:
 
     dg = api.validate(api.load(args.scenario, args.set))
     n_loops = len(dg.loops)
-    print(f"{args.scenario}: valid ({len(dg.nodes)} blocks, {len(dg.wires)} connections"
-          + (f", {n_loops} algebraic loop(s) solved by iteration" if n_loops else "") + ")")
+    print(
+        f"{args.scenario}: valid ({len(dg.nodes)} blocks, {len(dg.wires)} connections"
+        + (f", {n_loops} algebraic loop(s) solved by iteration" if n_loops else "")
+        + ")"
+    )
     return 0
 
 
@@ -142,8 +148,12 @@ def to_dot(dg) -> str:
     def esc(s: str) -> str:
         return s.replace('"', r"\"").replace("{", r"\{").replace("}", r"\}").replace("|", r"\|")
 
-    lines = ["digraph cosim {", "  rankdir=LR;", '  node [shape=record, fontsize=10];',
-             '  edge [fontsize=8];']
+    lines = [
+        "digraph cosim {",
+        "  rankdir=LR;",
+        "  node [shape=record, fontsize=10];",
+        "  edge [fontsize=8];",
+    ]
     for name, n in dg.nodes.items():
         ins = "|".join(f"<i_{p.name}> {p.name}" for p in n.block.inputs)
         outs = "|".join(f"<o_{p.name}> {p.name}" for p in n.block.outputs)
@@ -154,7 +164,7 @@ def to_dot(dg) -> str:
         sp, dp = sn.block.outputs[w.src_port].name, dn.block.inputs[w.dst_port].name
         attrs = []
         if w.delayed:
-            attrs.append("style=dashed, label=\"z^-1\"")
+            attrs.append('style=dashed, label="z^-1"')
         if (w.src, sp) in in_loop:
             attrs.append("color=red")
         a = f" [{', '.join(attrs)}]" if attrs else ""
@@ -186,8 +196,11 @@ def cmd_graph(args) -> int:
         if exe is None:
             dot_path = out.with_suffix(".dot")
             dot_path.write_text(dot, encoding="utf-8")
-            print(f"Graphviz 'dot' not found: wrote {dot_path} instead (install graphviz to "
-                  f"render {fmt.upper()})", file=sys.stderr)
+            print(
+                f"Graphviz 'dot' not found: wrote {dot_path} instead (install graphviz to "
+                f"render {fmt.upper()})",
+                file=sys.stderr,
+            )
             return 0
         subprocess.run([exe, f"-T{fmt}", "-o", str(out)], input=dot.encode(), check=True)
     else:
@@ -197,14 +210,20 @@ def cmd_graph(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="cosim", description="teleop-cosim: co-simulation of "
-                                 "bilateral teleoperation from YAML scenarios")
+    ap = argparse.ArgumentParser(
+        prog="cosim",
+        description="teleop-cosim: co-simulation of bilateral teleoperation from YAML scenarios",
+    )
     sub = ap.add_subparsers(dest="command", required=True)
 
     def add_set(p):
-        p.add_argument("--set", action="append", default=[], metavar="BLOCK.PARAM=VALUE",
-                       help="override a parameter (repeatable); also solver.step=..., "
-                       "BLOCK.initial.STATE=...")
+        p.add_argument(
+            "--set",
+            action="append",
+            default=[],
+            metavar="BLOCK.PARAM=VALUE",
+            help="override a parameter (repeatable); also solver.step=..., BLOCK.initial.STATE=...",
+        )
 
     p = sub.add_parser("run", help="run a scenario and write results")
     p.add_argument("scenario")
@@ -239,8 +258,13 @@ def build_parser() -> argparse.ArgumentParser:
     b = fsub.add_parser("build", help="compile a built-in plant FMU with gcc")
     b.add_argument("plant", nargs="?", default="robot2dof")
     b.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version")
-    b.add_argument("--set", action="append", default=[], metavar="PARAM=VALUE",
-                   help="parameter start value baked into the FMU (repeatable)")
+    b.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="PARAM=VALUE",
+        help="parameter start value baked into the FMU (repeatable)",
+    )
     b.add_argument("--out", help="folder to copy the FMU to (default: the build cache)")
     b.set_defaults(fn=cmd_fmu_build)
     i = fsub.add_parser("inspect", help="variables, FMI version and capabilities of an FMU")
@@ -252,8 +276,7 @@ def build_parser() -> argparse.ArgumentParser:
 def cmd_report(args) -> int:
     from cosim.report import report
 
-    print(report([Path(d) for d in args.runs], paper=not args.no_paper,
-                 markdown=args.markdown))
+    print(report([Path(d) for d in args.runs], paper=not args.no_paper, markdown=args.markdown))
     return 0
 
 
@@ -275,8 +298,12 @@ def cmd_fmu_build(args) -> int:
     if args.plant not in fb.list_plants():
         raise FMUError(f"unknown plant '{args.plant}'; available: {', '.join(fb.list_plants())}")
     try:
-        r = fb.build(args.plant, fmi_version=args.fmi, params=params or None,
-                     out_dir=Path(args.out) if args.out else None)
+        r = fb.build(
+            args.plant,
+            fmi_version=args.fmi,
+            params=params or None,
+            out_dir=Path(args.out) if args.out else None,
+        )
     except fb.CompilerNotFoundError as e:
         raise FMUError(str(e)) from None
     except (fb.FMUBuildError, fb.FMUParameterError, ValueError) as e:

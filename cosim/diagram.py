@@ -88,15 +88,24 @@ def build_diagram(sc: Scenario) -> Diagram:
         if cls is None:
             close = close_matches(bs.type)
             hint = f"; did you mean {', '.join(repr(c) for c in close)}?" if close else ""
-            problems.append(Problem("unknown-block-type", f"block '{name}': unknown type "
-                                    f"'{bs.type}'{hint} (`cosim blocks` lists the types)", bs.loc))
+            problems.append(
+                Problem(
+                    "unknown-block-type",
+                    f"block '{name}': unknown type "
+                    f"'{bs.type}'{hint} (`cosim blocks` lists the types)",
+                    bs.loc,
+                )
+            )
             continue
         block = cls()
         p, msgs = block.resolve_params(bs.params)
         for m in msgs:
             key = m.split("'")[1] if m.count("'") >= 2 else None
-            problems.append(Problem("parameter", f"block '{name}' ({bs.type}): {m}",
-                                    bs.param_loc.get(key, bs.loc)))
+            problems.append(
+                Problem(
+                    "parameter", f"block '{name}' ({bs.type}): {m}", bs.param_loc.get(key, bs.loc)
+                )
+            )
         # with bad parameters replaced by their defaults, the wiring can still be checked
         if msgs and isinstance(block, ExternalStateBlock):
             continue  # its ports come from its parameters (an FMU file): nothing to check
@@ -104,8 +113,9 @@ def build_diagram(sc: Scenario) -> Diagram:
             msgs = block.configure(name, p, sc.base_dir)
         except ScenarioError as e:
             for pr in e.problems:
-                problems.append(Problem(pr.kind, f"block '{name}' ({bs.type}): {pr.message}",
-                                        bs.loc))
+                problems.append(
+                    Problem(pr.kind, f"block '{name}' ({bs.type}): {pr.message}", bs.loc)
+                )
             continue
         for m in msgs:
             problems.append(Problem("configure", f"block '{name}' ({bs.type}): {m}", bs.loc))
@@ -117,16 +127,20 @@ def build_diagram(sc: Scenario) -> Diagram:
         bad_init = False
         for k in bs.initial:
             if k not in state_names and block.states:
-                problems.append(Problem("initial", f"block '{name}' ({bs.type}): unknown state "
-                                        f"'{k}'; states: {', '.join(sorted(state_names))}",
-                                        bs.initial_loc.get(k, bs.loc)))
+                problems.append(
+                    Problem(
+                        "initial",
+                        f"block '{name}' ({bs.type}): unknown state "
+                        f"'{k}'; states: {', '.join(sorted(state_names))}",
+                        bs.initial_loc.get(k, bs.loc),
+                    )
+                )
                 bad_init = True
         try:
             if isinstance(block, ExternalStateBlock):
                 x0 = dict(bs.initial)  # the handle is made at setup, from these start values
                 for m in block.check_initial(x0):
-                    problems.append(Problem("initial", f"block '{name}' ({bs.type}): {m}",
-                                            bs.loc))
+                    problems.append(Problem("initial", f"block '{name}' ({bs.type}): {m}", bs.loc))
             else:
                 x0 = None if bad_init else block.initial_state(p, bs.initial)
         except (ParamValueError, TypeError, ValueError) as e:
@@ -160,9 +174,14 @@ def _check_wires(sc: Scenario, nodes: dict[str, Node], problems: list[Problem]) 
 
                 close = get_close_matches(ref.block, list(sc.blocks), n=3)
                 hint = f" (did you mean {', '.join(close)}?)" if close else ""
-                problems.append(Problem("unknown-block", f"connection {role} '{ref}': no block "
-                                        f"'{ref.block}'{hint}; blocks: {', '.join(sc.blocks)}",
-                                        c.loc))
+                problems.append(
+                    Problem(
+                        "unknown-block",
+                        f"connection {role} '{ref}': no block "
+                        f"'{ref.block}'{hint}; blocks: {', '.join(sc.blocks)}",
+                        c.loc,
+                    )
+                )
                 ok = False
                 continue
             node = nodes.get(ref.block)
@@ -177,22 +196,31 @@ def _check_wires(sc: Scenario, nodes: dict[str, Node], problems: list[Problem]) 
                 wrong_dir = ref.port in [p.name for p in other]
                 kind = "input" if role == "from" else "output"
                 if wrong_dir:
-                    msg = (f"connection {role} '{ref}': '{ref.port}' is an {kind} of "
-                           f"'{ref.block}' ({node.block.type_name}); 'from' takes an output, "
-                           "'to' an input")
+                    msg = (
+                        f"connection {role} '{ref}': '{ref.port}' is an {kind} of "
+                        f"'{ref.block}' ({node.block.type_name}); 'from' takes an output, "
+                        "'to' an input"
+                    )
                 else:
                     direction = "output" if role == "from" else "input"
-                    msg = (f"connection {role} '{ref}': block '{ref.block}' "
-                           f"({node.block.type_name}) has no {direction} '{ref.port}'; its "
-                           f"{direction}s: {_ports_list(ports, sizes)}")
+                    msg = (
+                        f"connection {role} '{ref}': block '{ref.block}' "
+                        f"({node.block.type_name}) has no {direction} '{ref.port}'; its "
+                        f"{direction}s: {_ports_list(ports, sizes)}"
+                    )
                 problems.append(Problem("unknown-port", msg, c.loc))
                 ok = False
                 continue
             size = sizes[ref.port]
             if ref.start is not None and ref.stop > size:
-                problems.append(Problem("index", f"connection {role} '{ref}': index out of range, "
-                                        f"{ref.block}.{ref.port} has size {size} (0-based)",
-                                        c.loc))
+                problems.append(
+                    Problem(
+                        "index",
+                        f"connection {role} '{ref}': index out of range, "
+                        f"{ref.block}.{ref.port} has size {size} (0-based)",
+                        c.loc,
+                    )
+                )
                 ok = False
                 continue
             ends.append((node, names.index(ref.port), ref.indices(size), size))
@@ -200,34 +228,53 @@ def _check_wires(sc: Scenario, nodes: dict[str, Node], problems: list[Problem]) 
             continue
         (sn, sp, sidx, _ssize), (dn, dp, didx, dsize) = ends
         if len(sidx) != len(didx):
-            problems.append(Problem("size-mismatch", f"connection '{c.src}' -> '{c.dst}': sizes "
-                                    f"differ, '{c.src}' has {len(sidx)} element(s) and '{c.dst}' "
-                                    f"{len(didx)}; select elements with [i] or [a:b]", c.loc))
+            problems.append(
+                Problem(
+                    "size-mismatch",
+                    f"connection '{c.src}' -> '{c.dst}': sizes "
+                    f"differ, '{c.src}' has {len(sidx)} element(s) and '{c.dst}' "
+                    f"{len(didx)}; select elements with [i] or [a:b]",
+                    c.loc,
+                )
+            )
             continue
         clash = False
         for i in didx:
             key = (dn.name, c.dst.port, i)
             if key in driven:
-                problems.append(Problem("driven-twice", f"input '{c.dst.block}.{c.dst.port}[{i}]' "
-                                        f"is driven twice (also by the connection at line "
-                                        f"{driven[key].line}); an input takes one source: remove "
-                                        "one connection or add a sum block", c.loc))
+                problems.append(
+                    Problem(
+                        "driven-twice",
+                        f"input '{c.dst.block}.{c.dst.port}[{i}]' "
+                        f"is driven twice (also by the connection at line "
+                        f"{driven[key].line}); an input takes one source: remove "
+                        "one connection or add a sum block",
+                        c.loc,
+                    )
+                )
                 clash = True
                 break
             driven[key] = c.loc
         if clash:
             continue
         init = c.initial
-        init_v = [float(init)] * len(didx) if isinstance(init, int | float) else [
-            float(v) for v in init]
+        init_v = (
+            [float(init)] * len(didx) if isinstance(init, int | float) else [float(v) for v in init]
+        )
         if len(init_v) != len(didx):
-            problems.append(Problem("size-mismatch", f"connection '{c.src}' -> '{c.dst}': "
-                                    f"'initial' has {len(init_v)} values, the signal {len(didx)}",
-                                    c.loc))
+            problems.append(
+                Problem(
+                    "size-mismatch",
+                    f"connection '{c.src}' -> '{c.dst}': "
+                    f"'initial' has {len(init_v)} values, the signal {len(didx)}",
+                    c.loc,
+                )
+            )
             continue
         whole_dst = c.dst.start is None or len(didx) == dsize
-        wires.append(Wire(sn.name, sp, sidx, dn.name, dp, None if whole_dst else didx,
-                          c.delayed, init_v, c))
+        wires.append(
+            Wire(sn.name, sp, sidx, dn.name, dp, None if whole_dst else didx, c.delayed, init_v, c)
+        )
     return wires
 
 
@@ -239,7 +286,8 @@ def _check_unconnected(sc, nodes, wires, problems):
         n = nodes[w.dst]
         size = n.in_sizes[n.block.inputs[w.dst_port].name]
         covered.setdefault((w.dst, w.dst_port), set()).update(
-            range(size) if w.dst_idx is None else w.dst_idx)
+            range(size) if w.dst_idx is None else w.dst_idx
+        )
     for name, n in nodes.items():
         for i, port in enumerate(n.block.inputs):
             size = n.in_sizes[port.name]
@@ -249,12 +297,17 @@ def _check_unconnected(sc, nodes, wires, problems):
             if port.default is None and len(got) < size:
                 missing = sorted(set(range(size)) - got)
                 part = "" if not got else f" (elements {missing} are not driven)"
-                problems.append(Problem("unconnected-input", f"input '{name}.{port.name}' "
-                                        f"(size {size}) of block '{name}' "
-                                        f"({n.block.type_name}) is not connected{part} and has "
-                                        f"no default: add a connection "
-                                        f"{{from: <block.output>, to: {name}.{port.name}}}",
-                                        n.loc))
+                problems.append(
+                    Problem(
+                        "unconnected-input",
+                        f"input '{name}.{port.name}' "
+                        f"(size {size}) of block '{name}' "
+                        f"({n.block.type_name}) is not connected{part} and has "
+                        f"no default: add a connection "
+                        f"{{from: <block.output>, to: {name}.{port.name}}}",
+                        n.loc,
+                    )
+                )
 
 
 def _check_refs(sc: Scenario, nodes, problems):
@@ -265,20 +318,34 @@ def _check_refs(sc: Scenario, nodes, problems):
         refs += [(r, pl.loc, f"plot '{pl.name}'") for r in pl.signals]
     for r, loc, what in refs:
         if r.block not in sc.blocks:
-            problems.append(Problem("unknown-block", f"{what} '{r}': no block '{r.block}'; "
-                                    f"blocks: {', '.join(sc.blocks)}", loc))
+            problems.append(
+                Problem(
+                    "unknown-block",
+                    f"{what} '{r}': no block '{r.block}'; blocks: {', '.join(sc.blocks)}",
+                    loc,
+                )
+            )
             continue
         n = nodes.get(r.block)
         if n is None:
             continue
         if r.port not in n.out_sizes:
-            problems.append(Problem("unknown-port", f"{what} '{r}': block '{r.block}' has no output"
-                                    f" '{r.port}'; its outputs: "
-                                    f"{_ports_list(n.block.outputs, n.out_sizes)}", loc))
+            problems.append(
+                Problem(
+                    "unknown-port",
+                    f"{what} '{r}': block '{r.block}' has no output"
+                    f" '{r.port}'; its outputs: "
+                    f"{_ports_list(n.block.outputs, n.out_sizes)}",
+                    loc,
+                )
+            )
             continue
         if r.start is not None and r.stop > n.out_sizes[r.port]:
-            problems.append(Problem("index", f"{what} '{r}': index out of range, size "
-                                    f"{n.out_sizes[r.port]}", loc))
+            problems.append(
+                Problem(
+                    "index", f"{what} '{r}': index out of range, size {n.out_sizes[r.port]}", loc
+                )
+            )
     for m in sc.metrics:
         sizes = []
         for r in m.signals:
@@ -287,8 +354,14 @@ def _check_refs(sc: Scenario, nodes, problems):
                 break
             sizes.append(len(r.indices(n.out_sizes[r.port])))
         if len(sizes) == 2 and sizes[0] != sizes[1]:
-            problems.append(Problem("size-mismatch", f"metric '{m.name}': '{m.signals[0]}' has "
-                                    f"{sizes[0]} element(s), '{m.signals[1]}' {sizes[1]}", m.loc))
+            problems.append(
+                Problem(
+                    "size-mismatch",
+                    f"metric '{m.name}': '{m.signals[0]}' has "
+                    f"{sizes[0]} element(s), '{m.signals[1]}' {sizes[1]}",
+                    m.loc,
+                )
+            )
 
 
 # --------------------------------------------------------------------------------------------
@@ -400,24 +473,36 @@ def loop_cycle(dg: Diagram, loop: list[tuple[str, str]]) -> list[str]:
         path = [start, *reversed(chain), start]
     steps = []
     for a, b in zip(path, path[1:]):
-        wire = next(w for w in dg.wires if not w.delayed and (w.src, w.src_port) == a
-                    and w.dst == b[0] and
-                    dg.nodes[b[0]].block.inputs[w.dst_port].name in
-                    dg.nodes[b[0]].block.feedthrough_of(dg.nodes[b[0]].block.outputs[b[1]]))
+        wire = next(
+            w
+            for w in dg.wires
+            if not w.delayed
+            and (w.src, w.src_port) == a
+            and w.dst == b[0]
+            and dg.nodes[b[0]].block.inputs[w.dst_port].name
+            in dg.nodes[b[0]].block.feedthrough_of(dg.nodes[b[0]].block.outputs[b[1]])
+        )
         an = dg.nodes[a[0]].block.outputs[a[1]].name
         inp = dg.nodes[b[0]].block.inputs[wire.dst_port].name
         bn = dg.nodes[b[0]].block.outputs[b[1]].name
-        steps.append(f"{a[0]}.{an} is connected to {b[0]}.{inp}, which is direct-feedthrough "
-                     f"to {b[0]}.{bn}")
+        steps.append(
+            f"{a[0]}.{an} is connected to {b[0]}.{inp}, which is direct-feedthrough to {b[0]}.{bn}"
+        )
     return steps
 
 
 def _loop_problem(dg: Diagram, loop) -> Problem:
     steps = loop_cycle(dg, loop)
-    wires_in = [w for w in dg.wires if not w.delayed and any(
-        (w.src, dg.nodes[w.src].block.outputs[w.src_port].name) == m for m in loop)]
+    wires_in = [
+        w
+        for w in dg.wires
+        if not w.delayed
+        and any((w.src, dg.nodes[w.src].block.outputs[w.src_port].name) == m for m in loop)
+    ]
     loc = wires_in[0].spec.loc if wires_in else dg.scenario.solver.loc
-    msg = ("algebraic loop: " + "; ".join(steps) + ". Break it by marking one of these "
-           "connections 'delayed: true' (one communication step late), or let the master solve "
-           "it at each step with solver: {loops: {mode: iterate}}")
+    msg = (
+        "algebraic loop: " + "; ".join(steps) + ". Break it by marking one of these "
+        "connections 'delayed: true' (one communication step late), or let the master solve "
+        "it at each step with solver: {loops: {mode: iterate}}"
+    )
     return Problem("algebraic-loop", msg, loc)

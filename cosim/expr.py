@@ -18,11 +18,24 @@ from cosim.errors import CosimError
 MAX_EXPR_LENGTH = 2000
 
 FUNCTIONS: dict[str, Callable[..., float]] = {
-    "sin": math.sin, "cos": math.cos, "tan": math.tan, "exp": math.exp, "log": math.log,
-    "sqrt": math.sqrt, "abs": abs, "tanh": math.tanh, "atan": math.atan, "atan2": math.atan2,
-    "asin": math.asin, "acos": math.acos, "sinh": math.sinh, "cosh": math.cosh,
-    "floor": lambda v: float(math.floor(v)), "ceil": lambda v: float(math.ceil(v)),
-    "min": min, "max": max,
+    "sin": math.sin,
+    "cos": math.cos,
+    "tan": math.tan,
+    "exp": math.exp,
+    "log": math.log,
+    "sqrt": math.sqrt,
+    "abs": abs,
+    "tanh": math.tanh,
+    "atan": math.atan,
+    "atan2": math.atan2,
+    "asin": math.asin,
+    "acos": math.acos,
+    "sinh": math.sinh,
+    "cosh": math.cosh,
+    "floor": lambda v: float(math.floor(v)),
+    "ceil": lambda v: float(math.ceil(v)),
+    "min": min,
+    "max": max,
     "sign": lambda v: math.copysign(1.0, v) if v != 0 else 0.0,
     "step": lambda v: 1.0 if v >= 0 else 0.0,
 }
@@ -31,12 +44,20 @@ CONSTANTS = {"pi": math.pi, "e": math.e}
 ARITY = {"atan2": (2, 2), "min": (2, 16), "max": (2, 16)}
 
 _BINOPS = {
-    ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
-    ast.Div: operator.truediv, ast.Pow: operator.pow, ast.Mod: operator.mod,
+    ast.Add: operator.add,
+    ast.Sub: operator.sub,
+    ast.Mult: operator.mul,
+    ast.Div: operator.truediv,
+    ast.Pow: operator.pow,
+    ast.Mod: operator.mod,
 }
 _CMPOPS = {
-    ast.Lt: operator.lt, ast.LtE: operator.le, ast.Gt: operator.gt, ast.GtE: operator.ge,
-    ast.Eq: operator.eq, ast.NotEq: operator.ne,
+    ast.Lt: operator.lt,
+    ast.LtE: operator.le,
+    ast.Gt: operator.gt,
+    ast.GtE: operator.ge,
+    ast.Eq: operator.eq,
+    ast.NotEq: operator.ne,
 }
 
 
@@ -77,8 +98,10 @@ def checked(fn: Callable[[float], float], text: str) -> Callable[[float], float]
 
 
 def _build(node: ast.AST, text: str) -> Callable[[float], float]:
-    if isinstance(node, ast.Constant) and isinstance(node.value, int | float) and not isinstance(
-        node.value, bool
+    if (
+        isinstance(node, ast.Constant)
+        and isinstance(node.value, int | float)
+        and not isinstance(node.value, bool)
     ):
         v = float(node.value)
         return lambda t: v
@@ -90,16 +113,20 @@ def _build(node: ast.AST, text: str) -> Callable[[float], float]:
             return lambda t: c
         raise ExpressionError(
             f"unknown name '{node.id}' in {text!r}; allowed: t, "
-            + ", ".join(CONSTANTS) + ", and the functions " + ", ".join(FUNCTIONS)
+            + ", ".join(CONSTANTS)
+            + ", and the functions "
+            + ", ".join(FUNCTIONS)
         )
     if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
         op, a, b = _BINOPS[type(node.op)], _build(node.left, text), _build(node.right, text)
         if op is operator.pow:
+
             def power(t: float) -> float:
                 base, ex = a(t), b(t)
                 if abs(ex) > 1e3:
                     raise ValueError("exponent too large")
                 return base**ex
+
             return power
         if isinstance(node.left, ast.Constant):
             c = a(0.0)
@@ -127,8 +154,9 @@ def _build(node: ast.AST, text: str) -> Callable[[float], float]:
         lo, hi = ARITY.get(node.func.id, (1, 1))
         if not lo <= len(node.args) <= hi:
             want = str(lo) if lo == hi else f"{lo} to {hi}"
-            raise ExpressionError(f"{node.func.id}() takes {want} argument(s), got "
-                                  f"{len(node.args)} in {text!r}")
+            raise ExpressionError(
+                f"{node.func.id}() takes {want} argument(s), got {len(node.args)} in {text!r}"
+            )
         args = [_build(a, text) for a in node.args]
         if len(args) == 1 and isinstance(node.args[0], ast.Name) and node.args[0].id == "t":
             return f  # sin(t): the function itself

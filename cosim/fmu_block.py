@@ -67,8 +67,13 @@ class FMUInfo:
     variables: dict[str, Any] = field(default_factory=dict)
 
 
-def _group(variables: list[Any], explicit: dict[str, list[str]], by_name: dict[str, Any],
-           problems: list[str], causality: str) -> list[tuple[str, list[Any]]]:
+def _group(
+    variables: list[Any],
+    explicit: dict[str, list[str]],
+    by_name: dict[str, Any],
+    problems: list[str],
+    causality: str,
+) -> list[tuple[str, list[Any]]]:
     taken: set[str] = set()
     ports: list[tuple[str, list[Any]]] = []
     for port, names in explicit.items():
@@ -95,8 +100,10 @@ def _group(variables: list[Any], explicit: dict[str, list[str]], by_name: dict[s
     for base, items in groups.items():
         name = re.sub(r"\W", "_", base)
         if any(name == p for p, _ in ports):
-            problems.append(f"{causality} port '{name}' is both mapped and automatic; name the "
-                            "port differently in 'ports'")
+            problems.append(
+                f"{causality} port '{name}' is both mapped and automatic; name the "
+                "port differently in 'ports'"
+            )
             continue
         ports.append((name, [v for _, v in sorted(items, key=lambda iv: iv[0])]))
     return ports
@@ -120,23 +127,36 @@ def read_fmu(path: Path, port_map: dict[str, list[str]] | None = None) -> FMUInf
     cs = md.coSimulation
     if cs is None:
         kinds = "Model Exchange" if md.modelExchange is not None else "no interface"
-        raise FMUError(f"{path}: the FMU offers {kinds} only; teleop-cosim runs co-simulation "
-                       "FMUs: export it with Co-Simulation (a built-in solver) enabled")
+        raise FMUError(
+            f"{path}: the FMU offers {kinds} only; teleop-cosim runs co-simulation "
+            "FMUs: export it with Co-Simulation (a built-in solver) enabled"
+        )
     with zipfile.ZipFile(path) as z:
         names = z.namelist()
     folders = platform_folders(version)
     ident = cs.modelIdentifier
-    have = sorted({n.split("/")[1] for n in names if n.startswith("binaries/") and
-                   n.count("/") >= 2 and n.split("/")[1]})
-    ok = any(f"binaries/{f}/{ident}{ext}" in names for f in folders
-             for ext in (".so", ".dylib", ".dll"))
+    have = sorted(
+        {
+            n.split("/")[1]
+            for n in names
+            if n.startswith("binaries/") and n.count("/") >= 2 and n.split("/")[1]
+        }
+    )
+    ok = any(
+        f"binaries/{f}/{ident}{ext}" in names for f in folders for ext in (".so", ".dylib", ".dll")
+    )
     if not ok:
         has_src = any(n.startswith("sources/") for n in names)
         raise FMUError(
             f"{path}: no binary for this platform ({', '.join(folders)}); it has "
             f"{', '.join(have) or 'no binaries'}."
-            + (" It ships sources: rebuild it for this platform (e.g. fmpy's "
-               "compile_platform_binary)." if has_src else " Export it for this platform."))
+            + (
+                " It ships sources: rebuild it for this platform (e.g. fmpy's "
+                "compile_platform_binary)."
+                if has_src
+                else " Export it for this platform."
+            )
+        )
     by_name = {v.name: v for v in md.modelVariables}
     problems: list[str] = []
     explicit = dict(port_map or {})
@@ -144,15 +164,18 @@ def read_fmu(path: Path, port_map: dict[str, list[str]] | None = None) -> FMUInf
         for n in vnames:
             if n not in by_name:
                 close = [c for c in by_name if c.lower().startswith(n.lower()[:2])][:5]
-                problems.append(f"ports: '{port}' maps variable '{n}', which the FMU does not "
-                                f"have; similar: {', '.join(close) or 'none'}")
+                problems.append(
+                    f"ports: '{port}' maps variable '{n}', which the FMU does not "
+                    f"have; similar: {', '.join(close) or 'none'}"
+                )
     ins = [v for v in md.modelVariables if v.causality == "input"]
     outs = [v for v in md.modelVariables if v.causality == "output"]
     real = ("Real", "Float64")
     for v in ins + outs:
         if v.type not in real:
-            problems.append(f"variable '{v.name}' has type {v.type}; only Real/Float64 ports "
-                            "are supported")
+            problems.append(
+                f"variable '{v.name}' has type {v.type}; only Real/Float64 ports are supported"
+            )
     in_ports = _group(ins, explicit, by_name, problems, "input")
     out_ports = _group(outs, explicit, by_name, problems, "output")
     if problems:
@@ -174,8 +197,9 @@ def read_fmu(path: Path, port_map: dict[str, list[str]] | None = None) -> FMUInf
                 break
             acc.update(port_of_input[n] for n in dv if n in port_of_input)
         feed[p] = None if unknown else tuple(sorted(acc))
-    can_state = bool(getattr(cs, "canGetAndSetFMUstate", False) or
-                     getattr(cs, "canGetAndSetFMUState", False))
+    can_state = bool(
+        getattr(cs, "canGetAndSetFMUstate", False) or getattr(cs, "canGetAndSetFMUState", False)
+    )
     return FMUInfo(path, md, version, in_ports, out_ports, feed, can_state, by_name)
 
 
@@ -232,12 +256,18 @@ class FMUHandle:
         ident = md.coSimulation.modelIdentifier
         v3 = info.fmi_version == 3
         cls = FMU3Slave if v3 else FMU2Slave
-        self.fmu = cls(guid=md.guid if not v3 else md.instantiationToken, unzipDirectory=unzip,
-                       modelIdentifier=ident, instanceName=name)
+        self.fmu = cls(
+            guid=md.guid if not v3 else md.instantiationToken,
+            unzipDirectory=unzip,
+            modelIdentifier=ident,
+            instanceName=name,
+        )
         f = self.fmu
         if v3:
+
             def log3(env, status, category, message):
                 self._log(status, category, message)
+
             f.instantiate(loggingOn=True, logMessage=log3)
         else:
             import fmpy.fmi2 as f2
@@ -246,6 +276,7 @@ class FMUHandle:
 
             def log2(env, inst, status, category, message):
                 self._log(status, category, message)
+
             cb.logger = LoggerT(log2)
             cb.allocateMemory = AllocT(f2.calloc)
             cb.freeMemory = FreeT(f2.free)
@@ -312,6 +343,7 @@ class FMUHandle:
                 do3(comp, t, h, True, refs[0], refs[1], refs[2], ctypes.byref(last_t))
                 if flags[1].value:
                     raise FMUError(f"FMU '{name}' asked to terminate at t={t + h:.6g} s")
+
             self._do_step = do_step3
         else:
             do2 = _checked("fmi2DoStep", fns["fmi2DoStep"])
@@ -320,6 +352,7 @@ class FMUHandle:
     def _log(self, status, category, message) -> None:
         def s(b):
             return b.decode("utf-8", "replace") if isinstance(b, bytes) else str(b)
+
         labels = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
         lab = labels[status] if 0 <= status < len(labels) else str(status)
         self.log.append(f"[{lab}] {s(category)}: {s(message)}")
@@ -337,8 +370,11 @@ class FMUHandle:
                 continue
             vs = groups.get(key)
             if vs is None:
-                vs = [v for n, v in info.variables.items()
-                      if any((m := pat.match(n)) and m["base"] == key for pat in _INDEXED)]
+                vs = [
+                    v
+                    for n, v in info.variables.items()
+                    if any((m := pat.match(n)) and m["base"] == key for pat in _INDEXED)
+                ]
                 vs.sort(key=lambda v: int(re.findall(r"\d+", v.name)[-1]))
             if not vs:
                 problems.append(f"no variable or port '{key}'")
@@ -422,8 +458,9 @@ class FMUBlock(ExternalStateBlock):
 
     params = (
         Param("path", "", "FMU file, relative to the scenario file", "str"),
-        Param("plant", "", "built-in plant to build and use instead of a path (e.g. robot2dof)",
-              "str"),
+        Param(
+            "plant", "", "built-in plant to build and use instead of a path (e.g. robot2dof)", "str"
+        ),
         Param("fmi_version", 2, "FMI version of the built-in plant (2 or 3)", "int"),
         Param("parameters", None, "start values by variable name (mapping)", "any"),
         Param("ports", None, "explicit port map {port: [variable, ...]}", "any"),
@@ -438,15 +475,20 @@ class FMUBlock(ExternalStateBlock):
     def check_params(self, p: Params) -> list[str]:
         out = []
         if bool(p.path) == bool(p.plant):
-            out.append("parameters 'path' / 'plant': give exactly one (an FMU file, or a built-in "
-                       "plant such as robot2dof)")
+            out.append(
+                "parameters 'path' / 'plant': give exactly one (an FMU file, or a built-in "
+                "plant such as robot2dof)"
+            )
         if p.fmi_version not in (2, 3):
             out.append(f"parameter 'fmi_version': expected 2 or 3, got {p.fmi_version}")
         if p.parameters is not None and not isinstance(p.parameters, dict):
             out.append("parameter 'parameters': expected a mapping of variable name -> value")
-        if p.ports is not None and not (isinstance(p.ports, dict) and all(
-                isinstance(v, list) and all(isinstance(n, str) for n in v)
-                for v in p.ports.values())):
+        if p.ports is not None and not (
+            isinstance(p.ports, dict)
+            and all(
+                isinstance(v, list) and all(isinstance(n, str) for n in v) for v in p.ports.values()
+            )
+        ):
             out.append("parameter 'ports': expected a mapping {port: [variable, ...]}")
         return out
 
@@ -459,15 +501,19 @@ class FMUBlock(ExternalStateBlock):
             self.info = read_fmu(path, p.ports)
         except FMUError as e:
             return [str(e)]
+
         def default(vs):  # the FMU's start values serve as the default of an unwired input
             starts = [v.start for v in vs]
             return None if any(s is None for s in starts) else tuple(float(s) for s in starts)
 
-        self.inputs = tuple(Port(n, len(vs), ", ".join(v.name for v in vs), default=default(vs))
-                            for n, vs in self.info.inputs)
-        self.outputs = tuple(Port(n, len(vs), ", ".join(v.name for v in vs),
-                                  feedthrough=self.info.feedthrough[n])
-                             for n, vs in self.info.outputs)
+        self.inputs = tuple(
+            Port(n, len(vs), ", ".join(v.name for v in vs), default=default(vs))
+            for n, vs in self.info.inputs
+        )
+        self.outputs = tuple(
+            Port(n, len(vs), ", ".join(v.name for v in vs), feedthrough=self.info.feedthrough[n])
+            for n, vs in self.info.outputs
+        )
         self.can_get_set_state = self.info.can_get_set_state
         self.name = name
         return check_start_values(self.info, dict(p.parameters or {}), "parameters")
@@ -501,8 +547,10 @@ class FMUBlock(ExternalStateBlock):
 
     def get_state(self, x: FMUHandle):
         if not self.can_get_set_state:
-            raise FMUError(f"FMU '{x.name}' cannot get and set its state "
-                           "(canGetAndSetFMUstate is false): the master cannot roll it back")
+            raise FMUError(
+                f"FMU '{x.name}' cannot get and set its state "
+                "(canGetAndSetFMUstate is false): the master cannot roll it back"
+            )
         return x.fmu.getFMUState() if x.info.fmi_version == 3 else x.fmu.getFMUstate()
 
     def set_state(self, x: FMUHandle, state) -> None:
@@ -524,8 +572,11 @@ def _variables_of(info: FMUInfo, key: str) -> list[Any]:
         return [info.variables[key]]
     if key in groups:
         return groups[key]
-    vs = [v for n, v in info.variables.items()
-          if any((m := pat.match(n)) and m["base"] == key for pat in _INDEXED)]
+    vs = [
+        v
+        for n, v in info.variables.items()
+        if any((m := pat.match(n)) and m["base"] == key for pat in _INDEXED)
+    ]
     return sorted(vs, key=lambda v: int(re.findall(r"\d+", v.name)[-1]))
 
 
@@ -536,8 +587,10 @@ def check_start_values(info: FMUInfo, values: dict[str, Any], what: str) -> list
         vs = _variables_of(info, str(key))
         if not vs:
             close = [n for n in info.variables if n.lower().startswith(str(key).lower()[:2])]
-            problems.append(f"{what}: the FMU has no variable or port '{key}'"
-                            + (f"; similar: {', '.join(close[:6])}" if close else ""))
+            problems.append(
+                f"{what}: the FMU has no variable or port '{key}'"
+                + (f"; similar: {', '.join(close[:6])}" if close else "")
+            )
             continue
         vals = value if isinstance(value, list | tuple) else [value] * len(vs)
         if len(vals) != len(vs):
@@ -545,15 +598,15 @@ def check_start_values(info: FMUInfo, values: dict[str, Any], what: str) -> list
             continue
         for v, val in zip(vs, vals):
             if v.causality in ("independent", "calculatedParameter") or (
-                    v.causality == "output" and v.initial != "exact"):
+                v.causality == "output" and v.initial != "exact"
+            ):
                 problems.append(f"{what}: '{v.name}' ({v.causality}) has no start value to set")
             elif v.type in ("Real", "Float64", "Float32"):
                 if isinstance(val, bool) or not isinstance(val, int | float):
                     problems.append(f"{what}: '{v.name}' expects a number, got {val!r:.40}")
             elif v.type in ("Integer", "Int32", "Int64", "Enumeration"):
                 if isinstance(val, bool) or not isinstance(val, int) or abs(val) > 2**31 - 1:
-                    problems.append(f"{what}: '{v.name}' expects a 32-bit integer, got "
-                                    f"{val!r:.40}")
+                    problems.append(f"{what}: '{v.name}' expects a 32-bit integer, got {val!r:.40}")
             elif v.type == "Boolean" and not isinstance(val, bool):
                 problems.append(f"{what}: '{v.name}' expects true or false, got {val!r:.40}")
     return problems
@@ -566,8 +619,9 @@ def build_builtin(plant: str, fmi_version: int) -> Path:
     except ImportError as e:  # pragma: no cover - packaging problem
         raise FMUError(f"the built-in FMU sources are missing ({e})") from None
     if plant not in fb.list_plants():
-        raise FMUError(f"unknown built-in plant '{plant}'; available: "
-                       f"{', '.join(fb.list_plants())}")
+        raise FMUError(
+            f"unknown built-in plant '{plant}'; available: {', '.join(fb.list_plants())}"
+        )
     try:
         return fb.build(plant, fmi_version=fmi_version).path
     except fb.CompilerNotFoundError as e:
@@ -581,23 +635,28 @@ def inspect_fmu(path: Path) -> str:
     info = read_fmu(path)
     md = info.md
     cs = md.coSimulation
-    lines = [f"{path}", f"  FMI {md.fmiVersion}, model '{md.modelName}', generated by "
-             f"{md.generationTool or '?'}",
-             f"  interfaces: co-simulation{' + model exchange' if md.modelExchange else ''}",
-             f"  can get/set FMU state: {'yes' if info.can_get_set_state else 'no'}; "
-             f"serialize: {'yes' if getattr(cs, 'canSerializeFMUstate', False) or getattr(cs, 'canSerializeFMUState', False) else 'no'}",  # noqa: E501
-             "", f"  {'name':<16} {'causality':<12} {'variability':<12} {'type':<8} "
-             f"{'unit':<10} start"]
+    lines = [
+        f"{path}",
+        f"  FMI {md.fmiVersion}, model '{md.modelName}', generated by {md.generationTool or '?'}",
+        f"  interfaces: co-simulation{' + model exchange' if md.modelExchange else ''}",
+        f"  can get/set FMU state: {'yes' if info.can_get_set_state else 'no'}; "
+        f"serialize: {'yes' if getattr(cs, 'canSerializeFMUstate', False) or getattr(cs, 'canSerializeFMUState', False) else 'no'}",  # noqa: E501
+        "",
+        f"  {'name':<16} {'causality':<12} {'variability':<12} {'type':<8} {'unit':<10} start",
+    ]
     for v in md.modelVariables:
-        lines.append(f"  {v.name:<16} {v.causality or '':<12} {v.variability or '':<12} "
-                     f"{v.type:<8} {v.unit or '':<10} "
-                     f"{v.start if v.start is not None else ''}")
+        lines.append(
+            f"  {v.name:<16} {v.causality or '':<12} {v.variability or '':<12} "
+            f"{v.type:<8} {v.unit or '':<10} "
+            f"{v.start if v.start is not None else ''}"
+        )
     lines += ["", "  ports:"]
     for n, vs in info.inputs:
         lines.append(f"    input  {n}[{len(vs)}] = {', '.join(v.name for v in vs)}")
     for n, vs in info.outputs:
         ft = info.feedthrough[n]
         fts = "all inputs" if ft is None else (", ".join(ft) or "none")
-        lines.append(f"    output {n}[{len(vs)}] = {', '.join(v.name for v in vs)}  "
-                     f"(feedthrough: {fts})")
+        lines.append(
+            f"    output {n}[{len(vs)}] = {', '.join(v.name for v in vs)}  (feedthrough: {fts})"
+        )
     return "\n".join(lines)

@@ -60,7 +60,6 @@ class Loop:
     jacobians: int = 0
     history: list[list[float]] = field(default_factory=list)  # solutions of the last 2 steps
 
-
     @property
     def members(self) -> list[int]:
         """Blocks of the loop in order of first evaluation."""
@@ -118,11 +117,16 @@ def compile_diagram(dg: Diagram) -> Compiled:
         for port in n.block.inputs:
             size = n.in_sizes[port.name]
             d = port.default if port.default is not None else 0.0
-            u.append(tuple(float(d) for _ in range(size)) if isinstance(d, int | float)
-                     else tuple(float(v) for v in d))
+            u.append(
+                tuple(float(d) for _ in range(size))
+                if isinstance(d, int | float)
+                else tuple(float(v) for v in d)
+            )
         U.append(u)
-    Y = [tuple(tuple(0.0 for _ in range(n.out_sizes[p.name])) for p in n.block.outputs)
-         for n in nodes]
+    Y = [
+        tuple(tuple(0.0 for _ in range(n.out_sizes[p.name])) for p in n.block.outputs)
+        for n in nodes
+    ]
 
     simple: list[list] = [[] for _ in names]
     general: list[list] = [[] for _ in names]
@@ -146,7 +150,7 @@ def compile_diagram(dg: Diagram) -> Compiled:
             s = bidx[w.src]
             ssize = len(Y[s][w.src_port])
             sel = _selector(w.src_idx, ssize)
-            getter = (lambda s=s, o=w.src_port, sel=sel: sel(Y[s][o]))
+            getter = lambda s=s, o=w.src_port, sel=sel: sel(Y[s][o])
             if w.delayed:
                 U[d][i] = tuple(w.initial)
                 delayed_whole.append((U[d], i, getter))
@@ -164,8 +168,7 @@ def compile_diagram(dg: Diagram) -> Compiled:
         for wi, w in ws:
             s = bidx[w.src]
             didx = w.dst_idx if w.dst_idx is not None else list(range(size))
-            getter = (lambda s=s, o=w.src_port, idx=tuple(w.src_idx):
-                      tuple(Y[s][o][k] for k in idx))
+            getter = lambda s=s, o=w.src_port, idx=tuple(w.src_idx): tuple(Y[s][o][k] for k in idx)
             if w.delayed:
                 DV[wi] = tuple(w.initial)
                 pieces.append((lambda wi=wi: DV[wi], didx))
@@ -195,7 +198,7 @@ def compile_diagram(dg: Diagram) -> Compiled:
     # the output pass's order (itself by name, never by the order of the YAML file)
     first: dict[int, int] = {}
     for item in schedule:
-        for b in ([item] if isinstance(item, int) else item.members):
+        for b in [item] if isinstance(item, int) else item.members:
             first.setdefault(b, len(first))
     for b in sorted(range(len(names)), key=names.__getitem__):
         first.setdefault(b, len(first))
@@ -228,8 +231,9 @@ def compile_diagram(dg: Diagram) -> Compiled:
     pos = {b: k for k, b in enumerate(seen)}
     needed: dict[int, bool] = {}
     for b in reversed(seen):
-        needed[b] = any(pos[c] > pos[b] and (stateful[c] or needed.get(c, False))
-                        for c in consumers[b])
+        needed[b] = any(
+            pos[c] > pos[b] and (stateful[c] or needed.get(c, False)) for c in consumers[b]
+        )
     # in the sweep a block inside an algebraic loop passes on only its outputs that depend on
     # its state alone: its feedthrough outputs keep the loop's solution at t_k
     in_loop = {b for lp in loops for b in lp.members}
@@ -245,8 +249,11 @@ def compile_diagram(dg: Diagram) -> Compiled:
             routes = None
             if part is not None and needed[b]:
                 rs = [routes_of(b, o) for o in part]
-                routes = (part, [(o, tgt, i) for o, (sl, _) in zip(part, rs) for tgt, i in sl],
-                          [g for _, gl in rs for g in gl])
+                routes = (
+                    part,
+                    [(o, tgt, i) for o, (sl, _) in zip(part, rs) for tgt, i in sl],
+                    [g for _, gl in rs for g in gl],
+                )
             gs_order.append((b, stateful[b], needed[b], routes))
     stepping = [b for b in range(len(names)) if stateful[b]]
 
@@ -260,7 +267,8 @@ def compile_diagram(dg: Diagram) -> Compiled:
                     rec_get.append((b, o, k))
     else:
         extra = [r for m in dg.scenario.metrics for r in m.signals] + [
-            r for pl in dg.scenario.plots for r in pl.signals]
+            r for pl in dg.scenario.plots for r in pl.signals
+        ]
         for r in [ref for ref, _ in refs] + extra:
             n = dg.nodes[r.block]
             o = n.out_index[r.port]
@@ -270,9 +278,26 @@ def compile_diagram(dg: Diagram) -> Compiled:
                     rec_names.append(name)
                     rec_get.append((bidx[r.block], o, k))
     x0 = [n.x0 for n in nodes]
-    return Compiled(names, blocks, params, x0, U, Y, schedule, simple, general, gs_order,
-                    stepping, delayed_whole, delayed_pieces, delayed_rebuild, DV, rec_names,
-                    rec_get, loops)
+    return Compiled(
+        names,
+        blocks,
+        params,
+        x0,
+        U,
+        Y,
+        schedule,
+        simple,
+        general,
+        gs_order,
+        stepping,
+        delayed_whole,
+        delayed_pieces,
+        delayed_rebuild,
+        DV,
+        rec_names,
+        rec_get,
+        loops,
+    )
 
 
 def _schedule(dg: Diagram, bidx: dict[str, int]) -> tuple[list[Any], list[Loop]]:
@@ -304,8 +329,10 @@ def _schedule(dg: Diagram, bidx: dict[str, int]) -> tuple[list[Any], list[Loop]]
         # prefer a ready component of the block evaluated last: one evaluation serves both
         pick = None
         if last_block is not None:
-            pick = next((ci for ci in ready if not is_loop[ci]
-                         and bidx[comps[ci][0][0]] == last_block), None)
+            pick = next(
+                (ci for ci in ready if not is_loop[ci] and bidx[comps[ci][0][0]] == last_block),
+                None,
+            )
         if pick is None:
             pick = ready[0]
         ready.remove(pick)
@@ -387,8 +414,7 @@ def _make_loop(dg: Diagram, comp, bidx, edges) -> Loop:
     in_comp = set(comp)
     nodes = sorted(comp)
     sub = {v: sorted(w for w in edges[v] if w in in_comp) for v in nodes}
-    weight = {v: dg.nodes[v[0]].out_sizes[dg.nodes[v[0]].block.outputs[v[1]].name]
-              for v in nodes}
+    weight = {v: dg.nodes[v[0]].out_sizes[dg.nodes[v[0]].block.outputs[v[1]].name] for v in nodes}
     torn_nodes = _tear_set(nodes, sub, weight)
     # topological order with the torn outputs' out-edges cut: they become sources of values z
     indeg = dict.fromkeys(nodes, 0)
@@ -424,7 +450,8 @@ def _make_loop(dg: Diagram, comp, bidx, edges) -> Loop:
         body.pop()  # the same evaluation at the same place
     # a torn output's block evaluated before the end routes G(z) onward: pin it back to z
     seq: list[tuple[int, list[int]]] = [
-        (b, [torn_index[v] for v in torn if bidx[v[0]] == b]) for b in body]
+        (b, [torn_index[v] for v in torn if bidx[v[0]] == b]) for b in body
+    ]
     seq += [(b, []) for b in tail]
     member_names = []
     for b, _ in seq:
@@ -502,8 +529,18 @@ class Master:
         self.loop_cfg = s.loops
         c = self.c
         for lp in c.loops:  # each pass through a loop, resolved once
-            lp.passes = [(c.blocks[b].output, b, c.U[b], c.params[b], c.simple_routes[b],
-                          c.general_routes[b], pins) for b, pins in lp.sequence]
+            lp.passes = [
+                (
+                    c.blocks[b].output,
+                    b,
+                    c.U[b],
+                    c.params[b],
+                    c.simple_routes[b],
+                    c.general_routes[b],
+                    pins,
+                )
+                for b, pins in lp.sequence
+            ]
             k = 0
             lp.slices = []
             for _, _, n in lp.torn:
@@ -525,7 +562,7 @@ class Master:
         b, o, _ = loop.torn[k]
         Y = self.c.Y
         ys = Y[b]
-        Y[b] = (*ys[:o], value, *ys[o + 1:])
+        Y[b] = (*ys[:o], value, *ys[o + 1 :])
         simple, general = loop.routes[k]
         for tgt, i in simple:
             tgt[i] = value
@@ -589,21 +626,28 @@ class Master:
                 prev = None
                 if loop.jac_inv is None:
                     raise LoopConvergenceError(
-                        t, loop.names, norm, it,
+                        t,
+                        loop.names,
+                        norm,
+                        it,
                         "The loop's Jacobian is singular; mark a connection in the loop "
-                        "'delayed: true' or try solver.loops.method: fixed_point.")
+                        "'delayed: true' or try solver.loops.method: fixed_point.",
+                    )
             elif prev is not None:
-                loop.jac_inv = _broyden(loop.jac_inv, prev[2], [a - b for a, b in
-                                                                 zip(r, prev[1])])
+                loop.jac_inv = _broyden(loop.jac_inv, prev[2], [a - b for a, b in zip(r, prev[1])])
             last_norm = norm
             Ji = loop.jac_inv
             dz = [-sum(map(mul, row, r)) for row in Ji]
             prev = (z, r, dz)
             z = [zi + d for zi, d in zip(z, dz)]
         raise LoopConvergenceError(
-            t, loop.names, norm, cfg.max_iterations,
+            t,
+            loop.names,
+            norm,
+            cfg.max_iterations,
             "Raise solver.loops.max_iterations or tolerance, reduce the step, or break the loop "
-            "with a delayed connection.")
+            "with a delayed connection.",
+        )
 
     def _jacobian_inverse(self, loop, z, r, t, X):
         n = len(z)
@@ -663,8 +707,11 @@ class Master:
             # a source re-evaluated at t + h in the sweep already holds (and has routed) its
             # value for the next output pass: a function of time alone need not be called twice
             swept = {b for b, _, reeval, _ in gs_order if reeval}
-            schedule = [it for it in c.schedule if not (
-                it.__class__ is int and it in swept and blocks[it].kind == "source")]
+            schedule = [
+                it
+                for it in c.schedule
+                if not (it.__class__ is int and it in swept and blocks[it].kind == "source")
+            ]
         delayed = bool(c.delayed_whole or c.delayed_pieces)
         external = [b for b in range(len(blocks)) if isinstance(blocks[b], ExternalStateBlock)]
         check_states = [b for b in stepping if b not in external]
@@ -753,8 +800,9 @@ class Master:
 
             frame = traceback.extract_tb(e.__traceback__)[-1]
             where = f" ({frame.filename}:{frame.lineno})"
-            be = BlockRuntimeError(self._culprit(op, t, X), op, t,
-                                   f"{type(e).__name__}: {e}{where}")
+            be = BlockRuntimeError(
+                self._culprit(op, t, X), op, t, f"{type(e).__name__}: {e}{where}"
+            )
             status, err, err_type = "failed", str(be), "BlockRuntimeError"
             self.error = be
         finally:
@@ -774,16 +822,25 @@ class Master:
         rows = len(data) // ncol
         t_end = data[(rows - 1) * ncol] if rows else t0
         steps_done = k
-        result = RunResult(status, err, err_type, t_end, steps_done, wall - sink_time,
-                           ["time", *c.rec_names], data,
-                           [{"loop": lp.names, "evaluations": lp.evaluations,
-                             "jacobians": lp.jacobians} for lp in c.loops])
+        result = RunResult(
+            status,
+            err,
+            err_type,
+            t_end,
+            steps_done,
+            wall - sink_time,
+            ["time", *c.rec_names],
+            data,
+            [
+                {"loop": lp.names, "evaluations": lp.evaluations, "jacobians": lp.jacobians}
+                for lp in c.loops
+            ],
+        )
         return result
 
     def _capture_delayed(self) -> tuple[list, list]:
         c = self.c
-        return ([get() for _, _, get in c.delayed_whole],
-                [get() for _, get in c.delayed_pieces])
+        return ([get() for _, _, get in c.delayed_whole], [get() for _, get in c.delayed_pieces])
 
     def _apply_delayed(self, captured: tuple[list, list]) -> None:
         c = self.c

@@ -10,10 +10,18 @@ from cosim.errors import CosimError
 
 # Table 3 of the paper ("MSE", evidently RMSE: eqs 36-37), with measurement noise
 PAPER_TABLE3 = {
-    "paper conventional": {"rmse_q1": 0.2373, "rmse_q2": 0.2779, "rmse_tau1": 0.4963,
-                           "rmse_tau2": 0.6713},
-    "paper proposed": {"rmse_q1": 0.1286, "rmse_q2": 0.2016, "rmse_tau1": 0.2135,
-                       "rmse_tau2": 0.2355},
+    "paper conventional": {
+        "rmse_q1": 0.2373,
+        "rmse_q2": 0.2779,
+        "rmse_tau1": 0.4963,
+        "rmse_tau2": 0.6713,
+    },
+    "paper proposed": {
+        "rmse_q1": 0.1286,
+        "rmse_q2": 0.2016,
+        "rmse_tau1": 0.2135,
+        "rmse_tau2": 0.2355,
+    },
 }
 TABLE3_ROWS = ("rmse_q1", "rmse_q2", "rmse_tau1", "rmse_tau2")
 
@@ -21,8 +29,10 @@ TABLE3_ROWS = ("rmse_q1", "rmse_q2", "rmse_tau1", "rmse_tau2")
 def load_run(d: Path) -> tuple[str, dict[str, float], dict]:
     mf, rf = d / "metrics.json", d / "run.json"
     if not mf.is_file() or not rf.is_file():
-        raise CosimError(f"{d}: not a run folder (needs metrics.json and run.json; make one "
-                         "with `cosim run SCENARIO --out DIR`)")
+        raise CosimError(
+            f"{d}: not a run folder (needs metrics.json and run.json; make one "
+            "with `cosim run SCENARIO --out DIR`)"
+        )
     try:
         metrics = json.loads(mf.read_text())
         run = json.loads(rf.read_text())
@@ -30,8 +40,11 @@ def load_run(d: Path) -> tuple[str, dict[str, float], dict]:
         raise CosimError(f"{d}: cannot read the run's JSON files: {e}") from None
     if not isinstance(run, dict) or not isinstance(metrics, dict):
         raise CosimError(f"{d}: run.json and metrics.json must each hold a JSON object")
-    bad = [k for k, v in metrics.items() if v is not None and (
-        isinstance(v, bool) or not isinstance(v, int | float))]
+    bad = [
+        k
+        for k, v in metrics.items()
+        if v is not None and (isinstance(v, bool) or not isinstance(v, int | float))
+    ]
     if bad:
         raise CosimError(f"{d}/metrics.json: not numbers: {', '.join(bad)}")
     name = Path(run.get("scenario", d.name)).stem
@@ -62,8 +75,10 @@ def report(dirs: list[Path], *, paper: bool = True, markdown: bool = False) -> s
         return "" if v is None else f"{v:.4f}"
 
     if markdown:
-        lines = ["| metric | " + " | ".join(c for c, _ in cols) + " |",
-                 "|---|" + "---|" * len(cols)]
+        lines = [
+            "| metric | " + " | ".join(c for c, _ in cols) + " |",
+            "|---|" + "---|" * len(cols),
+        ]
         lines += [f"| {r} | " + " | ".join(cell(m, r) for _, m in cols) + " |" for r in rows]
     else:
         w0 = max(len(r) for r in rows)
@@ -71,11 +86,14 @@ def report(dirs: list[Path], *, paper: bool = True, markdown: bool = False) -> s
         lines = [f"{'metric':<{w0}}  " + "  ".join(f"{c:>{w}}" for (c, _), w in zip(cols, ws))]
         lines.append("-" * len(lines[0]))
         for r in rows:
-            lines.append(f"{r:<{w0}}  " + "  ".join(f"{cell(m, r):>{w}}"
-                                                   for (_, m), w in zip(cols, ws)))
+            lines.append(
+                f"{r:<{w0}}  " + "  ".join(f"{cell(m, r):>{w}}" for (_, m), w in zip(cols, ws))
+            )
     if paper:
         lines.append("")
-        lines.append("paper columns: Table 3, runs with measurement noise; see "
-                     "docs/paper-notes.md for why the numbers differ")
+        lines.append(
+            "paper columns: Table 3, runs with measurement noise; see "
+            "docs/paper-notes.md for why the numbers differ"
+        )
     lines += notes
     return "\n".join(lines)

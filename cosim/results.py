@@ -19,8 +19,9 @@ class Results:
     """Recorded signals as named numpy arrays: ``res["master.q[0]"]``, ``res.time``,
     ``res.signal("master.q")`` (all elements, shape (rows, n))."""
 
-    def __init__(self, columns: list[str], data: np.ndarray, metrics: dict[str, float],
-                 run: dict[str, Any]):
+    def __init__(
+        self, columns: list[str], data: np.ndarray, metrics: dict[str, float], run: dict[str, Any]
+    ):
         self.columns = columns
         self.data = data.reshape(-1, len(columns)) if len(columns) else data
         self._index = {c: i for i, c in enumerate(columns)}
@@ -78,7 +79,7 @@ class CsvSink:
 
     def __call__(self, flat: list[float]) -> None:
         n = self.ncol
-        lines = [",".join(map(_fmt, flat[i:i + n])) for i in range(0, len(flat), n)]
+        lines = [",".join(map(_fmt, flat[i : i + n])) for i in range(0, len(flat), n)]
         self.f.write("\n".join(lines) + "\n")
         self.f.flush()
 
@@ -100,8 +101,9 @@ def compute_metrics(specs: list[MetricSpec], res: Results) -> dict[str, float]:
             continue
         with np.errstate(over="ignore", invalid="ignore"):  # huge signals give inf (null)
             d = a - b
-            vals = (np.sqrt(np.mean(d * d, axis=0)) if m.kind == "rmse"
-                    else np.max(np.abs(d), axis=0))
+            vals = (
+                np.sqrt(np.mean(d * d, axis=0)) if m.kind == "rmse" else np.max(np.abs(d), axis=0)
+            )
         if len(vals) == 1:
             out[m.name] = float(vals[0])
         else:
@@ -115,8 +117,12 @@ def versions() -> dict[str, str]:
 
     from cosim import __version__
 
-    return {"teleop-cosim": __version__, "fmpy": fmpy.__version__, "numpy": np.__version__,
-            "python": platform.python_version()}
+    return {
+        "teleop-cosim": __version__,
+        "fmpy": fmpy.__version__,
+        "numpy": np.__version__,
+        "python": platform.python_version(),
+    }
 
 
 def _strict(obj: Any) -> Any:
@@ -133,8 +139,7 @@ def _strict(obj: Any) -> Any:
 def write_json(path: Path, obj: Any) -> None:
     """Write strict JSON atomically (a reader never sees half a file)."""
     tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(_strict(obj), indent=2, allow_nan=False) + "\n",
-                   encoding="utf-8")
+    tmp.write_text(json.dumps(_strict(obj), indent=2, allow_nan=False) + "\n", encoding="utf-8")
     os.replace(tmp, path)
 
 
@@ -156,8 +161,9 @@ def make_plots(specs: list[PlotSpec], res: Results, out_dir: Path) -> list[Path]
             continue
         n_el = max(s.shape[1] for _, s in sigs)
         rows = 2 if pl.error else 1
-        fig, axes = plt.subplots(rows, n_el, figsize=(5.5 * n_el, 3.2 * rows), squeeze=False,
-                                 sharex=True)
+        fig, axes = plt.subplots(
+            rows, n_el, figsize=(5.5 * n_el, 3.2 * rows), squeeze=False, sharex=True
+        )
         for e in range(n_el):
             ax = axes[0][e]
             for name, s in sigs:
@@ -173,8 +179,9 @@ def make_plots(specs: list[PlotSpec], res: Results, out_dir: Path) -> list[Path]
                 base_name, base = sigs[0]
                 for name, s in sigs[1:]:
                     if e < s.shape[1] and e < base.shape[1]:
-                        ax2.plot(t, base[:, e] - s[:, e], linewidth=1.0,
-                                 label=f"{base_name} - {name}")
+                        ax2.plot(
+                            t, base[:, e] - s[:, e], linewidth=1.0, label=f"{base_name} - {name}"
+                        )
                 ax2.set_ylabel("error")
                 ax2.grid(True, alpha=0.3)
                 ax2.legend(fontsize=8)

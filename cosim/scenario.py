@@ -39,8 +39,16 @@ from typing import Any
 from cosim.errors import Location, Problem, ScenarioError
 from cosim.yamlio import YList, YMap, load_yaml_file, load_yaml_text, where, ymap
 
-TOP_KEYS = ("description", "extends", "blocks", "connections", "solver", "record", "metrics",
-            "plots")
+TOP_KEYS = (
+    "description",
+    "extends",
+    "blocks",
+    "connections",
+    "solver",
+    "record",
+    "metrics",
+    "plots",
+)
 BLOCK_KEYS = ("type", "params", "initial", "description")
 CONNECTION_KEYS = ("from", "to", "delayed", "initial")
 SOLVER_KEYS = ("step", "stop", "start", "algorithm", "record_every", "loops")
@@ -50,8 +58,10 @@ METRIC_KINDS = ("rmse", "max_abs")
 ALGORITHMS = ("gauss-seidel", "jacobi")
 MAX_EXTENDS_DEPTH = 10
 
-_REF = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\.([A-Za-z_][A-Za-z0-9_]*)\s*"
-                  r"(?:\[\s*(\d+)\s*(?::\s*(\d+)\s*)?\])?\s*$")
+_REF = re.compile(
+    r"^\s*([A-Za-z_][A-Za-z0-9_]*)\.([A-Za-z_][A-Za-z0-9_]*)\s*"
+    r"(?:\[\s*(\d+)\s*(?::\s*(\d+)\s*)?\])?\s*$"
+)
 
 
 @dataclass(frozen=True)
@@ -186,8 +196,15 @@ def load_raw(path: str | Path, _depth: int = 0, _seen: tuple[str, ...] = ()) -> 
         chain = " -> ".join([*_seen, key])
         raise ScenarioError([Problem("extends", f"circular extends: {chain}", Location(str(path)))])
     if _depth > MAX_EXTENDS_DEPTH:
-        raise ScenarioError([Problem("extends", f"extends nested deeper than {MAX_EXTENDS_DEPTH}",
-                                     Location(str(path)))])
+        raise ScenarioError(
+            [
+                Problem(
+                    "extends",
+                    f"extends nested deeper than {MAX_EXTENDS_DEPTH}",
+                    Location(str(path)),
+                )
+            ]
+        )
     doc = load_yaml_file(path)
     return _resolve_extends(doc, path.parent, str(path), _depth, (*_seen, key))
 
@@ -201,9 +218,15 @@ def _resolve_extends(doc: Any, base_dir: Path, filename: str, depth: int, seen) 
     if doc is None:
         doc = ymap({}, Location(filename, 1))
     if not isinstance(doc, YMap):
-        raise ScenarioError([Problem("structure", "a scenario file must be a mapping (keys "
-                                     "blocks, connections, solver, ...)", where(doc) if
-                                     isinstance(doc, YList) else Location(filename, 1))])
+        raise ScenarioError(
+            [
+                Problem(
+                    "structure",
+                    "a scenario file must be a mapping (keys blocks, connections, solver, ...)",
+                    where(doc) if isinstance(doc, YList) else Location(filename, 1),
+                )
+            ]
+        )
     ext = doc.get("extends")
     if ext is None:
         return doc
@@ -211,12 +234,26 @@ def _resolve_extends(doc: Any, base_dir: Path, filename: str, depth: int, seen) 
     merged: YMap | None = None
     for b in bases:
         if not isinstance(b, str):
-            raise ScenarioError([Problem("extends", "extends must be a file name or a list of "
-                                         "file names", doc.where("extends"))])
+            raise ScenarioError(
+                [
+                    Problem(
+                        "extends",
+                        "extends must be a file name or a list of file names",
+                        doc.where("extends"),
+                    )
+                ]
+            )
         bp = base_dir / b
         if not bp.is_file():
-            raise ScenarioError([Problem("extends", f"base scenario '{b}' not found (looked for "
-                                         f"{bp})", doc.where("extends"))])
+            raise ScenarioError(
+                [
+                    Problem(
+                        "extends",
+                        f"base scenario '{b}' not found (looked for {bp})",
+                        doc.where("extends"),
+                    )
+                ]
+            )
         base = load_raw(bp, depth + 1, seen)
         merged = base if merged is None else merge(merged, base)
     child = YMap({k: v for k, v in doc.items() if k != "extends"})
@@ -236,11 +273,19 @@ def merge(base: Any, over: Any, path: tuple = ()) -> Any:
                 continue
             if path == () and k == "connections":
                 out[k] = _merge_connections(base.get(k), v)
-            elif (path == ("blocks",) and isinstance(v, YMap) and isinstance(out.get(k), YMap)
-                  and "type" in v and v["type"] != out[k].get("type")):
+            elif (
+                path == ("blocks",)
+                and isinstance(v, YMap)
+                and isinstance(out.get(k), YMap)
+                and "type" in v
+                and v["type"] != out[k].get("type")
+            ):
                 out[k] = v  # a block of another type: its parameters start afresh
-            elif k in out and isinstance(out[k], YMap) and isinstance(v, YMap) and not (
-                path[-1:] == ("params",) or path[-1:] == ("initial",)
+            elif (
+                k in out
+                and isinstance(out[k], YMap)
+                and isinstance(v, YMap)
+                and not (path[-1:] == ("params",) or path[-1:] == ("initial",))
             ):
                 out[k] = merge(out[k], v, (*path, k))
             else:
@@ -310,8 +355,9 @@ def apply_overrides(raw: YMap, sets: list[str]) -> YMap:
         try:
             value = load_yaml_text(rhs, "<command line>") if rhs.strip() else None
         except ScenarioError as e:
-            problems.append(Problem("override", f"'--set {s}': bad value: {e.problems[0].message}",
-                                    cl))
+            problems.append(
+                Problem("override", f"'--set {s}': bad value: {e.problems[0].message}", cl)
+            )
             continue
         parts = lhs.strip().split(".")
         if len(parts) < 2 or not all(parts):
@@ -330,24 +376,37 @@ def apply_overrides(raw: YMap, sets: list[str]) -> YMap:
                 target[parts[-1]] = value
                 target.key_loc[parts[-1]] = cl
             else:
-                problems.append(Problem("override", f"'--set {s}': '{'.'.join(parts[:-1])}' is "
-                                        "not a mapping", cl))
+                problems.append(
+                    Problem(
+                        "override", f"'--set {s}': '{'.'.join(parts[:-1])}' is not a mapping", cl
+                    )
+                )
             continue
         blocks = raw.get("blocks")
         if not isinstance(blocks, dict) or parts[0] not in blocks:
             names = list(blocks) if isinstance(blocks, dict) else []
             close = difflib.get_close_matches(parts[0], names, n=3)
             hint = f" (did you mean {', '.join(close)}?)" if close else ""
-            problems.append(Problem("override", f"'--set {s}': no block '{parts[0]}'{hint}; "
-                                    f"blocks: {', '.join(names) or 'none'}", cl))
+            problems.append(
+                Problem(
+                    "override",
+                    f"'--set {s}': no block '{parts[0]}'{hint}; "
+                    f"blocks: {', '.join(names) or 'none'}",
+                    cl,
+                )
+            )
             continue
         blk = blocks[parts[0]]
         if not isinstance(blk, YMap):
-            problems.append(Problem("override", f"'--set {s}': block '{parts[0]}' is not a "
-                                    "mapping", cl))
+            problems.append(
+                Problem("override", f"'--set {s}': block '{parts[0]}' is not a mapping", cl)
+            )
             continue
-        section, key = ("initial", parts[2]) if (len(parts) == 3 and parts[1] == "initial") \
+        section, key = (
+            ("initial", parts[2])
+            if (len(parts) == 3 and parts[1] == "initial")
             else ("params", ".".join(parts[1:]))
+        )
         sec = blk.get(section)
         if not isinstance(sec, YMap):
             sec = ymap({} if not isinstance(sec, dict) else dict(sec), cl)
@@ -373,8 +432,13 @@ def _unknown_keys(node: YMap, allowed: tuple[str, ...], what: str, problems: lis
         if k not in allowed:
             close = difflib.get_close_matches(str(k), allowed, n=1)
             hint = f" (did you mean '{close[0]}'?)" if close else ""
-            problems.append(Problem("unknown-key", f"unknown key '{k}' in {what}{hint}; "
-                                    f"allowed: {', '.join(allowed)}", node.where(k)))
+            problems.append(
+                Problem(
+                    "unknown-key",
+                    f"unknown key '{k}' in {what}{hint}; allowed: {', '.join(allowed)}",
+                    node.where(k),
+                )
+            )
 
 
 def parse(raw: YMap, path: Path | None = None) -> Scenario:
@@ -394,42 +458,69 @@ def parse(raw: YMap, path: Path | None = None) -> Scenario:
     blocks: dict[str, BlockSpec] = {}
     bnode = raw.get("blocks")
     if bnode is None or (isinstance(bnode, dict) and not bnode):
-        problems.append(Problem("structure", "the scenario has no blocks: add a 'blocks:' mapping "
-                                "of name -> {type: ..., params: ...}", raw.where("blocks")))
+        problems.append(
+            Problem(
+                "structure",
+                "the scenario has no blocks: add a 'blocks:' mapping "
+                "of name -> {type: ..., params: ...}",
+                raw.where("blocks"),
+            )
+        )
     elif not isinstance(bnode, YMap):
-        problems.append(Problem("structure", "'blocks' must be a mapping of name -> block",
-                                raw.where("blocks")))
+        problems.append(
+            Problem("structure", "'blocks' must be a mapping of name -> block", raw.where("blocks"))
+        )
     else:
         for name, spec in bnode.items():
             loc = bnode.where(name)
             if not isinstance(name, str) or not re.match(r"^[A-Za-z_][A-Za-z0-9_]*$", name):
-                problems.append(Problem("block-name", f"block name {name!r} must be an identifier "
-                                        "(letters, digits, _)", loc))
+                problems.append(
+                    Problem(
+                        "block-name",
+                        f"block name {name!r} must be an identifier (letters, digits, _)",
+                        loc,
+                    )
+                )
                 continue
             if isinstance(spec, str):
                 spec = ymap({"type": spec}, loc)
             if not isinstance(spec, YMap):
-                problems.append(Problem("structure", f"block '{name}' must be a mapping with a "
-                                        "'type'", loc))
+                problems.append(
+                    Problem("structure", f"block '{name}' must be a mapping with a 'type'", loc)
+                )
                 continue
             _unknown_keys(spec, BLOCK_KEYS, f"block '{name}'", problems)
             btype = spec.get("type")
             if not isinstance(btype, str):
-                problems.append(Problem("structure", f"block '{name}' needs 'type: <block type>' "
-                                        "(see `cosim blocks`)", spec.where("type")))
+                problems.append(
+                    Problem(
+                        "structure",
+                        f"block '{name}' needs 'type: <block type>' (see `cosim blocks`)",
+                        spec.where("type"),
+                    )
+                )
                 continue
             params = spec.get("params") or ymap({}, loc)
             initial = spec.get("initial") or ymap({}, loc)
             ok = True
             for sec_name, sec in (("params", params), ("initial", initial)):
                 if not isinstance(sec, dict):
-                    problems.append(Problem("structure", f"block '{name}': '{sec_name}' must be a "
-                                            "mapping", spec.where(sec_name)))
+                    problems.append(
+                        Problem(
+                            "structure",
+                            f"block '{name}': '{sec_name}' must be a mapping",
+                            spec.where(sec_name),
+                        )
+                    )
                     ok = False
             if not ok:
                 continue
             blocks[name] = BlockSpec(
-                name, btype, dict(params), dict(initial), spec.where("type"),
+                name,
+                btype,
+                dict(params),
+                dict(initial),
+                spec.where("type"),
                 {k: where(params, k) if isinstance(params, YMap) else loc for k in params},
                 {k: where(initial, k) if isinstance(initial, YMap) else loc for k in initial},
             )
@@ -456,9 +547,14 @@ def parse(raw: YMap, path: Path | None = None) -> Scenario:
 def _ref(value: Any, loc: Location, what: str, problems: list[Problem]) -> SignalRef | None:
     r = parse_ref(value)
     if r is None:
-        problems.append(Problem("signal", f"{what} {reprlib.repr(value)} is not a signal: expected "
-                                "'block.port', 'block.port[i]' or 'block.port[a:b]' (0-based)",
-                                loc))
+        problems.append(
+            Problem(
+                "signal",
+                f"{what} {reprlib.repr(value)} is not a signal: expected "
+                "'block.port', 'block.port[i]' or 'block.port[a:b]' (0-based)",
+                loc,
+            )
+        )
     return r
 
 
@@ -467,22 +563,34 @@ def _parse_connections(raw: YMap, problems: list[Problem]) -> list[ConnectionSpe
     if node is None:
         return []
     if not isinstance(node, YList):
-        problems.append(Problem("structure", "'connections' must be a list", raw.where(
-            "connections")))
+        problems.append(
+            Problem("structure", "'connections' must be a list", raw.where("connections"))
+        )
         return []
     out = []
     for i, c in enumerate(node):
         loc = node.where(i)
         if isinstance(c, str):
             if "->" not in c:
-                problems.append(Problem("connection", f"connection {c!r}: expected "
-                                        "'from.port -> to.port' or {from: ..., to: ...}", loc))
+                problems.append(
+                    Problem(
+                        "connection",
+                        f"connection {c!r}: expected "
+                        "'from.port -> to.port' or {from: ..., to: ...}",
+                        loc,
+                    )
+                )
                 continue
             a, b = c.split("->", 1)
             c = ymap({"from": a.strip(), "to": b.strip()}, loc)
         if not isinstance(c, dict):
-            problems.append(Problem("connection", "a connection must be 'a.y -> b.u' or a mapping "
-                                    "with 'from' and 'to'", loc))
+            problems.append(
+                Problem(
+                    "connection",
+                    "a connection must be 'a.y -> b.u' or a mapping with 'from' and 'to'",
+                    loc,
+                )
+            )
             continue
         if isinstance(c, YMap):
             _unknown_keys(c, CONNECTION_KEYS, "a connection", problems)
@@ -499,12 +607,19 @@ def _parse_connections(raw: YMap, problems: list[Problem]) -> list[ConnectionSpe
             delayed = False
         init = c.get("initial", 0.0)
         if not (_is_num(init) or (isinstance(init, list) and all(_is_num(v) for v in init))):
-            problems.append(Problem("connection", "'initial' must be a number or a list of numbers",
-                                    loc))
+            problems.append(
+                Problem("connection", "'initial' must be a number or a list of numbers", loc)
+            )
             init = 0.0
         if "initial" in c and not delayed:
-            problems.append(Problem("connection", "'initial' only applies to a delayed connection: "
-                                    "add 'delayed: true' or remove 'initial'", loc))
+            problems.append(
+                Problem(
+                    "connection",
+                    "'initial' only applies to a delayed connection: "
+                    "add 'delayed: true' or remove 'initial'",
+                    loc,
+                )
+            )
         if src and dst:
             out.append(ConnectionSpec(src, dst, delayed, init, loc))
     return out
@@ -514,8 +629,13 @@ def _parse_solver(raw: YMap, problems: list[Problem]) -> SolverSpec:
     node = raw.get("solver")
     s = SolverSpec(loc=raw.where("solver") if "solver" in raw else raw.loc)
     if node is None:
-        problems.append(Problem("solver", "the scenario has no 'solver:' section; add e.g. "
-                                "solver: {step: 0.001, stop: 10}", raw.loc))
+        problems.append(
+            Problem(
+                "solver",
+                "the scenario has no 'solver:' section; add e.g. solver: {step: 0.001, stop: 10}",
+                raw.loc,
+            )
+        )
         return s
     if not isinstance(node, YMap):
         problems.append(Problem("solver", "'solver' must be a mapping", s.loc))
@@ -525,75 +645,126 @@ def _parse_solver(raw: YMap, problems: list[Problem]) -> SolverSpec:
         if key in node:
             v = node[key]
             if not _is_num(v) or v != v or abs(v) == float("inf"):
-                problems.append(Problem("solver", f"solver.{key} must be a number (s), got {v!r}",
-                                        node.where(key)))
+                problems.append(
+                    Problem(
+                        "solver", f"solver.{key} must be a number (s), got {v!r}", node.where(key)
+                    )
+                )
             else:
                 setattr(s, key, float(v))
         elif key in ("step", "stop"):
             problems.append(Problem("solver", f"solver.{key} is required (s)", s.loc))
     if s.step <= 0:
-        problems.append(Problem("solver", f"solver.step must be positive, got {s.step}",
-                                node.where("step")))
+        problems.append(
+            Problem("solver", f"solver.step must be positive, got {s.step}", node.where("step"))
+        )
     elif s.stop <= s.start:
-        problems.append(Problem("solver", f"solver.stop ({s.stop}) must be after solver.start "
-                                f"({s.start})", node.where("stop")))
+        problems.append(
+            Problem(
+                "solver",
+                f"solver.stop ({s.stop}) must be after solver.start ({s.start})",
+                node.where("stop"),
+            )
+        )
     else:
         n = (s.stop - s.start) / s.step
         if not math.isfinite(n) or n > 1e9:
-            problems.append(Problem("solver", f"{n:.3g} steps is too many (limit 1e9)",
-                                    node.where("stop")))
+            problems.append(
+                Problem("solver", f"{n:.3g} steps is too many (limit 1e9)", node.where("stop"))
+            )
         elif abs(n - round(n)) > 1e-6 * max(1.0, n):
-            problems.append(Problem("solver", f"solver.stop - solver.start ({s.stop - s.start}) "
-                                    f"is not a whole number of steps of {s.step} s",
-                                    node.where("stop")))
+            problems.append(
+                Problem(
+                    "solver",
+                    f"solver.stop - solver.start ({s.stop - s.start}) "
+                    f"is not a whole number of steps of {s.step} s",
+                    node.where("stop"),
+                )
+            )
     alg = node.get("algorithm", s.algorithm)
     if alg not in ALGORITHMS:
-        problems.append(Problem("solver", f"solver.algorithm must be one of {', '.join(ALGORITHMS)}"
-                                f", got {alg!r}", node.where("algorithm")))
+        problems.append(
+            Problem(
+                "solver",
+                f"solver.algorithm must be one of {', '.join(ALGORITHMS)}, got {alg!r}",
+                node.where("algorithm"),
+            )
+        )
     else:
         s.algorithm = alg
     re_ = node.get("record_every", 1)
     if isinstance(re_, bool) or not isinstance(re_, int) or re_ < 1:
-        problems.append(Problem("solver", f"solver.record_every must be an integer >= 1, got "
-                                f"{re_!r}", node.where("record_every")))
+        problems.append(
+            Problem(
+                "solver",
+                f"solver.record_every must be an integer >= 1, got {re_!r}",
+                node.where("record_every"),
+            )
+        )
     else:
         s.record_every = re_
     loops = node.get("loops")
     if loops is not None:
         if not isinstance(loops, YMap):
-            problems.append(Problem("solver", "solver.loops must be a mapping",
-                                    node.where("loops")))
+            problems.append(
+                Problem("solver", "solver.loops must be a mapping", node.where("loops"))
+            )
         else:
             _unknown_keys(loops, LOOP_KEYS, "solver.loops", problems)
             ls = s.loops
             mode = loops.get("mode", ls.mode)
             if mode not in ("error", "iterate"):
-                problems.append(Problem("solver", "solver.loops.mode must be 'error' or "
-                                        f"'iterate', got {mode!r}", loops.where("mode")))
+                problems.append(
+                    Problem(
+                        "solver",
+                        f"solver.loops.mode must be 'error' or 'iterate', got {mode!r}",
+                        loops.where("mode"),
+                    )
+                )
             else:
                 ls.mode = mode
             method = loops.get("method", ls.method)
             if method not in ("newton", "fixed_point"):
-                problems.append(Problem("solver", "solver.loops.method must be 'newton' or "
-                                        f"'fixed_point', got {method!r}", loops.where("method")))
+                problems.append(
+                    Problem(
+                        "solver",
+                        f"solver.loops.method must be 'newton' or 'fixed_point', got {method!r}",
+                        loops.where("method"),
+                    )
+                )
             else:
                 ls.method = method
             tol = loops.get("tolerance", ls.tolerance)
             if not _is_num(tol) or not tol > 0:
-                problems.append(Problem("solver", f"solver.loops.tolerance must be a positive "
-                                        f"number, got {tol!r}", loops.where("tolerance")))
+                problems.append(
+                    Problem(
+                        "solver",
+                        f"solver.loops.tolerance must be a positive number, got {tol!r}",
+                        loops.where("tolerance"),
+                    )
+                )
             else:
                 ls.tolerance = float(tol)
             mi = loops.get("max_iterations", ls.max_iterations)
             if isinstance(mi, bool) or not isinstance(mi, int) or mi < 1:
-                problems.append(Problem("solver", "solver.loops.max_iterations must be an integer "
-                                        f">= 1, got {mi!r}", loops.where("max_iterations")))
+                problems.append(
+                    Problem(
+                        "solver",
+                        f"solver.loops.max_iterations must be an integer >= 1, got {mi!r}",
+                        loops.where("max_iterations"),
+                    )
+                )
             else:
                 ls.max_iterations = mi
             rel = loops.get("relaxation", ls.relaxation)
             if not _is_num(rel) or not 0 < rel <= 1:
-                problems.append(Problem("solver", "solver.loops.relaxation must be in (0, 1], got "
-                                        f"{rel!r}", loops.where("relaxation")))
+                problems.append(
+                    Problem(
+                        "solver",
+                        f"solver.loops.relaxation must be in (0, 1], got {rel!r}",
+                        loops.where("relaxation"),
+                    )
+                )
             else:
                 ls.relaxation = float(rel)
     return s
@@ -604,8 +775,9 @@ def _parse_record(raw: YMap, problems: list[Problem]):
     if node == "all" or node is None:
         return None
     if not isinstance(node, YList):
-        problems.append(Problem("record", "'record' must be 'all' or a list of signals",
-                                raw.where("record")))
+        problems.append(
+            Problem("record", "'record' must be 'all' or a list of signals", raw.where("record"))
+        )
         return None
     out = []
     for i, r in enumerate(node):
@@ -620,20 +792,34 @@ def _parse_metrics(raw: YMap, problems: list[Problem]) -> list[MetricSpec]:
     if node is None:
         return []
     if not isinstance(node, YMap):
-        problems.append(Problem("metric", "'metrics' must be a mapping of name -> {rmse: [a, b]}",
-                                raw.where("metrics")))
+        problems.append(
+            Problem(
+                "metric",
+                "'metrics' must be a mapping of name -> {rmse: [a, b]}",
+                raw.where("metrics"),
+            )
+        )
         return []
     out = []
     for name, spec in node.items():
         loc = node.where(name)
         if not isinstance(spec, dict) or len(spec) != 1 or next(iter(spec)) not in METRIC_KINDS:
-            problems.append(Problem("metric", f"metric '{name}': expected one of "
-                                    f"{', '.join(f'{k}: [a, b]' for k in METRIC_KINDS)}", loc))
+            problems.append(
+                Problem(
+                    "metric",
+                    f"metric '{name}': expected one of "
+                    f"{', '.join(f'{k}: [a, b]' for k in METRIC_KINDS)}",
+                    loc,
+                )
+            )
             continue
         kind, sigs = next(iter(spec.items()))
         if not isinstance(sigs, list) or len(sigs) != 2:
-            problems.append(Problem("metric", f"metric '{name}': {kind} takes a list of two "
-                                    "signals [a, b]", loc))
+            problems.append(
+                Problem(
+                    "metric", f"metric '{name}': {kind} takes a list of two signals [a, b]", loc
+                )
+            )
             continue
         refs = [_ref(v, loc, f"metric '{name}' signal", problems) for v in sigs]
         if all(refs):
@@ -646,8 +832,11 @@ def _parse_plots(raw: YMap, problems: list[Problem]) -> list[PlotSpec]:
     if node is None:
         return []
     if not isinstance(node, YMap):
-        problems.append(Problem("plot", "'plots' must be a mapping of name -> {signals: [...]}",
-                                raw.where("plots")))
+        problems.append(
+            Problem(
+                "plot", "'plots' must be a mapping of name -> {signals: [...]}", raw.where("plots")
+            )
+        )
         return []
     out = []
     for name, spec in node.items():
@@ -655,9 +844,11 @@ def _parse_plots(raw: YMap, problems: list[Problem]) -> list[PlotSpec]:
         if not isinstance(name, str) or not re.match(r"^[A-Za-z0-9_.-]+$", name):
             problems.append(Problem("plot", f"plot name {name!r}: use letters, digits, _ . -", loc))
             continue
-        if not isinstance(spec, YMap) or not isinstance(spec.get("signals"), list) or not spec[
-            "signals"
-        ]:
+        if (
+            not isinstance(spec, YMap)
+            or not isinstance(spec.get("signals"), list)
+            or not spec["signals"]
+        ):
             problems.append(Problem("plot", f"plot '{name}' needs 'signals: [a, b, ...]'", loc))
             continue
         _unknown_keys(spec, PLOT_KEYS, f"plot '{name}'", problems)
@@ -682,8 +873,9 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scena
     return parse(raw, path)
 
 
-def load_scenario_text(text: str, filename: str = "<scenario>", base_dir: str = ".",
-                       overrides: list[str] | None = None) -> Scenario:
+def load_scenario_text(
+    text: str, filename: str = "<scenario>", base_dir: str = ".", overrides: list[str] | None = None
+) -> Scenario:
     """Like :func:`load_scenario` for a YAML string (tests, notebooks)."""
     raw = load_raw_text(text, filename, base_dir)
     if overrides:

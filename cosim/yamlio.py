@@ -94,7 +94,9 @@ def _make_loader(filename: str):
                 hash(key)
             except TypeError:
                 raise yaml.constructor.ConstructorError(
-                    "while constructing a mapping", node.start_mark, "unhashable key",
+                    "while constructing a mapping",
+                    node.start_mark,
+                    "unhashable key",
                     key_node.start_mark,
                 ) from None
             if key in m:
@@ -121,8 +123,10 @@ def _make_loader(filename: str):
     return Loader
 
 
-_FLOAT_12 = re.compile(r"^[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?$|^[-+]?\.(?:inf|Inf|INF)$"
-                       r"|^\.(?:nan|NaN|NAN)$")
+_FLOAT_12 = re.compile(
+    r"^[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?$|^[-+]?\.(?:inf|Inf|INF)$"
+    r"|^\.(?:nan|NaN|NAN)$"
+)
 
 
 class _Bounded(Exception):
@@ -138,31 +142,42 @@ class _Duplicate(Exception):
 def load_yaml_text(text: str, filename: str = "<scenario>") -> Any:
     """Parse YAML ``text``; raise :class:`ScenarioError` with file and line on any problem."""
     if len(text.encode("utf-8", "surrogatepass")) > MAX_FILE_BYTES:
-        raise ScenarioError([Problem("yaml", f"file larger than {MAX_FILE_BYTES} bytes",
-                                     Location(filename))])
+        raise ScenarioError(
+            [Problem("yaml", f"file larger than {MAX_FILE_BYTES} bytes", Location(filename))]
+        )
     loader = _make_loader(filename)(text)
     try:
         return loader.get_single_data()
     except _Duplicate as e:
-        raise ScenarioError([Problem(
-            "duplicate-key",
-            f"key '{e.key}' appears twice (first at line {e.first.line}); a mapping key may "
-            "appear once: remove or rename one",
-            e.loc,
-        )]) from None
+        raise ScenarioError(
+            [
+                Problem(
+                    "duplicate-key",
+                    f"key '{e.key}' appears twice (first at line {e.first.line}); a mapping "
+                    "key may appear once: remove or rename one",
+                    e.loc,
+                )
+            ]
+        ) from None
     except _Bounded as e:
-        raise ScenarioError([Problem(
-            "yaml", f"{e.what}: scenario files are bounded; simplify the file",
-            Location(filename, e.mark.line + 1),
-        )]) from None
+        raise ScenarioError(
+            [
+                Problem(
+                    "yaml",
+                    f"{e.what}: scenario files are bounded; simplify the file",
+                    Location(filename, e.mark.line + 1),
+                )
+            ]
+        ) from None
     except yaml.MarkedYAMLError as e:
         mark = e.problem_mark or e.context_mark
         line = mark.line + 1 if mark is not None else 0
         msg = " ".join(str(s) for s in (e.context, e.problem) if s)
         if "flow" in msg:
             msg += " (a signal with [i] inside a [...] list must be quoted: ['a.q[0]', 'b.q[0]'])"
-        raise ScenarioError([Problem("yaml", f"invalid YAML: {msg}", Location(filename, line))]) \
-            from None
+        raise ScenarioError(
+            [Problem("yaml", f"invalid YAML: {msg}", Location(filename, line))]
+        ) from None
     except yaml.YAMLError as e:
         raise ScenarioError([Problem("yaml", f"invalid YAML: {e}", Location(filename))]) from None
     except RecursionError:
@@ -177,13 +192,16 @@ def load_yaml_file(path: str | Path) -> Any:
     try:
         size = p.stat().st_size
         if size > MAX_FILE_BYTES:
-            raise ScenarioError([Problem("yaml", f"file larger than {MAX_FILE_BYTES} bytes",
-                                         Location(str(p)))])
+            raise ScenarioError(
+                [Problem("yaml", f"file larger than {MAX_FILE_BYTES} bytes", Location(str(p)))]
+            )
         text = p.read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise ScenarioError([Problem("file", "scenario file not found", Location(str(p)))]) \
-            from None
+        raise ScenarioError(
+            [Problem("file", "scenario file not found", Location(str(p)))]
+        ) from None
     except (OSError, UnicodeDecodeError) as e:
-        raise ScenarioError([Problem("file", f"cannot read scenario file: {e}",
-                                     Location(str(p)))]) from None
+        raise ScenarioError(
+            [Problem("file", f"cannot read scenario file: {e}", Location(str(p)))]
+        ) from None
     return load_yaml_text(text, str(p))

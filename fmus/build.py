@@ -65,8 +65,17 @@ SRC_DIR = PACKAGE_DIR / "src"
 #: bump when the generated files change in a way the hashed inputs do not show
 GENERATOR_VERSION = "1"
 
-CFLAGS = ("-shared", "-fPIC", "-O2", "-std=c99", "-ffp-contract=off", "-fvisibility=hidden",
-          "-Wall", "-Wextra", "-Wno-unused-parameter")
+CFLAGS = (
+    "-shared",
+    "-fPIC",
+    "-O2",
+    "-std=c99",
+    "-ffp-contract=off",
+    "-fvisibility=hidden",
+    "-Wall",
+    "-Wextra",
+    "-Wno-unused-parameter",
+)
 LIBS = ("-lm",)
 
 COMMON_HEADERS = ("model.h",)
@@ -202,8 +211,9 @@ def load_plant(plant: str = "robot2dof") -> Plant:
                 min=entry.pop("min", None),
                 max=entry.pop("max", None),
                 description=entry.pop("description", None),
-                dependencies=(tuple(entry.pop("dependencies"))
-                              if "dependencies" in entry else None),
+                dependencies=(
+                    tuple(entry.pop("dependencies")) if "dependencies" in entry else None
+                ),
             )
         except KeyError as e:
             raise bad(f"variable entry misses {e}") from None
@@ -223,10 +233,12 @@ def load_plant(plant: str = "robot2dof") -> Plant:
         elif var.initial not in _INITIALS:
             raise bad(f"variable {name!r}: initial must be one of {_INITIALS}")
         if var.causality == "parameter" and var.initial != "exact":
-            raise bad(f"parameter {name!r} needs initial = \"exact\"")
+            raise bad(f'parameter {name!r} needs initial = "exact"')
         if (var.initial == "calculated") != (var.start is None):
-            raise bad(f"variable {name!r}: a start value is required unless initial is "
-                      "\"calculated\", where it is forbidden")
+            raise bad(
+                f"variable {name!r}: a start value is required unless initial is "
+                '"calculated", where it is forbidden'
+            )
         if var.type == "Int32" and var.variability == "continuous":
             raise bad(f"Int32 variable {name!r} cannot be continuous")
         if var.vr == TIME_VR:
@@ -292,34 +304,40 @@ def _resolve_params(plant: Plant, params: dict | None) -> dict[str, float | int]
             listing = ", ".join(f"{n} (default {d!r})" for n, d in values.items())
             raise FMUParameterError(
                 f"unknown parameter {name!r} for plant {plant.name!r}; "
-                f"its parameters are: {listing}")
+                f"its parameters are: {listing}"
+            )
         var = known[name]
         if isinstance(value, bool) or not isinstance(value, numbers.Real):
             raise FMUParameterError(
-                f"parameter {name!r} of plant {plant.name!r} must be a number, got {value!r}")
+                f"parameter {name!r} of plant {plant.name!r} must be a number, got {value!r}"
+            )
         if not math.isfinite(float(value)):
             raise FMUParameterError(
-                f"parameter {name!r} of plant {plant.name!r} must be finite, got {value!r}")
+                f"parameter {name!r} of plant {plant.name!r} must be finite, got {value!r}"
+            )
         if var.type == "Int32":
             if float(value) != int(value):
                 raise FMUParameterError(
-                    f"parameter {name!r} of plant {plant.name!r} is an integer, got {value!r}")
+                    f"parameter {name!r} of plant {plant.name!r} is an integer, got {value!r}"
+                )
             value = int(value)
             if not -(2**31) <= value < 2**31:
                 raise FMUParameterError(
-                    f"parameter {name!r} of plant {plant.name!r} is a 32-bit integer, got "
-                    f"{value!r}")
+                    f"parameter {name!r} of plant {plant.name!r} is a 32-bit integer, got {value!r}"
+                )
         else:
             value = float(value)
         if (var.min is not None and value < var.min) or (var.max is not None and value > var.max):
             raise FMUParameterError(
                 f"parameter {name!r} of plant {plant.name!r} must lie in "
-                f"[{var.min}, {var.max}], got {value!r}")
+                f"[{var.min}, {var.max}], got {value!r}"
+            )
         values[name] = value
     return values
 
 
 # ---- compiler --------------------------------------------------------------------------
+
 
 def find_compiler() -> list[str]:
     """Command of the C compiler: ``$CC`` (may hold arguments), else ``gcc``, else ``cc``."""
@@ -359,7 +377,8 @@ def _compiler_identity(cc: list[str]) -> str:
                 parts.append(out.stdout.strip())
             except (OSError, subprocess.SubprocessError) as e:
                 raise CompilerNotFoundError(
-                    f"{NO_COMPILER_MESSAGE} ({shlex.join(cc)} could not be run: {e})") from e
+                    f"{NO_COMPILER_MESSAGE} ({shlex.join(cc)} could not be run: {e})"
+                ) from e
         _compiler_ids[cache_key] = "\n".join([shlex.join(cc), *parts])
     return _compiler_ids[cache_key]
 
@@ -379,6 +398,7 @@ def _platform_folder(fmi_version: int) -> tuple[str, str]:
 
 
 # ---- generated files -------------------------------------------------------------------
+
 
 def _fmt(value: float | int, type_: str) -> str:
     if type_ == "Int32":
@@ -440,37 +460,41 @@ def _generate_table_c(plant: Plant, values: dict[str, float | int]) -> str:
         prefix = "F_" if v.type == "Float64" else "I_"
         rows.append(
             "    {"
-            + ", ".join([
-                f"{v.vr}u",
-                _c_string(v.name),
-                "VT_FLOAT64" if v.type == "Float64" else "VT_INT32",
-                caus[v.causality],
-                varia[v.variability],
-                init[v.initial],
-                prefix + v.c_name,
-                "0.0" if start is None else repr(float(start)),
-                bound(v.min, "-HUGE_VAL"),
-                bound(v.max, "HUGE_VAL"),
-            ])
+            + ", ".join(
+                [
+                    f"{v.vr}u",
+                    _c_string(v.name),
+                    "VT_FLOAT64" if v.type == "Float64" else "VT_INT32",
+                    caus[v.causality],
+                    varia[v.variability],
+                    init[v.initial],
+                    prefix + v.c_name,
+                    "0.0" if start is None else repr(float(start)),
+                    bound(v.min, "-HUGE_VAL"),
+                    bound(v.max, "HUGE_VAL"),
+                ]
+            )
             + "},"
         )
     state_slots = ", ".join("F_" + _c_identifier(s) for s, _ in plant.states)
     der_slots = ", ".join("F_" + _c_identifier(d) for _, d in plant.states)
-    return "\n".join([
-        f"/* Generated by fmus/build.py from {plant.name}/plant.toml -- do not edit. */",
-        "#include <math.h>",
-        "",
-        '#include "model.h"',
-        "",
-        "const ModelVariable model_variables[MODEL_N_VARIABLES] = {",
-        "    /* vr, name, type, causality, variability, initial, slot, start, min, max */",
-        *rows,
-        "};",
-        "",
-        f"const int model_state_slots[MODEL_N_STATES] = {{{state_slots}}};",
-        f"const int model_derivative_slots[MODEL_N_STATES] = {{{der_slots}}};",
-        "",
-    ])
+    return "\n".join(
+        [
+            f"/* Generated by fmus/build.py from {plant.name}/plant.toml -- do not edit. */",
+            "#include <math.h>",
+            "",
+            '#include "model.h"',
+            "",
+            "const ModelVariable model_variables[MODEL_N_VARIABLES] = {",
+            "    /* vr, name, type, causality, variability, initial, slot, start, min, max */",
+            *rows,
+            "};",
+            "",
+            f"const int model_state_slots[MODEL_N_STATES] = {{{state_slots}}};",
+            f"const int model_derivative_slots[MODEL_N_STATES] = {{{der_slots}}};",
+            "",
+        ]
+    )
 
 
 def _sub(parent: ET.Element, tag: str, **attrs) -> ET.Element:
@@ -501,9 +525,13 @@ def _log_categories(parent: ET.Element) -> None:
 def _default_experiment(parent: ET.Element, plant: Plant) -> None:
     de = plant.default_experiment
     if de:
-        _sub(parent, "DefaultExperiment",
-             startTime=_opt(de.get("start_time")), stopTime=_opt(de.get("stop_time")),
-             stepSize=_opt(de.get("step_size")))
+        _sub(
+            parent,
+            "DefaultExperiment",
+            startTime=_opt(de.get("start_time")),
+            stopTime=_opt(de.get("stop_time")),
+            stepSize=_opt(de.get("step_size")),
+        )
 
 
 def _opt(x):
@@ -516,20 +544,33 @@ def _derivative_of(plant: Plant) -> dict[str, str]:
 
 
 def _generate_md2(plant: Plant, values: dict, token: str, sources: list[str]) -> bytes:
-    root = ET.Element("fmiModelDescription", {
-        "fmiVersion": "2.0",
-        "modelName": plant.model_name,
-        "guid": token,
-        "description": plant.description,
-        "generationTool": "teleop-cosim fmus.build",
-        "variableNamingConvention": "structured",
-        "numberOfEventIndicators": "0",
-    })
-    common = {"modelIdentifier": plant.model_identifier, "canGetAndSetFMUstate": "true",
-              "canSerializeFMUstate": "true", "providesDirectionalDerivative": "false"}
+    root = ET.Element(
+        "fmiModelDescription",
+        {
+            "fmiVersion": "2.0",
+            "modelName": plant.model_name,
+            "guid": token,
+            "description": plant.description,
+            "generationTool": "teleop-cosim fmus.build",
+            "variableNamingConvention": "structured",
+            "numberOfEventIndicators": "0",
+        },
+    )
+    common = {
+        "modelIdentifier": plant.model_identifier,
+        "canGetAndSetFMUstate": "true",
+        "canSerializeFMUstate": "true",
+        "providesDirectionalDerivative": "false",
+    }
     me = _sub(root, "ModelExchange", **common, completedIntegratorStepNotNeeded="true")
-    cs = _sub(root, "CoSimulation", **common, canHandleVariableCommunicationStepSize="true",
-              canInterpolateInputs="false", maxOutputDerivativeOrder="0")
+    cs = _sub(
+        root,
+        "CoSimulation",
+        **common,
+        canHandleVariableCommunicationStepSize="true",
+        canInterpolateInputs="false",
+        maxOutputDerivativeOrder="0",
+    )
     for el in (me, cs):
         files = _sub(el, "SourceFiles")
         for s in sources:
@@ -542,17 +583,35 @@ def _generate_md2(plant: Plant, values: dict, token: str, sources: list[str]) ->
     der_of = _derivative_of(plant)
     mvs = _sub(root, "ModelVariables")
     for v in plant.variables:
-        sv = _sub(mvs, "ScalarVariable", name=v.name, valueReference=v.vr,
-                  description=v.description, causality=v.causality, variability=v.variability,
-                  initial=v.initial if v.causality != "input" else None)
+        sv = _sub(
+            mvs,
+            "ScalarVariable",
+            name=v.name,
+            valueReference=v.vr,
+            description=v.description,
+            causality=v.causality,
+            variability=v.variability,
+            initial=v.initial if v.causality != "input" else None,
+        )
         start = values.get(v.name, v.start)
         if v.type == "Float64":
-            _sub(sv, "Real", unit=v.unit, min=_opt(v.min), max=_opt(v.max),
-                 start=None if start is None else _fmt(start, v.type),
-                 derivative=index[der_of[v.name]] if v.name in der_of else None)
+            _sub(
+                sv,
+                "Real",
+                unit=v.unit,
+                min=_opt(v.min),
+                max=_opt(v.max),
+                start=None if start is None else _fmt(start, v.type),
+                derivative=index[der_of[v.name]] if v.name in der_of else None,
+            )
         else:
-            _sub(sv, "Integer", min=v.min, max=v.max,
-                 start=None if start is None else _fmt(start, v.type))
+            _sub(
+                sv,
+                "Integer",
+                min=v.min,
+                max=v.max,
+                start=None if start is None else _fmt(start, v.type),
+            )
 
     ms = _sub(root, "ModelStructure")
 
@@ -589,43 +648,69 @@ def _initial_unknowns(plant: Plant) -> list[Variable]:
 
 
 def _generate_md3(plant: Plant, values: dict, token: str) -> bytes:
-    root = ET.Element("fmiModelDescription", {
-        "fmiVersion": "3.0",
-        "modelName": plant.model_name,
-        "instantiationToken": token,
-        "description": plant.description,
-        "generationTool": "teleop-cosim fmus.build",
-        "variableNamingConvention": "structured",
-    })
-    common = {"modelIdentifier": plant.model_identifier, "canGetAndSetFMUState": "true",
-              "canSerializeFMUState": "true", "providesDirectionalDerivatives": "false"}
+    root = ET.Element(
+        "fmiModelDescription",
+        {
+            "fmiVersion": "3.0",
+            "modelName": plant.model_name,
+            "instantiationToken": token,
+            "description": plant.description,
+            "generationTool": "teleop-cosim fmus.build",
+            "variableNamingConvention": "structured",
+        },
+    )
+    common = {
+        "modelIdentifier": plant.model_identifier,
+        "canGetAndSetFMUState": "true",
+        "canSerializeFMUState": "true",
+        "providesDirectionalDerivatives": "false",
+    }
     _sub(root, "ModelExchange", **common, needsCompletedIntegratorStep="false")
-    _sub(root, "CoSimulation", **common, canHandleVariableCommunicationStepSize="true",
-         maxOutputDerivativeOrder="0", providesIntermediateUpdate="false",
-         mightReturnEarlyFromDoStep="false", hasEventMode="false")
+    _sub(
+        root,
+        "CoSimulation",
+        **common,
+        canHandleVariableCommunicationStepSize="true",
+        maxOutputDerivativeOrder="0",
+        providesIntermediateUpdate="false",
+        mightReturnEarlyFromDoStep="false",
+        hasEventMode="false",
+    )
     _unit_definitions(root, plant)
     _log_categories(root)
     _default_experiment(root, plant)
 
     der_of = _derivative_of(plant)
     mvs = _sub(root, "ModelVariables")
-    _sub(mvs, "Float64", name="time", valueReference=TIME_VR, causality="independent",
-         variability="continuous", description="simulation time")
+    _sub(
+        mvs,
+        "Float64",
+        name="time",
+        valueReference=TIME_VR,
+        causality="independent",
+        variability="continuous",
+        description="simulation time",
+    )
     for v in plant.variables:
         start = values.get(v.name, v.start)
         attrs = dict(
-            name=v.name, valueReference=v.vr, description=v.description,
-            causality=v.causality, variability=v.variability,
+            name=v.name,
+            valueReference=v.vr,
+            description=v.description,
+            causality=v.causality,
+            variability=v.variability,
             initial=v.initial if v.causality != "input" else None,
         )
         if v.type == "Float64":
-            attrs.update(unit=v.unit, min=_opt(v.min), max=_opt(v.max),
-                         start=None if start is None else _fmt(start, v.type),
-                         derivative=plant.variable(der_of[v.name]).vr
-                         if v.name in der_of else None)
+            attrs.update(
+                unit=v.unit,
+                min=_opt(v.min),
+                max=_opt(v.max),
+                start=None if start is None else _fmt(start, v.type),
+                derivative=plant.variable(der_of[v.name]).vr if v.name in der_of else None,
+            )
         else:
-            attrs.update(min=v.min, max=v.max,
-                         start=None if start is None else _fmt(start, v.type))
+            attrs.update(min=v.min, max=v.max, start=None if start is None else _fmt(start, v.type))
         _sub(mvs, v.type, **attrs)
 
     vr_of = {v.name: v.vr for v in plant.variables}
@@ -640,8 +725,12 @@ def _generate_md3(plant: Plant, values: dict, token: str) -> bytes:
         if v.causality == "output":
             _sub(ms, "Output", valueReference=v.vr, dependencies=deps(v))
     for _, d in plant.states:
-        _sub(ms, "ContinuousStateDerivative", valueReference=vr_of[d],
-             dependencies=deps(plant.variable(d)))
+        _sub(
+            ms,
+            "ContinuousStateDerivative",
+            valueReference=vr_of[d],
+            dependencies=deps(plant.variable(d)),
+        )
     for v in _initial_unknowns(plant):
         _sub(ms, "InitialUnknown", valueReference=v.vr)
     return _xml_bytes(root)
@@ -659,6 +748,7 @@ def _generate_build_description(plant: Plant, sources: list[str]) -> bytes:
 
 
 # ---- build -----------------------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class BuildResult:
@@ -716,11 +806,13 @@ def build(
 
     # identity of the model (sources, parameters, generator): instantiation token
     model_hash = hashlib.sha256()
-    for part in (GENERATOR_VERSION, str(fmi_version), p.name,
-                 json.dumps(values, sort_keys=True)):
+    for part in (GENERATOR_VERSION, str(fmi_version), p.name, json.dumps(values, sort_keys=True)):
         model_hash.update(part.encode() + b"\0")
-    for name, path in [*files, ("plant.toml", p.directory / "plant.toml"),
-                       ("build.py", Path(__file__))]:
+    for name, path in [
+        *files,
+        ("plant.toml", p.directory / "plant.toml"),
+        ("build.py", Path(__file__)),
+    ]:
         model_hash.update(name.encode() + b"\0" + path.read_bytes() + b"\0")
     token = "{" + str(uuid.UUID(bytes=model_hash.digest()[:16])) + "}"
 
@@ -737,17 +829,23 @@ def build(
     fmu_name = f"{p.name}_fmi{fmi_version}_{key}.fmu"
     cached = cache / fmu_name
 
-    result_kw = dict(key=key, plant=p.name, fmi_version=fmi_version,
-                     model_identifier=p.model_identifier, instantiation_token=token,
-                     params=dict(values))
+    result_kw = dict(
+        key=key,
+        plant=p.name,
+        fmi_version=fmi_version,
+        model_identifier=p.model_identifier,
+        instantiation_token=token,
+        params=dict(values),
+    )
     rebuilt = False
     if cached.is_file() and zipfile.is_zipfile(cached):
         log.info("using cached FMU %s", cached)
     else:
         log.info("building %s (FMI %d.0) with %s", fmu_name, fmi_version, cc[0])
         cache.mkdir(parents=True, exist_ok=True)
-        _compile_and_package(p, fmi_version, values, token, files, cc, header_dir,
-                             folder, suffix, cached)
+        _compile_and_package(
+            p, fmi_version, values, token, files, cc, header_dir, folder, suffix, cached
+        )
         rebuilt = True
 
     path = cached
@@ -786,13 +884,23 @@ def build_fmu(
         CompilerNotFoundError:  no C compiler found
         FMUBuildError:          the compiler failed (message holds its stderr)
     """
-    return build(plant, fmi_version=fmi_version, params=params, out_dir=out_dir,
-                 cache_dir=cache_dir).path
+    return build(
+        plant, fmi_version=fmi_version, params=params, out_dir=out_dir, cache_dir=cache_dir
+    ).path
 
 
-def _compile_and_package(plant: Plant, fmi_version: int, values: dict, token: str,
-                         files: list[tuple[str, Path]], cc: list[str], header_dir: Path,
-                         folder: str, suffix: str, target: Path) -> None:
+def _compile_and_package(
+    plant: Plant,
+    fmi_version: int,
+    values: dict,
+    token: str,
+    files: list[tuple[str, Path]],
+    cc: list[str],
+    header_dir: Path,
+    folder: str,
+    suffix: str,
+    target: Path,
+) -> None:
     with tempfile.TemporaryDirectory(prefix=f"{plant.name}_fmi{fmi_version}_") as tmpdir:
         tmp = Path(tmpdir)
         src = tmp / "sources"
@@ -807,12 +915,19 @@ def _compile_and_package(plant: Plant, fmi_version: int, values: dict, token: st
             md = _generate_md2(plant, values, token, c_files)
         else:
             md = _generate_md3(plant, values, token)
-            (src / "buildDescription.xml").write_bytes(
-                _generate_build_description(plant, c_files))
+            (src / "buildDescription.xml").write_bytes(_generate_build_description(plant, c_files))
 
         lib = tmp / (plant.model_identifier + suffix)
-        cmd = [*cc, *CFLAGS, f"-I{src}", f"-I{header_dir}",
-               *[str(src / c) for c in c_files], "-o", str(lib), *LIBS]
+        cmd = [
+            *cc,
+            *CFLAGS,
+            f"-I{src}",
+            f"-I{header_dir}",
+            *[str(src / c) for c in c_files],
+            "-o",
+            str(lib),
+            *LIBS,
+        ]
         log.debug("compiling: %s", shlex.join(cmd))
         try:
             proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
@@ -823,7 +938,8 @@ def _compile_and_package(plant: Plant, fmi_version: int, values: dict, token: st
         if proc.returncode != 0 or not lib.is_file():
             raise FMUBuildError(
                 f"compiling {plant.name} (FMI {fmi_version}.0) failed with exit code "
-                f"{proc.returncode}\ncommand: {shlex.join(cmd)}\n{proc.stderr}")
+                f"{proc.returncode}\ncommand: {shlex.join(cmd)}\n{proc.stderr}"
+            )
         if proc.stderr.strip():
             log.warning("compiler warnings for %s:\n%s", plant.name, proc.stderr)
 

@@ -13,8 +13,9 @@ from cosim.block import rk4
 from cosim.testing import make_params
 
 
-@pytest.mark.parametrize("cls", [AdaptiveMasterController, AdaptiveSlaveController,
-                                 ConventionalSlaveController])
+@pytest.mark.parametrize(
+    "cls", [AdaptiveMasterController, AdaptiveSlaveController, ConventionalSlaveController]
+)
 def test_exact_step_equals_rk4(cls):
     blk = cls()
     assert blk.derivative_of_inputs_only

@@ -29,9 +29,12 @@ def C_np(q, qd, th):
 
 
 STATE = {
-    "q_s": np.array([1.0, 0.9]), "qd_s": np.array([0.38, -0.5]),
-    "q_m": np.array([1.2, 0.5]), "qd_m": np.array([0.1, 0.2]),
-    "qdd_m": np.array([1.5, -2.5]), "tau_h": np.array([0.7, -0.3]),
+    "q_s": np.array([1.0, 0.9]),
+    "qd_s": np.array([0.38, -0.5]),
+    "q_m": np.array([1.2, 0.5]),
+    "qd_m": np.array([0.1, 0.2]),
+    "qdd_m": np.array([1.5, -2.5]),
+    "tau_h": np.array([0.7, -0.3]),
     "tau_e": np.array([0.2, 0.4]),
 }
 THETA = np.array([0.05, 0.004, 0.03])
@@ -47,8 +50,9 @@ def test_slotine_li_against_hand_computation():
     s = S["qd_s"] - qd_sr
     v = -K * s + M_np(S["q_s"], THETA) @ qdd_sr + C_np(S["q_s"], S["qd_s"], THETA) @ qd_sr
     E = np.eye(3)
-    Y_sr = np.column_stack([M_np(S["q_s"], E[j]) @ qdd_sr
-                            + C_np(S["q_s"], S["qd_s"], E[j]) @ qd_sr for j in range(3)])
+    Y_sr = np.column_stack(
+        [M_np(S["q_s"], E[j]) @ qdd_sr + C_np(S["q_s"], S["qd_s"], E[j]) @ qd_sr for j in range(3)]
+    )
     block = ConventionalSlaveController()
     y = run_block(block, x=list(THETA), inputs=S, **PARAMS)
     np.testing.assert_allclose(y["s"], s, rtol=1e-12)
@@ -62,8 +66,9 @@ def test_slotine_li_against_hand_computation():
 def test_proposed_frozen_is_the_proposed_law_with_phi_1_and_no_robust_term():
     conv, prop = ConventionalSlaveController(), AdaptiveSlaveController()
     common = {"C3": 0.6, "eps": 0.1}
-    pc = make_params(conv, variant="proposed_frozen", K=[10.0, 3.0], Gamma=[10.0, 5.0, 2.0],
-                     **common)
+    pc = make_params(
+        conv, variant="proposed_frozen", K=[10.0, 3.0], Gamma=[10.0, 5.0, 2.0], **common
+    )
     pp = make_params(prop, K_s=[10.0, 3.0], Gamma_s=[10.0, 5.0, 2.0], K_s_star=0.0, **common)
     yc = conv.output(0.0, list(THETA), inputs_for(conv, pc, STATE), pc)
     yp = prop.output(0.0, [*THETA, 1.0], inputs_for(prop, pp, STATE), pp)
@@ -78,7 +83,12 @@ def test_defaults():
     block = ConventionalSlaveController()
     p = make_params(block)
     assert (p.variant, p.K, p.Gamma, p.Lambda, p.C3) == (
-        "slotine_li", (10.0, 10.0), (10.0,) * 3, (1.0, 1.0), 1.0)
+        "slotine_li",
+        (10.0, 10.0),
+        (10.0,) * 3,
+        (1.0, 1.0),
+        1.0,
+    )
     assert block.initial_state(p, {}) == [0.03128, 0.001445, 0.02097]
 
 
@@ -86,8 +96,10 @@ def test_defaults():
     "given, pattern",
     [
         ({"variant": "pd"}, "expected one of 'slotine_li', 'proposed_frozen'"),
-        ({"variant": "proposed_frozen", "Lambda_s": [[0, 0, 1, 0], [0, 0, 0, 1]]},
-         r"eq\. \(15\) needs"),
+        (
+            {"variant": "proposed_frozen", "Lambda_s": [[0, 0, 1, 0], [0, 0, 0, 1]]},
+            r"eq\. \(15\) needs",
+        ),
     ],
 )
 def test_parameter_validation(given, pattern):
@@ -109,22 +121,28 @@ def test_slotine_li_lyapunov_identity_without_dead_zone():
     tau = (0.3, -0.2)  # tau_h = tau_e: the C3 channel is zero
 
     def master(t):
-        return (np.array([0.5 + 0.5 * math.sin(t), 1.5]),
-                np.array([0.5 * math.cos(t), 0.0]), np.array([-0.5 * math.sin(t), 0.0]))
+        return (
+            np.array([0.5 + 0.5 * math.sin(t), 1.5]),
+            np.array([0.5 * math.cos(t), 0.0]),
+            np.array([-0.5 * math.sin(t), 0.0]),
+        )
 
     def f(t, z, u, p):
         u_c = [z[0:2], z[2:4], *master(t), tau, tau]
         v, tau_ff, s, _ = ctrl.output(t, z[4:7], u_c, pc)
         u_r = [[a + b for a, b in zip(v, tau_ff)], tau]  # tau_s = v + tau_ff, no dead-zone
         s = np.array(s)
-        return [*robot.derivative(t, z[0:4], u_r, pr), *ctrl.derivative(t, z[4:7], u_c, pc),
-                float(s @ (K * s))]
+        return [
+            *robot.derivative(t, z[0:4], u_r, pr),
+            *ctrl.derivative(t, z[4:7], u_c, pc),
+            float(s @ (K * s)),
+        ]
 
     def V(t, z):
         q_m, qd_m, _ = master(t)
         s = np.array(z[2:4]) - qd_m + (np.array(z[0:2]) - q_m)  # Lambda = I
         dth = np.array(z[4:7]) - ALPHA
-        return 0.5 * s @ M_np(z[0:2], ALPHA) @ s + 0.5 * np.sum(dth ** 2) / Gam
+        return 0.5 * s @ M_np(z[0:2], ALPHA) @ s + 0.5 * np.sum(dth**2) / Gam
 
     h = 2.5e-4
     z = [1.0, 1.0, 0.0, 0.0, *ctrl.initial_state(pc, {}), 0.0]

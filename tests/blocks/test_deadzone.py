@@ -26,8 +26,14 @@ def test_each_branch_of_eq3(v, expected):
 
 
 def test_block_applies_eq3_per_joint():
-    y = run_block(DeadZone(), inputs={"v": [20.0, -30.0]}, m_r=[2.0, 1.0], m_l=[1.0, 0.5],
-                  b_r=[15.0, 5.0], b_l=[-15.0, -10.0])
+    y = run_block(
+        DeadZone(),
+        inputs={"v": [20.0, -30.0]},
+        m_r=[2.0, 1.0],
+        m_l=[1.0, 0.5],
+        b_r=[15.0, 5.0],
+        b_l=[-15.0, -10.0],
+    )
     assert y["tau"] == pytest.approx([10.0, -10.0])
 
 
@@ -40,7 +46,8 @@ def test_section5_defaults():
 def test_eq4_eq5_equal_eq3_for_equal_slopes(m, b_r, b_l):
     for v in np.linspace(-40.0, 40.0, 801):
         assert m * v + dz(v, m, b_r, b_l) == pytest.approx(
-            deadzone(v, m, m, b_r, b_l), abs=1e-12)  # eq. (4)
+            deadzone(v, m, m, b_r, b_l), abs=1e-12
+        )  # eq. (4)
 
 
 @pytest.mark.parametrize("m, b_r, b_l", [(1.0, 15.0, -15.0), (0.7, 3.0, -8.0), (2.0, 9.0, -1.0)])

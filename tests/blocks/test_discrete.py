@@ -62,8 +62,9 @@ def test_standard_normal_statistics():
 def test_noise_block_mean_std_and_independent_elements():
     N = 5000
     sigma, mean = [0.5, 2.0], [1.0, -3.0]
-    ys, _ = run(Noise(), {"sigma": sigma, "mean": mean, "seed": 7}, lambda k: [10.0, 20.0],
-                N, 0.001)
+    ys, _ = run(
+        Noise(), {"sigma": sigma, "mean": mean, "seed": 7}, lambda k: [10.0, 20.0], N, 0.001
+    )
     w = np.array(ys) - [10.0, 20.0]
     for i in range(2):
         assert abs(w[:, i].mean() - mean[i]) < 4.0 * sigma[i] / np.sqrt(N)

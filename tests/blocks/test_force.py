@@ -10,8 +10,7 @@ from cosim.testing import make_params, run_block
 
 
 def test_force_channel_is_c_times_the_force_error():
-    y = run_block(ForceChannel(), inputs={"tau_h": [1.0, -2.0], "tau_e": [0.25, 3.0]},
-                  C=[2.0, 0.5])
+    y = run_block(ForceChannel(), inputs={"tau_h": [1.0, -2.0], "tau_e": [0.25, 3.0]}, C=[2.0, 0.5])
     assert y["y"] == pytest.approx([2.0 * 0.75, 0.5 * -5.0])
 
 
@@ -40,6 +39,9 @@ def test_saturation_rejects_crossed_limits():
 
 
 def test_feedthrough():
-    for block, ft in [(ForceChannel(), ("tau_h", "tau_e")), (LocalForceFeedback(), ("tau",)),
-                      (Saturation(), ("u",))]:
+    for block, ft in [
+        (ForceChannel(), ("tau_h", "tau_e")),
+        (LocalForceFeedback(), ("tau",)),
+        (Saturation(), ("u",)),
+    ]:
         assert block.feedthrough_of(block.outputs[0]) == ft

@@ -32,15 +32,20 @@ def C_np(q, qd, th, variant="derived"):
 def regressor_np(q, qd, qd_r, qdd_r, variant="derived"):
     """Columns j: M(e_j) qdd_r + C(q, qd; e_j) qd_r (the dynamics are linear in theta)."""
     E = np.eye(3)
-    return np.column_stack([M_np(q, E[j]) @ qdd_r + C_np(q, qd, E[j], variant) @ qd_r
-                            for j in range(3)])
+    return np.column_stack(
+        [M_np(q, E[j]) @ qdd_r + C_np(q, qd, E[j], variant) @ qd_r for j in range(3)]
+    )
 
 
 STATE = {
-    "q_m": np.array([0.5, 1.5]), "qd_m": np.array([0.2, -0.7]),
-    "q_s": np.array([1.0, 1.0]), "qd_s": np.array([-0.3, 0.4]),
-    "qdd_s": np.array([1.1, -0.6]), "tau_h": np.array([0.8, -0.1]),
-    "tau_e": np.array([0.25, 0.5]), "qdd_m": np.array([-2.0, 3.0]),
+    "q_m": np.array([0.5, 1.5]),
+    "qd_m": np.array([0.2, -0.7]),
+    "q_s": np.array([1.0, 1.0]),
+    "qd_s": np.array([-0.3, 0.4]),
+    "qdd_s": np.array([1.1, -0.6]),
+    "tau_h": np.array([0.8, -0.1]),
+    "tau_e": np.array([0.25, 0.5]),
+    "qdd_m": np.array([-2.0, 3.0]),
 }
 PARAMS = {"K_m": [0.5, 2.0], "Gamma_m": [0.1, 0.2, 0.3], "Lambda_m": [1.5, 0.7], "C2": 0.8}
 THETA = np.array([0.05, 0.004, 0.03])
@@ -48,15 +53,23 @@ THETA = np.array([0.05, 0.004, 0.03])
 
 def hand(variant="derived"):
     S = STATE
-    K, G, L, C2 = (np.array(PARAMS["K_m"]), np.array(PARAMS["Gamma_m"]),
-                   np.array(PARAMS["Lambda_m"]), PARAMS["C2"])
+    K, G, L, C2 = (
+        np.array(PARAMS["K_m"]),
+        np.array(PARAMS["Gamma_m"]),
+        np.array(PARAMS["Lambda_m"]),
+        PARAMS["C2"],
+    )
     dq_m = S["q_m"] - S["q_s"]  # (8)
     qd_mr = S["qd_s"] - L * dq_m
     qdd_mr = S["qdd_s"] - L * (S["qd_m"] - S["qd_s"])
     s_m = S["qd_m"] - qd_mr
-    tau_m = (-K * s_m + M_np(S["q_m"], THETA) @ qdd_mr
-             + C_np(S["q_m"], S["qd_m"], THETA, variant) @ qd_mr
-             + C2 * (S["tau_h"] - S["tau_e"]) - S["tau_h"])  # (11)
+    tau_m = (
+        -K * s_m
+        + M_np(S["q_m"], THETA) @ qdd_mr
+        + C_np(S["q_m"], S["qd_m"], THETA, variant) @ qd_mr
+        + C2 * (S["tau_h"] - S["tau_e"])
+        - S["tau_h"]
+    )  # (11)
     Ymr = regressor_np(S["q_m"], S["qd_m"], qd_mr, qdd_mr, variant)
     Ym = regressor_np(S["q_m"], S["qd_m"], S["qd_m"], S["qdd_m"], variant)
     return s_m, tau_m, -G * (Ymr.T @ s_m), -G * (Ym.T @ s_m)
@@ -64,8 +77,9 @@ def hand(variant="derived"):
 
 @pytest.mark.parametrize("coriolis", ["derived", "printed"])
 def test_outputs_against_hand_computation(coriolis):
-    y = run_block(AdaptiveMasterController(), x=list(THETA), inputs=STATE, coriolis=coriolis,
-                  **PARAMS)
+    y = run_block(
+        AdaptiveMasterController(), x=list(THETA), inputs=STATE, coriolis=coriolis, **PARAMS
+    )
     s_m, tau_m, _, _ = hand(coriolis)
     np.testing.assert_allclose(y["s_m"], s_m, rtol=1e-12)
     np.testing.assert_allclose(y["tau_m"], tau_m, rtol=1e-12)
@@ -125,8 +139,13 @@ def closed_loop(coriolis, regressor, T=2.0, h=0.002, K=(0.01, 0.01)):
     robot, ctrl = Robot2DOF(), AdaptiveMasterController()
     K = np.array(K)
     pr = make_params(robot, coriolis=coriolis)
-    pc = make_params(ctrl, coriolis=coriolis, adaptation_regressor=regressor, K_m=list(K),
-                     Gamma_m=[0.5, 0.5, 0.5])
+    pc = make_params(
+        ctrl,
+        coriolis=coriolis,
+        adaptation_regressor=regressor,
+        K_m=list(K),
+        Gamma_m=[0.5, 0.5, 0.5],
+    )
     tau_h = tau_e = (0.3, -0.2)  # equal: C2 (tau_h - tau_e) = 0, and -tau_h must cancel
 
     def f(t, z, u, p):
@@ -136,14 +155,17 @@ def closed_loop(coriolis, regressor, T=2.0, h=0.002, K=(0.01, 0.01)):
         u_r = [tau_m, tau_h]  # master: M qdd + C qd = tau_m + tau_h (eq. 1)
         u_c[7] = robot.output(t, z[0:4], u_r, pr)[2]  # qdd_m, for the printed Y_m
         s = np.array(s_m)
-        return [*robot.derivative(t, z[0:4], u_r, pr), *ctrl.derivative(t, z[4:7], u_c, pc),
-                float(s @ (K * s))]
+        return [
+            *robot.derivative(t, z[0:4], u_r, pr),
+            *ctrl.derivative(t, z[4:7], u_c, pc),
+            float(s @ (K * s)),
+        ]
 
     def V(t, z):
         q_s, qd_s, _ = slave_motion(t)
         s_m = np.array(z[2:4]) - (qd_s - (np.array(z[0:2]) - q_s))  # (8), Lambda_m = I
         dth = np.array(z[4:7]) - ALPHA
-        return 0.5 * s_m @ M_np(z[0:2], ALPHA) @ s_m + 0.5 * np.sum(dth ** 2 / 0.5)
+        return 0.5 * s_m @ M_np(z[0:2], ALPHA) @ s_m + 0.5 * np.sum(dth**2 / 0.5)
 
     z = [0.5, 1.5, 0.0, 0.0, *THETA_HAT0, 0.0]
     V0 = V(0.0, z)
@@ -172,9 +194,8 @@ def test_tau_pos_plus_force_channels_is_tau_m():
     from cosim.testing import run_block
 
     rng = np.random.default_rng(7)
-    ins = {n: rng.normal(size=2) for n in ("q_m", "qd_m", "q_s", "qd_s", "qdd_s", "tau_h",
-                                            "tau_e")}
+    ins = {n: rng.normal(size=2) for n in ("q_m", "qd_m", "q_s", "qd_s", "qdd_s", "tau_h", "tau_e")}
     out = run_block(AdaptiveMasterController(), inputs=ins, C2=0.7, x=[0.05, 0.002, 0.03])
-    rebuilt = (np.array(out["tau_pos"]) + 0.7 * (ins["tau_h"] - ins["tau_e"]) - ins["tau_h"])
+    rebuilt = np.array(out["tau_pos"]) + 0.7 * (ins["tau_h"] - ins["tau_e"]) - ins["tau_h"]
     assert np.allclose(rebuilt, out["tau_m"], rtol=0, atol=1e-15)
     assert not np.allclose(out["tau_pos"], out["tau_m"])

@@ -45,8 +45,7 @@ def C_christoffel_np(q, qd, alpha, h=1e-6):
     C = np.zeros((2, 2))
     for i in range(2):
         for j in range(2):
-            C[i, j] = sum(0.5 * (dM[i, j, k] + dM[i, k, j] - dM[j, k, i]) * qd[k]
-                          for k in range(2))
+            C[i, j] = sum(0.5 * (dM[i, j, k] + dM[i, k, j] - dM[j, k, i]) * qd[k] for k in range(2))
     return C
 
 
@@ -68,8 +67,9 @@ def test_mass_matrix_matches_section5(state):
 @pytest.mark.parametrize("state", STATES)
 def test_coriolis_matrix_matches_reference(variant, state):
     q, qd = state[:2], state[2:4]
-    np.testing.assert_allclose(coriolis_matrix(q, qd, ALPHA_PAPER, variant),
-                               C_np(q, qd, ALPHA_PAPER, variant), atol=1e-9)
+    np.testing.assert_allclose(
+        coriolis_matrix(q, qd, ALPHA_PAPER, variant), C_np(q, qd, ALPHA_PAPER, variant), atol=1e-9
+    )
 
 
 @pytest.mark.parametrize("variant", ["derived", "printed"])
@@ -79,10 +79,12 @@ def test_regressor_identities(variant, state):
     qdd_r = RNG.uniform(-3, 3, size=2)
     theta = RNG.uniform(0.01, 0.1, size=3)  # any theta: the identities are linear in it
     M, C = M_np(q, theta), C_np(q, qd, theta, variant)
-    np.testing.assert_allclose(np.array(Y(q, qd, qdd, variant)) @ theta, M @ qdd + C @ qd,
-                               atol=1e-9)
-    np.testing.assert_allclose(np.array(Y_mr(q, qd, qd_r, qdd_r, variant)) @ theta,
-                               M @ qdd_r + C @ qd_r, atol=1e-9)
+    np.testing.assert_allclose(
+        np.array(Y(q, qd, qdd, variant)) @ theta, M @ qdd + C @ qd, atol=1e-9
+    )
+    np.testing.assert_allclose(
+        np.array(Y_mr(q, qd, qd_r, qdd_r, variant)) @ theta, M @ qdd_r + C @ qd_r, atol=1e-9
+    )
     np.testing.assert_allclose(np.array(Y_s(q, qd, variant)) @ theta, C @ qd, atol=1e-9)
 
 
@@ -91,10 +93,14 @@ def test_printed_regressors_are_the_appendix_ones(state):
     q, qd, qdd, qd_r = state[:2], state[2:4], state[4:6], state[6:8]
     qdd_r = state[4:6][::-1]
     s = np.sin(q[0] - q[1])
-    Ym = [[qdd[0], -0.5 * s * (qdd[1] - qd[1] ** 2), 0],
-          [0, -0.5 * s * (qdd[0] - qd[0] ** 2), qdd[1]]]  # Appendix Y_m
-    Ymr = [[qdd_r[0], 0.5 * s * (qd[1] * qd_r[1] - qdd_r[1]), 0],
-           [0, 0.5 * s * (qd[0] * qd_r[0] - qdd_r[0]), qdd_r[1]]]  # Appendix Y_mr
+    Ym = [
+        [qdd[0], -0.5 * s * (qdd[1] - qd[1] ** 2), 0],
+        [0, -0.5 * s * (qdd[0] - qd[0] ** 2), qdd[1]],
+    ]  # Appendix Y_m
+    Ymr = [
+        [qdd_r[0], 0.5 * s * (qd[1] * qd_r[1] - qdd_r[1]), 0],
+        [0, 0.5 * s * (qd[0] * qd_r[0] - qdd_r[0]), qdd_r[1]],
+    ]  # Appendix Y_mr
     Ys = [[0, 0.5 * s * qd[1] ** 2, 0], [0, 0.5 * s * qd[0] ** 2, 0]]  # Appendix Y_s
     np.testing.assert_allclose(Y(q, qd, qdd, "printed"), Ym, atol=1e-14)
     np.testing.assert_allclose(Y_mr(q, qd, qd_r, qdd_r, "printed"), Ymr, atol=1e-14)
@@ -113,7 +119,8 @@ def test_mdot_minus_2c_not_skew_for_printed_c():
     for state in STATES:
         q, qd = state[:2], state[2:4]
         N = Mdot_np(q, qd, ALPHA_PAPER) - 2 * np.array(
-            coriolis_matrix(q, qd, ALPHA_PAPER, "printed"))
+            coriolis_matrix(q, qd, ALPHA_PAPER, "printed")
+        )
         worst = max(worst, np.abs(N + N.T).max())
     assert worst > 1e-3  # Property 2 fails for the printed C
 
@@ -127,8 +134,9 @@ X0 = [0.5, 1.5, 3.0, -2.0]
 
 
 def energy_drift(h, coriolis, T=2.0):
-    xs = simulate_block(Robot2DOF(), h=h, steps=round(T / h), x0=X0, inputs={"tau": 0.0},
-                        coriolis=coriolis)
+    xs = simulate_block(
+        Robot2DOF(), h=h, steps=round(T / h), x0=X0, inputs={"tau": 0.0}, coriolis=coriolis
+    )
     E = [kinetic_energy(x[:2], x[2:], ALPHA_PAPER) for x in xs]
     return max(abs(e - E[0]) for e in E), E[0]
 
@@ -156,7 +164,7 @@ def test_friction_dissipates_energy():
     assert np.all(np.diff(E) < 0)
     # dE/dt = -sum b qd^2: the loss equals the dissipated work (trapezoid rule)
     qd = np.array([x[2:] for x in xs])
-    P = (np.array(b) * qd ** 2).sum(axis=1)
+    P = (np.array(b) * qd**2).sum(axis=1)
     work = h * (P.sum() - 0.5 * (P[0] + P[-1]))
     assert E[0] - E[-1] == pytest.approx(work, rel=1e-4)
 
@@ -166,8 +174,14 @@ def test_friction_dissipates_energy():
 def test_qdd_output_solves_the_dynamics(coriolis, ext_sign):
     q, qd = np.array([0.3, -1.1]), np.array([2.0, 0.7])
     tau, tau_ext, b = np.array([0.4, -0.2]), np.array([0.1, 0.3]), np.array([0.01, 0.03])
-    y = run_block(Robot2DOF(), x=[*q, *qd], inputs={"tau": tau, "tau_ext": tau_ext},
-                  coriolis=coriolis, ext_sign=ext_sign, b=list(b))
+    y = run_block(
+        Robot2DOF(),
+        x=[*q, *qd],
+        inputs={"tau": tau, "tau_ext": tau_ext},
+        coriolis=coriolis,
+        ext_sign=ext_sign,
+        b=list(b),
+    )
     M, C = M_np(q, ALPHA_PAPER), C_np(q, qd, ALPHA_PAPER, coriolis)
     expected = np.linalg.solve(M, tau + ext_sign * tau_ext - C @ qd - b * qd)  # eqs. (1)/(2)
     np.testing.assert_allclose(y["qdd"], expected, rtol=1e-9, atol=1e-12)
@@ -186,8 +200,12 @@ def test_feedthrough_declared_per_output():
 
 def test_slave_sign_balances_equal_torques():
     # eq. (2): tau_s - tau_e; equal torques and rest give no acceleration
-    y = run_block(Robot2DOF(), x=[0.2, 0.9, 0.0, 0.0],
-                  inputs={"tau": [0.5, -0.3], "tau_ext": [0.5, -0.3]}, ext_sign=-1.0)
+    y = run_block(
+        Robot2DOF(),
+        x=[0.2, 0.9, 0.0, 0.0],
+        inputs={"tau": [0.5, -0.3], "tau_ext": [0.5, -0.3]},
+        ext_sign=-1.0,
+    )
     assert y["qdd"] == pytest.approx([0.0, 0.0], abs=1e-15)
 
 

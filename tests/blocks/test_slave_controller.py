@@ -41,13 +41,22 @@ def columns(fn):
 
 
 STATE = {
-    "q_s": np.array([1.0, 0.9]), "qd_s": np.array([0.38, -0.5]),
-    "q_m": np.array([1.02, 0.95]), "qd_m": np.array([0.35, 0.2]),
-    "qdd_m": np.array([1.5, -2.5]), "tau_h": np.array([0.7, -0.3]),
+    "q_s": np.array([1.0, 0.9]),
+    "qd_s": np.array([0.38, -0.5]),
+    "q_m": np.array([1.02, 0.95]),
+    "qd_m": np.array([0.35, 0.2]),
+    "qdd_m": np.array([1.5, -2.5]),
+    "tau_h": np.array([0.7, -0.3]),
     "tau_e": np.array([0.2, 0.4]),
 }
-PARAMS = {"K_s": [10.0, 4.0], "K_s_star": [3.0, 7.0], "Gamma_s": [10.0, 5.0, 2.0], "C3": 0.6,
-          "eta": 5.0, "eps": 0.1}
+PARAMS = {
+    "K_s": [10.0, 4.0],
+    "K_s_star": [3.0, 7.0],
+    "Gamma_s": [10.0, 5.0, 2.0],
+    "C3": 0.6,
+    "eta": 5.0,
+    "eps": 0.1,
+}
 THETA_S, PHI = np.array([0.07, 0.003, 0.05]), 1.7
 
 
@@ -65,14 +74,18 @@ def hand(E_s_term="printed"):
         Yr = columns(lambda th: C_np(S["q_s"], S["qd_s"], th) @ S["qd_s"])
         dphi = -PARAMS["eta"] * E_s @ s_eps
     else:
-        v = (-K * s_s + M_np(S["q_s"], THETA_S) @ E_s
-             + C_np(S["q_s"], S["qd_s"], THETA_S) @ S["qd_s"] - Ks * sat)
-        Yr = columns(lambda th: M_np(S["q_s"], th) @ E_s + C_np(S["q_s"], S["qd_s"], th)
-                     @ S["qd_s"])
+        v = (
+            -K * s_s
+            + M_np(S["q_s"], THETA_S) @ E_s
+            + C_np(S["q_s"], S["qd_s"], THETA_S) @ S["qd_s"]
+            - Ks * sat
+        )
+        Yr = columns(
+            lambda th: M_np(S["q_s"], th) @ E_s + C_np(S["q_s"], S["qd_s"], th) @ S["qd_s"]
+        )
         dphi = 0.0
     tau_ff = S["tau_e"] + PARAMS["C3"] * (S["tau_h"] - S["tau_e"])
-    return dict(v=v, tau_ff=tau_ff, s_s=s_s, s_eps=s_eps, E_s=E_s,
-                d=[*(-G * (Yr.T @ s_eps)), dphi])
+    return dict(v=v, tau_ff=tau_ff, s_s=s_s, s_eps=s_eps, E_s=E_s, d=[*(-G * (Yr.T @ s_eps)), dphi])
 
 
 def test_state_exercises_both_sides_of_the_boundary_layer():
@@ -111,8 +124,10 @@ def test_eq15_holds_along_a_trajectory_for_the_printed_pair():
 
     h = 1e-5
     for t in (0.3, 1.1, 2.7):
-        ds = (np.array(run_block(block, inputs=sig(t + h)[0])["s_s"])
-              - np.array(run_block(block, inputs=sig(t - h)[0])["s_s"])) / (2 * h)
+        ds = (
+            np.array(run_block(block, inputs=sig(t + h)[0])["s_s"])
+            - np.array(run_block(block, inputs=sig(t - h)[0])["s_s"])
+        ) / (2 * h)
         u, qdd_s = sig(t)
         np.testing.assert_allclose(ds, qdd_s - run_block(block, inputs=u)["E_s"], atol=1e-8)
 
@@ -124,9 +139,16 @@ def test_lambda_s_for_gives_the_printed_pair():
 def test_printed_lambda_ts_leaves_the_antisymmetric_position_error_free():
     # Lambda_ts = [A, I] with A = [[1, 1], [1, 1]] singular: dq = [d, -d], dqd = 0 gives s_s = 0
     d = 0.4
-    y = run_block(AdaptiveSlaveController(), inputs={
-        "q_s": [1.0 + d, 1.0 - d], "qd_s": [0.2, 0.2], "q_m": [1.0, 1.0], "qd_m": [0.2, 0.2],
-        "qdd_m": [0.0, 0.0]})
+    y = run_block(
+        AdaptiveSlaveController(),
+        inputs={
+            "q_s": [1.0 + d, 1.0 - d],
+            "qd_s": [0.2, 0.2],
+            "q_m": [1.0, 1.0],
+            "qd_m": [0.2, 0.2],
+            "qdd_m": [0.0, 0.0],
+        },
+    )
     assert y["s_s"] == pytest.approx([0.0, 0.0], abs=1e-15)
 
 
@@ -143,7 +165,13 @@ def test_initial_estimates():
 def test_table2_defaults():
     p = make_params(AdaptiveSlaveController())
     assert (p.K_s, p.K_s_star, p.Gamma_s, p.C3, p.eta, p.eps) == (
-        (10.0, 10.0), (10.0, 10.0), (10.0, 10.0, 10.0), 1.0, 5.0, 0.1)
+        (10.0, 10.0),
+        (10.0, 10.0),
+        (10.0, 10.0, 10.0),
+        1.0,
+        5.0,
+        0.1,
+    )
 
 
 def test_feedthrough():
@@ -192,11 +220,13 @@ def test_parameter_validation(given, pattern):
 
 
 def test_inconsistent_pair_allowed_when_check_is_off():
-    make_params(AdaptiveSlaveController(), Lambda_s=[[0, 0, 1, 0], [0, 0, 0, 1]],
-                check_lambda=False)
+    make_params(
+        AdaptiveSlaveController(), Lambda_s=[[0, 0, 1, 0], [0, 0, 0, 1]], check_lambda=False
+    )
 
 
 # -- closed loop: slave robot behind the Section 5 dead-zone, master motion prescribed --------
+
 
 def master_motion(t):
     q = np.array([0.5 + 0.5 * math.sin(t), 1.5 + 0.3 * math.cos(2 * t)])
@@ -225,7 +255,7 @@ def V_s_history(K_s_star, T=0.3, h=2e-4):
     def V_s(t, z):
         s_eps = np.array(parts(t, z)[2])
         dth = np.array(z[4:7]) - ALPHA
-        return 0.5 * (s_eps @ M_np(z[0:2], ALPHA) @ s_eps + np.sum(dth ** 2 / 10.0))
+        return 0.5 * (s_eps @ M_np(z[0:2], ALPHA) @ s_eps + np.sum(dth**2 / 10.0))
 
     z = [1.0, 1.0, 0.0, 0.0, *ctrl.initial_state(pc, {})]
     Vs = [V_s(0.0, z)]

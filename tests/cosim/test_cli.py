@@ -88,13 +88,15 @@ def test_graph_dot(tmp_path, capsys):
 
 def test_failed_run_exit_1_keeps_results(tmp_path, capsys):
     sc = tmp_path / "blow.yaml"
-    sc.write_text(textwrap.dedent("""\
+    sc.write_text(
+        textwrap.dedent("""\
         blocks:
           i: {type: integrator, initial: {x: 1.0}}
           g: {type: gain, params: {k: 1.0e5}}
         connections: [i.y -> g.u, g.y -> i.u]
         solver: {step: 0.01, stop: 10.0}
-    """))
+    """)
+    )
     assert main(["run", str(sc), "--out", str(tmp_path / "o"), "--no-plots"]) == 1
     err = capsys.readouterr().err
     assert "non-finite value" in err and "Traceback" not in err
@@ -107,9 +109,13 @@ def test_ctrl_c_leaves_valid_csv_and_run_json(tmp_path):
     sc = tmp_path / "long.yaml"
     sc.write_text(DEMO.read_text().replace("stop: 5.0", "stop: 2000.0"))
     out = tmp_path / "o"
-    proc = subprocess.Popen([sys.executable, "-m", "cosim", "run", str(sc), "--out", str(out),
-                             "--no-plots"], cwd=ROOT, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, env={**os.environ, "CI": "true"})
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "cosim", "run", str(sc), "--out", str(out), "--no-plots"],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env={**os.environ, "CI": "true"},
+    )
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
         csvf = out / "signals.csv"
@@ -130,8 +136,12 @@ def test_ctrl_c_leaves_valid_csv_and_run_json(tmp_path):
 
 
 def test_python_m_cosim_entry_point():
-    r = subprocess.run([sys.executable, "-m", "cosim", "validate", str(DEMO)], cwd=ROOT,
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        [sys.executable, "-m", "cosim", "validate", str(DEMO)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0 and "valid" in r.stdout
 
 

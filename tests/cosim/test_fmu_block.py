@@ -28,8 +28,20 @@ def other_fmu(tmp_path_factory) -> Path:
     d = tmp_path_factory.mktemp("other")
     so = d / "other_robot.so"
     inc = Path(fmpy.__file__).parent / "c-code"
-    subprocess.run(["gcc", "-shared", "-fPIC", "-O2", f"-I{inc}", str(DATA / "other_robot.c"),
-                    "-o", str(so), "-lm"], check=True)
+    subprocess.run(
+        [
+            "gcc",
+            "-shared",
+            "-fPIC",
+            "-O2",
+            f"-I{inc}",
+            str(DATA / "other_robot.c"),
+            "-o",
+            str(so),
+            "-lm",
+        ],
+        check=True,
+    )
     fmu = d / "OtherRobot.fmu"
     with zipfile.ZipFile(fmu, "w") as z:
         z.write(DATA / "other_robot.xml", "modelDescription.xml")
@@ -59,8 +71,9 @@ solver: {{step: 0.002, stop: 3.0}}
 
 @pytest.mark.parametrize("fmi", [2, 3])
 def test_builtin_fmu_equals_python_plant(tmp_path, fmi):
-    params = (f"{{plant: robot2dof, fmi_version: {fmi}, "
-              "parameters: {ext_sign: -1.0, substeps: 3}}")
+    params = (
+        f"{{plant: robot2dof, fmi_version: {fmi}, parameters: {{ext_sign: -1.0, substeps: 3}}}}"
+    )
     res = run_text(OPEN_LOOP.format(params=params), tmp_path)
     assert res.status == "complete", res.run["error"]
     for port in ("q", "qd", "qdd"):
@@ -81,9 +94,11 @@ def test_ports_and_feedthrough_from_model_description():
 
 def test_fmu_from_elsewhere_swapped_into_slave_through_port_map(tmp_path, other_fmu):
     shutil.copy(other_fmu, tmp_path / "OtherRobot.fmu")
-    params = ("{path: OtherRobot.fmu, parameters: {ext_gain: -1.0}, ports: {tau: [torque1, "
-              "torque2], tau_ext: [ext1, ext2], q: [pos1, pos2], qd: [vel1, vel2], "
-              "qdd: [acc1, acc2]}}")
+    params = (
+        "{path: OtherRobot.fmu, parameters: {ext_gain: -1.0}, ports: {tau: [torque1, "
+        "torque2], tau_ext: [ext1, ext2], q: [pos1, pos2], qd: [vel1, vel2], "
+        "qdd: [acc1, acc2]}}"
+    )
     text = OPEN_LOOP.format(params=params).replace("substeps: 3", "substeps: 1")
     res = run_text(text, tmp_path)
     assert res.status == "complete", res.run["error"]
@@ -115,8 +130,11 @@ def write_zip(path: Path, files: dict[str, str | bytes]) -> Path:
 
 def md_text(interface: str) -> str:
     xml = (DATA / "other_robot.xml").read_text()
-    return xml.replace('<CoSimulation modelIdentifier="other_robot" '
-                       'canHandleVariableCommunicationStepSize="true"/>', interface)
+    return xml.replace(
+        '<CoSimulation modelIdentifier="other_robot" '
+        'canHandleVariableCommunicationStepSize="true"/>',
+        interface,
+    )
 
 
 ONE_FMU = """\
@@ -128,8 +146,9 @@ solver: {{step: 0.01, stop: 0.1}}
 
 def fmu_problems(tmp_path, params) -> str:
     with pytest.raises(ScenarioError) as ei:
-        api.validate(api.loads(ONE_FMU.format(params=params), base_dir=str(tmp_path),
-                               filename="t.yaml"))
+        api.validate(
+            api.loads(ONE_FMU.format(params=params), base_dir=str(tmp_path), filename="t.yaml")
+        )
     p = ei.value.problems[0]
     assert p.where.line == 2
     return p.message
@@ -145,16 +164,23 @@ def test_error_not_a_zip(tmp_path):
 
 
 def test_error_no_binary_for_platform(tmp_path, other_fmu):
-    write_zip(tmp_path / "w.fmu", {"modelDescription.xml": (DATA / "other_robot.xml").read_text(),
-                                   "binaries/win64/other_robot.dll": b"MZ",
-                                   "sources/other_robot.c": "int x;"})
+    write_zip(
+        tmp_path / "w.fmu",
+        {
+            "modelDescription.xml": (DATA / "other_robot.xml").read_text(),
+            "binaries/win64/other_robot.dll": b"MZ",
+            "sources/other_robot.c": "int x;",
+        },
+    )
     msg = fmu_problems(tmp_path, "{path: w.fmu}")
     assert "no binary for this platform" in msg and "win64" in msg and "sources" in msg
 
 
 def test_error_model_exchange_only(tmp_path):
-    write_zip(tmp_path / "me.fmu", {"modelDescription.xml": md_text(
-        '<ModelExchange modelIdentifier="other_robot"/>')})
+    write_zip(
+        tmp_path / "me.fmu",
+        {"modelDescription.xml": md_text('<ModelExchange modelIdentifier="other_robot"/>')},
+    )
     assert "Model Exchange only" in fmu_problems(tmp_path, "{path: me.fmu}")
 
 
@@ -246,14 +272,17 @@ def test_fmu_inspect_cli(capsys):
     assert main(["fmu", "inspect", "/nonexistent.fmu"]) == 1
 
 
-@pytest.mark.parametrize("params,initial,pattern", [
-    ("{plant: robot2dof, parameters: {nosuch: 1}}", "{}", "no variable or port 'nosuch'"),
-    ("{plant: robot2dof, parameters: {alpha1: abc}}", "{}", "'alpha1' expects a number"),
-    ("{plant: robot2dof, parameters: {substeps: 2.5}}", "{}", "'substeps' expects a 32-bit"),
-    ("{plant: robot2dof}", "{q: [1, 2, 3]}", "'q' has 2 element\\(s\\), got 3 values"),
-    ("{plant: robot2dof}", "{qdd: [1, 2]}", "'qdd\\[1\\]' \\(output\\) has no start value"),
-    ("{plant: robot2dof, ports: {tau: 5}}", "{}", "expected a mapping \\{port: \\[variable"),
-])
+@pytest.mark.parametrize(
+    "params,initial,pattern",
+    [
+        ("{plant: robot2dof, parameters: {nosuch: 1}}", "{}", "no variable or port 'nosuch'"),
+        ("{plant: robot2dof, parameters: {alpha1: abc}}", "{}", "'alpha1' expects a number"),
+        ("{plant: robot2dof, parameters: {substeps: 2.5}}", "{}", "'substeps' expects a 32-bit"),
+        ("{plant: robot2dof}", "{q: [1, 2, 3]}", "'q' has 2 element\\(s\\), got 3 values"),
+        ("{plant: robot2dof}", "{qdd: [1, 2]}", "'qdd\\[1\\]' \\(output\\) has no start value"),
+        ("{plant: robot2dof, ports: {tau: 5}}", "{}", "expected a mapping \\{port: \\[variable"),
+    ],
+)
 def test_start_values_checked_before_the_run(tmp_path, params, initial, pattern):
     text = f"""\
 blocks:

@@ -28,11 +28,13 @@ record: [plant.q, plant.qd, pd.f]
 def exact_msd_pd(t: np.ndarray) -> np.ndarray:
     """Closed loop x = [q, qd, z] with r = 0: e = -q, f = Kp e + Kd (e - z)/Tf,
     Tf z' = e - z, m q'' = f - b qd - k q. Returns q(t)."""
-    A = np.array([
-        [0.0, 1.0, 0.0],
-        [(-KP - KD / TF - K) / M, -B / M, -KD / TF / M],
-        [-1.0 / TF, 0.0, -1.0 / TF],
-    ])
+    A = np.array(
+        [
+            [0.0, 1.0, 0.0],
+            [(-KP - KD / TF - K) / M, -B / M, -KD / TF / M],
+            [-1.0 / TF, 0.0, -1.0 / TF],
+        ]
+    )
     x0 = np.array([1.0, 0.0, 0.0])
     return np.array([(expm(A * ti) @ x0)[0] for ti in t])
 
@@ -42,8 +44,9 @@ def test_linear_loop_converges_at_first_order(algorithm):
     errs = []
     hs = [0.004, 0.002, 0.001]
     for h in hs:
-        res = api.run(scenario(MSD_PD, overrides=[f"solver.step={h}",
-                                                 f"solver.algorithm={algorithm}"]))
+        res = api.run(
+            scenario(MSD_PD, overrides=[f"solver.step={h}", f"solver.algorithm={algorithm}"])
+        )
         assert res.status == "complete"
         q = res["plant.q[0]"]
         errs.append(np.max(np.abs(q - exact_msd_pd(res.time))))
@@ -58,8 +61,7 @@ def test_gauss_seidel_and_jacobi_differ_but_agree_in_the_limit():
     b = api.run(scenario(MSD_PD, overrides=["solver.algorithm=jacobi"]))
     d = np.max(np.abs(a["plant.q[0]"] - b["plant.q[0]"]))
     assert d > 1e-6  # they really are different schemes
-    a2 = api.run(scenario(MSD_PD, overrides=["solver.algorithm=gauss-seidel",
-                                             "solver.step=0.001"]))
+    a2 = api.run(scenario(MSD_PD, overrides=["solver.algorithm=gauss-seidel", "solver.step=0.001"]))
     b2 = api.run(scenario(MSD_PD, overrides=["solver.algorithm=jacobi", "solver.step=0.001"]))
     d2 = np.max(np.abs(a2["plant.q[0]"] - b2["plant.q[0]"]))
     assert d2 < d / 5
@@ -96,7 +98,8 @@ def test_static_loop_fixed_point_diverges_with_clear_error():
 
 
 def test_delayed_connection_is_exactly_one_step_late():
-    res = api.run(scenario("""\
+    res = api.run(
+        scenario("""\
 blocks:
   s: {type: expression, params: {expr: "sin(3*t) + t*t"}}
   g: {type: gain, params: {k: 1.0}}
@@ -105,21 +108,24 @@ connections:
   - {from: s.y, to: g.u, delayed: true, initial: [7.5]}
   - s.y -> g2.u
 solver: {step: 0.01, stop: 1.0}
-"""))
+""")
+    )
     y, d = res["g2.y[0]"], res["g.y[0]"]
     assert d[0] == 7.5
     assert np.array_equal(d[1:], y[:-1])
 
 
 def test_delayed_connection_breaks_a_loop():
-    res = api.run(scenario("""\
+    res = api.run(
+        scenario("""\
 blocks:
   c: {type: constant, params: {value: 1.0}}
   s: {type: sum, params: {signs: "++"}}
   g: {type: gain, params: {k: 0.5}}
 connections: [c.y -> s.u0, s.y -> g.u, {from: g.y, to: s.u1, delayed: true}]
 solver: {step: 1.0, stop: 5.0}
-"""))
+""")
+    )
     # y_k = 1 + 0.5 y_{k-1}, y_0 = 1 + 0.5 * 0
     expect = [1.0]
     for _ in range(5):
@@ -128,7 +134,8 @@ solver: {step: 1.0, stop: 5.0}
 
 
 def test_element_selection_and_assembled_ports():
-    res = api.run(scenario("""\
+    res = api.run(
+        scenario("""\
 blocks:
   a: {type: constant, params: {n: 3, value: [1, 2, 3]}}
   b: {type: expression, params: {expr: ["t", "10*t"]}}
@@ -137,7 +144,8 @@ connections:
   - a.y[2] -> g.u[0]
   - b.y[1] -> g.u[1]
 solver: {step: 0.5, stop: 1.0}
-"""))
+""")
+    )
     assert np.allclose(res["g.y[0]"], 3.0)
     assert np.allclose(res["g.y[1]"], 10 * res.time)
 
@@ -153,8 +161,9 @@ solver: {step: 0.01, stop: 10.0}
     res = api.run(scenario(text), out_dir=tmp_path)
     assert res.status == "failed"
     err = res.run["error"]
-    assert re.search(r"non-finite value -?(inf|nan) in block '(g', output y|i', state x)\[0\]",
-                     err), err
+    assert re.search(
+        r"non-finite value -?(inf|nan) in block '(g', output y|i', state x)\[0\]", err
+    ), err
     rows = (tmp_path / "signals.csv").read_text().strip().splitlines()
     assert rows[0].startswith("time,")
     assert len(rows) - 1 == len(res.time) > 3
@@ -173,7 +182,8 @@ def test_record_every_keeps_every_kth_point_and_the_last():
 
 
 def test_metrics_rmse_per_element():
-    res = api.run(scenario("""\
+    res = api.run(
+        scenario("""\
 blocks:
   a: {type: expression, params: {expr: ["sin(t)", "1"]}}
   b: {type: constant, params: {n: 2, value: 0}}
@@ -181,7 +191,8 @@ solver: {step: 0.001, stop: 6.283}
 metrics:
   e: {rmse: [a.y, b.y]}
   e0: {rmse: ["a.y[0]", "b.y[0]"]}
-"""))
+""")
+    )
     assert res.metrics["e[1]"] == pytest.approx(1.0)
     assert res.metrics["e0"] == pytest.approx(math.sqrt(0.5), rel=1e-3)
 
@@ -200,13 +211,16 @@ def test_a_bug_in_a_block_fails_the_run_naming_the_block(tmp_path):
                 raise RuntimeError("boom")
             return (u[0],)
 
-    res = api.run(scenario("""\
+    res = api.run(
+        scenario("""\
 blocks:
   s: {type: expression, params: {expr: "t"}}
   b: {type: test_buggy}
 connections: [s.y -> b.u]
 solver: {step: 0.1, stop: 1.0}
-"""), out_dir=tmp_path)
+"""),
+        out_dir=tmp_path,
+    )
     assert res.status == "failed"
     assert "block 'b' failed in output at t=0.3 s: RuntimeError: boom" in res.run["error"]
     assert len(res.time) == 3
@@ -215,14 +229,18 @@ solver: {step: 0.1, stop: 1.0}
 def test_finite_values_whose_sum_overflows_are_not_a_nonfinite_stop(tmp_path):
     import json
 
-    res = api.run(scenario("""\
+    res = api.run(
+        scenario("""\
 blocks:
   big: {type: constant, params: {n: 2, value: [1.0e308, 1.0e308]}}
   neg: {type: constant, params: {n: 2, value: [-1.0e308, -1.0e308]}}
 solver: {step: 0.5, stop: 1.0}
 metrics:
   d: {max_abs: [big.y, neg.y]}
-"""), out_dir=tmp_path, plots=False)
+"""),
+        out_dir=tmp_path,
+        plots=False,
+    )
     assert res.status == "complete"
     metrics = json.loads((tmp_path / "metrics.json").read_text())  # strict JSON: inf -> null
     assert metrics == {"d[0]": None, "d[1]": None}
@@ -237,9 +255,15 @@ CHAIN = {
 
 @pytest.mark.parametrize("order", [("c", "i1", "i2"), ("i2", "i1", "c"), ("i1", "c", "i2")])
 def test_gauss_seidel_does_not_depend_on_the_order_blocks_are_listed(order):
-    text = "\n".join(["blocks:", *(CHAIN[b] for b in order),
-                      "connections: [c.y -> i1.u, i1.y -> i2.u]",
-                      "solver: {step: 0.1, stop: 0.3}", ""])
+    text = "\n".join(
+        [
+            "blocks:",
+            *(CHAIN[b] for b in order),
+            "connections: [c.y -> i1.u, i1.y -> i2.u]",
+            "solver: {step: 0.1, stop: 0.3}",
+            "",
+        ]
+    )
     res = api.run(scenario(text))
     # producers step first: i2 sees i1's value at t + h over each step
     assert np.allclose(res["i2.y[0]"], [0.0, 0.01, 0.03, 0.06], atol=1e-15)
@@ -249,7 +273,8 @@ def test_gauss_seidel_sweep_passes_on_no_unsolved_loop_values():
     """i1 -> [s = i1 + 0.5 s] -> i2: s is a loop member; the sweep does not re-evaluate it
     with a half-updated loop (which would give i1(t+h) + 0.5 s(t)); i2 steps with the loop's
     solution at t_k, s = 2 i1(t_k)."""
-    res = api.run(scenario("""\
+    res = api.run(
+        scenario("""\
 blocks:
   c: {type: constant, params: {value: 1.0}}
   i1: {type: integrator}
@@ -258,6 +283,7 @@ blocks:
   i2: {type: integrator}
 connections: [c.y -> i1.u, i1.y -> s.u0, s.y -> g.u, g.y -> s.u1, s.y -> i2.u]
 solver: {step: 0.1, stop: 0.5, loops: {mode: iterate}}
-"""))
+""")
+    )
     assert np.allclose(res["s.y[0]"], 2 * res["i1.y[0]"], rtol=1e-9, atol=1e-12)
     assert np.allclose(res["i2.y[0]"], [0.0, 0.0, 0.02, 0.06, 0.12, 0.20], atol=1e-12)

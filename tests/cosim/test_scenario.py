@@ -34,14 +34,18 @@ def write(tmp_path, name, text):
 
 def test_extends_overrides_params_and_replaces_connection_by_destination(tmp_path):
     write(tmp_path, "base.yaml", BASE)
-    child = write(tmp_path, "child.yaml", """\
+    child = write(
+        tmp_path,
+        "child.yaml",
+        """\
 extends: base.yaml
 blocks:
   g: {params: {k: 3.0}}
   c: {type: constant, params: {value: 1.0}}
 connections:
   - c.y -> h.u
-""")
+""",
+    )
     sc = api.load(child)
     assert sc.blocks["g"].params == {"k": 3.0}
     assert sc.blocks["g"].type == "gain"
@@ -54,13 +58,17 @@ connections:
 
 def test_extends_null_deletes_and_connection_removal(tmp_path):
     write(tmp_path, "base.yaml", BASE)
-    child = write(tmp_path, "child.yaml", """\
+    child = write(
+        tmp_path,
+        "child.yaml",
+        """\
 extends: base.yaml
 blocks: {h: null}
 connections:
   - {from: null, to: h.u}
 metrics: {m: null}
-""")
+""",
+    )
     sc = api.load(child)
     assert "h" not in sc.blocks and len(sc.connections) == 1 and not sc.metrics
     api.validate(sc)
@@ -68,12 +76,16 @@ metrics: {m: null}
 
 def test_error_lines_point_into_the_file_that_wrote_the_value(tmp_path):
     write(tmp_path, "base.yaml", BASE)
-    child = write(tmp_path, "child.yaml", """\
+    child = write(
+        tmp_path,
+        "child.yaml",
+        """\
 extends: base.yaml
 
 blocks:
   g: {params: {k: wrong}}
-""")
+""",
+    )
     with pytest.raises(ScenarioError) as ei:
         api.validate(api.load(child))
     p = ei.value.problems[0]
@@ -82,11 +94,15 @@ blocks:
 
 def test_extends_block_of_another_type_is_replaced_whole(tmp_path):
     write(tmp_path, "base.yaml", BASE)
-    child = write(tmp_path, "child.yaml", """\
+    child = write(
+        tmp_path,
+        "child.yaml",
+        """\
 extends: base.yaml
 blocks:
   h: {type: first_order, params: {T: 0.5}}
-""")
+""",
+    )
     sc = api.load(child)
     assert sc.blocks["h"].params == {"T": 0.5}  # no stale 'k' from the gain
     api.validate(sc)
@@ -126,20 +142,37 @@ def test_yaml_floats_in_exponent_notation():
     assert load_yaml_text("a: [1e-3, 2E5, -1.5e+2]") == {"a": [0.001, 200000.0, -150.0]}
 
 
-@pytest.mark.parametrize("text,t,value", [
-    ("sin(0.1*t)", 3.0, math.sin(0.3)),
-    ("2**3 + t % 2", 3.0, 9.0),
-    ("1 if t > 1 else -1", 0.5, -1.0),
-    ("max(t, pi) - e", 1.0, math.pi - math.e),
-    ("-step(t - 2)", 2.0, -1.0),
-])
+@pytest.mark.parametrize(
+    "text,t,value",
+    [
+        ("sin(0.1*t)", 3.0, math.sin(0.3)),
+        ("2**3 + t % 2", 3.0, 9.0),
+        ("1 if t > 1 else -1", 0.5, -1.0),
+        ("max(t, pi) - e", 1.0, math.pi - math.e),
+        ("-step(t - 2)", 2.0, -1.0),
+    ],
+)
 def test_expressions(text, t, value):
     assert compile_expr(text)(t) == pytest.approx(value)
 
 
-@pytest.mark.parametrize("text", ["__import__('os')", "t.real", "[1][0]", "lambda: 1",
-                                  "open('x')", "x + 1", "2 ** 99999", "(1).__class__",
-                                  "max()", "atan2(t)", "sin(t, 1)", "step(t, 1, 2, 3)"])
+@pytest.mark.parametrize(
+    "text",
+    [
+        "__import__('os')",
+        "t.real",
+        "[1][0]",
+        "lambda: 1",
+        "open('x')",
+        "x + 1",
+        "2 ** 99999",
+        "(1).__class__",
+        "max()",
+        "atan2(t)",
+        "sin(t, 1)",
+        "step(t, 1, 2, 3)",
+    ],
+)
 def test_expressions_outside_the_allowed_set(text):
     with pytest.raises(ExpressionError):
         checked(compile_expr(text), text)(1.0)

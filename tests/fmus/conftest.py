@@ -30,8 +30,12 @@ class Slave:
         self.version = 2 if self.md.fmiVersion == "2.0" else 3
         self.vars = {v.name: v for v in self.md.modelVariables}
         self.messages: list[tuple[str, str, str]] = []  # (status, category, message)
-        kw = dict(guid=self.md.guid, unzipDirectory=str(unzipdir),
-                  modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        kw = dict(
+            guid=self.md.guid,
+            unzipDirectory=str(unzipdir),
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
         if self.version == 2:
             self.fmu = FMU2Slave(**kw)
             cb = fmi2CallbackFunctions()

@@ -32,11 +32,20 @@ VARIANTS = ["fmi2-derived", "fmi3-derived", "fmi2-printed", "fmi3-printed"]
 STATES = ["q[1]", "q[2]", "qd[1]", "qd[2]"]
 OUTPUTS = [*STATES, "qdd[1]", "qdd[2]"]
 INPUTS = ["tau[1]", "tau[2]", "tau_ext[1]", "tau_ext[2]"]
-DEFAULTS = dict(alpha1=0.06256, alpha2=0.00289, alpha3=0.04194, b1=0.0, b2=0.0,
-                ext_sign=1.0, coriolis=0, substeps=1)
+DEFAULTS = dict(
+    alpha1=0.06256,
+    alpha2=0.00289,
+    alpha3=0.04194,
+    b1=0.0,
+    b2=0.0,
+    ext_sign=1.0,
+    coriolis=0,
+    substeps=1,
+)
 
 
 # ---- independent reference implementation ---------------------------------------------
+
 
 def reference_derivatives(x, u, p):
     """d/dt [q1, q2, qd1, qd2] of the 2-DOF robot, written out with 2x2 matrices."""
@@ -53,8 +62,10 @@ def reference_derivatives(x, u, p):
         C = [[0.0, g * s * qd2], [g * s * qd1, 0.0]]
     qd = [qd1, qd2]
     b = [p["b1"], p["b2"]]
-    rhs = [tau[i] + p["ext_sign"] * tau_ext[i] - (C[i][0] * qd[0] + C[i][1] * qd[1])
-           - b[i] * qd[i] for i in range(2)]
+    rhs = [
+        tau[i] + p["ext_sign"] * tau_ext[i] - (C[i][0] * qd[0] + C[i][1] * qd[1]) - b[i] * qd[i]
+        for i in range(2)
+    ]
     det = M[0][0] * M[1][1] - M[0][1] ** 2
     m12 = M[0][1]
     qdd1 = (M[1][1] * rhs[0] - m12 * rhs[1]) / det
@@ -76,8 +87,12 @@ def reference_step(x, u, p, h):
 
 
 def inputs_at(t):
-    return [0.02 * math.sin(2.0 * t), -0.015 * math.sin(3.1 * t + 0.4),
-            0.01 * math.cos(1.3 * t), 0.005 * math.sin(5.0 * t)]
+    return [
+        0.02 * math.sin(2.0 * t),
+        -0.015 * math.sin(3.1 * t + 0.4),
+        0.01 * math.cos(1.3 * t),
+        0.005 * math.sin(5.0 * t),
+    ]
 
 
 def kinetic_energy(x, p):
@@ -107,6 +122,7 @@ def run_against_reference(slave, p, x0, h=1e-3, n=400):
 
 # ---- build API ---------------------------------------------------------------------------
 
+
 def test_list_plants_and_parameters():
     assert "robot2dof" in list_plants()
     params = plant_parameters("robot2dof")
@@ -135,16 +151,26 @@ def test_validates(built, variant):
         names = set(zf.namelist())
     folder = fmpy.platform if r.fmi_version == 2 else fmpy.platform_tuple
     assert f"binaries/{folder}/robot2dof{fmpy.sharedLibraryExtension}" in names
-    for src in ("model.h", "model_config.h", "model_runtime.c", "model.c",
-                "model_variables.c", f"fmi{r.fmi_version}_functions.c"):
+    for src in (
+        "model.h",
+        "model_config.h",
+        "model_runtime.c",
+        "model.c",
+        "model_variables.c",
+        f"fmi{r.fmi_version}_functions.c",
+    ):
         assert f"sources/{src}" in names
     if r.fmi_version == 3:
         assert read_build_description(str(r.path))  # sources/buildDescription.xml validates
     (config,) = md.buildConfigurations  # FMI 2: <SourceFiles>, FMI 3: buildDescription.xml
     assert config.modelIdentifier == "robot2dof"
     listed = config.sourceFileSets[0].sourceFiles
-    assert set(listed) == {"model_runtime.c", f"fmi{r.fmi_version}_functions.c", "model.c",
-                           "model_variables.c"}
+    assert set(listed) == {
+        "model_runtime.c",
+        f"fmi{r.fmi_version}_functions.c",
+        "model.c",
+        "model_variables.c",
+    }
     assert {f"sources/{s}" for s in listed} <= names
 
 
@@ -152,10 +178,26 @@ def test_validates(built, variant):
 def test_model_description_variables(built, fmi_version):
     md = read_model_description(str(built(f"fmi{fmi_version}-derived").path))
     by_name = {v.name: v for v in md.modelVariables}
-    expected_vr = {"q[1]": 1, "q[2]": 2, "qd[1]": 3, "qd[2]": 4, "qdd[1]": 5, "qdd[2]": 6,
-                   "tau[1]": 7, "tau[2]": 8, "tau_ext[1]": 9, "tau_ext[2]": 10, "alpha1": 11,
-                   "alpha2": 12, "alpha3": 13, "b1": 14, "b2": 15, "ext_sign": 16,
-                   "coriolis": 17, "substeps": 18}
+    expected_vr = {
+        "q[1]": 1,
+        "q[2]": 2,
+        "qd[1]": 3,
+        "qd[2]": 4,
+        "qdd[1]": 5,
+        "qdd[2]": 6,
+        "tau[1]": 7,
+        "tau[2]": 8,
+        "tau_ext[1]": 9,
+        "tau_ext[2]": 10,
+        "alpha1": 11,
+        "alpha2": 12,
+        "alpha3": 13,
+        "b1": 14,
+        "b2": 15,
+        "ext_sign": 16,
+        "coriolis": 17,
+        "substeps": 18,
+    }
     for name, vr in expected_vr.items():
         assert by_name[name].valueReference == vr
     if fmi_version == 3:
@@ -164,7 +206,11 @@ def test_model_description_variables(built, fmi_version):
     for n in STATES:
         v = by_name[n]
         assert (v.causality, v.variability, v.initial, float(v.start)) == (
-            "output", "continuous", "exact", 0.0)
+            "output",
+            "continuous",
+            "exact",
+            0.0,
+        )
     for n in INPUTS:
         assert by_name[n].causality == "input"
     for n, default in DEFAULTS.items():
@@ -220,8 +266,9 @@ def test_params_change_start_value_and_dynamics(fmu_cache, built, open_slave):
     x0 = [0.2, -0.1, 0.5, -0.4]
     worst, x_new = run_against_reference(open_slave(r.path), p, x0, n=200)
     assert worst < 1e-9
-    worst_default, x_default = run_against_reference(open_slave(built("fmi2-derived").path),
-                                                     DEFAULTS, x0, n=200)
+    worst_default, x_default = run_against_reference(
+        open_slave(built("fmi2-derived").path), DEFAULTS, x0, n=200
+    )
     assert worst_default < 1e-9
     assert abs(x_new[0] - x_default[0]) > 1e-3
 
@@ -236,15 +283,18 @@ def test_unknown_parameter_is_a_clear_error():
     assert isinstance(info.value, ValueError)
 
 
-@pytest.mark.parametrize("params, fragment", [
-    ({"substeps": 0}, "substeps"),
-    ({"substeps": 1.5}, "integer"),
-    ({"coriolis": 2}, "coriolis"),
-    ({"alpha1": float("nan")}, "finite"),
-    ({"alpha1": "0.1"}, "number"),
-    ({"ext_sign": True}, "number"),
-    ({"substeps": 10**12}, "32-bit integer"),
-])
+@pytest.mark.parametrize(
+    "params, fragment",
+    [
+        ({"substeps": 0}, "substeps"),
+        ({"substeps": 1.5}, "integer"),
+        ({"coriolis": 2}, "coriolis"),
+        ({"alpha1": float("nan")}, "finite"),
+        ({"alpha1": "0.1"}, "number"),
+        ({"ext_sign": True}, "number"),
+        ({"substeps": 10**12}, "32-bit integer"),
+    ],
+)
 def test_invalid_parameter_values(params, fragment):
     with pytest.raises(FMUParameterError, match=fragment):
         build_fmu("robot2dof", params=params)
@@ -258,7 +308,8 @@ def test_missing_compiler(monkeypatch, tmp_path):
     with pytest.raises(CompilerNotFoundError) as info:
         build_fmu("robot2dof", cache_dir=tmp_path)
     assert str(info.value) == (
-        "no C compiler found (looked for $CC, gcc, cc): install gcc or set CC")
+        "no C compiler found (looked for $CC, gcc, cc): install gcc or set CC"
+    )
     assert isinstance(info.value, RuntimeError)
 
 
@@ -292,13 +343,29 @@ def test_sources_rebuild_from_the_fmu(built, tmp_path):
             zf.extractall(d)
         c_files = sorted(str(p) for p in (d / "sources").glob("*.c"))
         lib = d / "rebuilt.so"
-        subprocess.run([gcc, "-shared", "-fPIC", "-std=c99", "-I", str(d / "sources"),
-                        "-I", os.path.join(os.path.dirname(fmpy.__file__), "c-code"),
-                        *c_files, "-o", str(lib), "-lm"], check=True, capture_output=True)
+        subprocess.run(
+            [
+                gcc,
+                "-shared",
+                "-fPIC",
+                "-std=c99",
+                "-I",
+                str(d / "sources"),
+                "-I",
+                os.path.join(os.path.dirname(fmpy.__file__), "c-code"),
+                *c_files,
+                "-o",
+                str(lib),
+                "-lm",
+            ],
+            check=True,
+            capture_output=True,
+        )
         assert lib.stat().st_size > 0
 
 
 # ---- simulation with fmpy ----------------------------------------------------------------
+
 
 def _input_signal(stop=0.5, n=51):
     t = np.linspace(0.0, stop, n)
@@ -309,8 +376,13 @@ def _input_signal(stop=0.5, n=51):
 
 @pytest.mark.parametrize("variant", VARIANTS)
 def test_simulate_fmu_co_simulation(built, variant):
-    res = simulate_fmu(str(built(variant).path), stop_time=0.5, output_interval=0.01,
-                       input=_input_signal(), start_values={"q[1]": 0.3, "qd[2]": -0.2})
+    res = simulate_fmu(
+        str(built(variant).path),
+        stop_time=0.5,
+        output_interval=0.01,
+        input=_input_signal(),
+        start_values={"q[1]": 0.3, "qd[2]": -0.2},
+    )
     assert res["time"][-1] == pytest.approx(0.5)
     assert res["q[1]"][0] == 0.3
     for name in OUTPUTS:
@@ -321,30 +393,43 @@ def test_simulate_fmu_co_simulation(built, variant):
 def test_model_exchange_agrees_with_co_simulation(built, fmi_version):
     """fmpy's CVode on the ME interface reproduces the RK4 co-simulation (constant input)."""
     path = str(built(f"fmi{fmi_version}-derived").path)
-    start = {"q[1]": 0.4, "q[2]": -0.2, "qd[1]": 0.8, "qd[2]": -1.0,
-             "tau[1]": 0.01, "tau[2]": -0.02, "tau_ext[1]": 0.005}
+    start = {
+        "q[1]": 0.4,
+        "q[2]": -0.2,
+        "qd[1]": 0.8,
+        "qd[2]": -1.0,
+        "tau[1]": 0.01,
+        "tau[2]": -0.02,
+        "tau_ext[1]": 0.005,
+    }
     cs = simulate_fmu(path, stop_time=0.5, output_interval=1e-3, start_values=start)
-    me = simulate_fmu(path, fmi_type="ModelExchange", stop_time=0.5, output_interval=1e-2,
-                      relative_tolerance=1e-9, start_values=start)
+    me = simulate_fmu(
+        path,
+        fmi_type="ModelExchange",
+        stop_time=0.5,
+        output_interval=1e-2,
+        relative_tolerance=1e-9,
+        start_values=start,
+    )
     for name in STATES:
         assert me[name][-1] == pytest.approx(cs[name][-1], abs=1e-6)
 
 
 # ---- co-simulation numerics --------------------------------------------------------------
 
+
 @pytest.mark.parametrize("variant", VARIANTS)
 def test_matches_python_reference(built, open_slave, variant):
     p = dict(DEFAULTS, coriolis=1 if "printed" in variant else 0)
-    worst, _ = run_against_reference(open_slave(built(variant).path), p,
-                                     [0.3, -0.2, 0.4, -0.6])
+    worst, _ = run_against_reference(open_slave(built(variant).path), p, [0.3, -0.2, 0.4, -0.6])
     assert worst < 1e-9
 
 
 @pytest.mark.parametrize("fmi_version", [2, 3])
-def test_matches_reference_with_friction_slave_sign_and_substeps(fmu_cache, open_slave,
-                                                                 fmi_version):
-    params = {"b1": 0.01, "b2": 0.02, "ext_sign": -1, "substeps": 3, "coriolis": 1,
-              "alpha3": 0.05}
+def test_matches_reference_with_friction_slave_sign_and_substeps(
+    fmu_cache, open_slave, fmi_version
+):
+    params = {"b1": 0.01, "b2": 0.02, "ext_sign": -1, "substeps": 3, "coriolis": 1, "alpha3": 0.05}
     r = build("robot2dof", fmi_version=fmi_version, cache_dir=fmu_cache, params=params)
     p = dict(DEFAULTS, **params)
     worst, _ = run_against_reference(open_slave(r.path), p, [0.1, 0.2, -0.3, 0.9], h=2e-3)
@@ -360,8 +445,7 @@ def test_feedthrough_of_inputs_to_qdd(built, open_slave, fmi_version):
         s.step(1e-3)
     x = s.get(STATES)
     before = s.get(["qdd[1]", "qdd[2]"])
-    assert before == pytest.approx(reference_derivatives(x, [0, 0, 0, 0], DEFAULTS)[2:],
-                                   abs=1e-12)
+    assert before == pytest.approx(reference_derivatives(x, [0, 0, 0, 0], DEFAULTS)[2:], abs=1e-12)
     u = [0.05, -0.03, 0.02, 0.01]
     s.set(dict(zip(INPUTS, u)))  # no doStep
     after = s.get(["qdd[1]", "qdd[2]"])
@@ -398,13 +482,24 @@ def test_energy_conserved_with_derived_coriolis_only(built, open_slave, fmi_vers
 
 # ---- FMU state -----------------------------------------------------------------------------
 
+
 def _state_api(slave):
     f = slave.fmu
     if slave.version == 2:
-        return (f.getFMUstate, f.setFMUstate, f.freeFMUstate, f.serializeFMUstate,
-                f.deSerializeFMUstate)
-    return (f.getFMUState, f.setFMUState, f.freeFMUState, f.serializeFMUState,
-            f.deserializeFMUState)
+        return (
+            f.getFMUstate,
+            f.setFMUstate,
+            f.freeFMUstate,
+            f.serializeFMUstate,
+            f.deSerializeFMUstate,
+        )
+    return (
+        f.getFMUState,
+        f.setFMUState,
+        f.freeFMUState,
+        f.serializeFMUState,
+        f.deserializeFMUState,
+    )
 
 
 def _trajectory(slave, n=20, h=1e-3):
@@ -467,6 +562,7 @@ def test_serialized_state_of_other_parameters_is_rejected(fmu_cache, built, open
 
 # ---- error statuses and state checks --------------------------------------------------------
 
+
 @pytest.mark.parametrize("fmi_version", [2, 3])
 def test_singular_mass_matrix_returns_error(built, open_slave, fmi_version):
     s = open_slave(built(f"fmi{fmi_version}-derived").path)
@@ -504,8 +600,7 @@ def test_non_finite_state_returns_error(built, open_slave, fmi_version):
 
 @pytest.mark.parametrize("fmi_version", [2, 3])
 def test_bad_parameters_rejected_at_initialization(fmu_cache, open_slave, fmi_version):
-    r = build("robot2dof", fmi_version=fmi_version, cache_dir=fmu_cache,
-              params={"alpha1": 0.0})
+    r = build("robot2dof", fmi_version=fmi_version, cache_dir=fmu_cache, params={"alpha1": 0.0})
     s = open_slave(r.path)
     with pytest.raises(FMICallException):
         s.initialize()
@@ -553,9 +648,12 @@ def test_wrong_guid_is_refused(built, unzipped):
 
     path = built("fmi2-derived").path
     md = read_model_description(str(path))
-    fmu = FMU2Slave(guid="{00000000-0000-0000-0000-000000000000}",
-                    unzipDirectory=str(unzipped(path)),
-                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="x")
+    fmu = FMU2Slave(
+        guid="{00000000-0000-0000-0000-000000000000}",
+        unzipDirectory=str(unzipped(path)),
+        modelIdentifier=md.coSimulation.modelIdentifier,
+        instanceName="x",
+    )
     with pytest.raises(Exception, match="instantiate"):
         fmu.instantiate()
 

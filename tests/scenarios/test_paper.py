@@ -127,5 +127,4 @@ def test_printed_adaptation_regressor_needs_the_master_acceleration_wired():
     from cosim.errors import ScenarioError
 
     with pytest.raises(ScenarioError, match=r"input 'master_ctrl.qdd_m' .* not connected"):
-        api.validate(api.load(PAPER / "proposed.yaml",
-                              ["master_ctrl.adaptation_regressor=Y_m"]))
+        api.validate(api.load(PAPER / "proposed.yaml", ["master_ctrl.adaptation_regressor=Y_m"]))
