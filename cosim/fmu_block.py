@@ -427,15 +427,14 @@ class FMUHandle:
         if f is None:
             return
         self.fmu = None
-        try:
+        # cleanup must not mask the run's own outcome: a failing terminate still frees
+        with contextlib.suppress(Exception):
             if self.instantiated:
-                with contextlib.suppress(Exception):  # free it regardless
+                with contextlib.suppress(Exception):
                     f.terminate()
                 f.freeInstance()
             else:
                 f.freeLibrary()
-        except Exception:
-            pass
 
 
 def _fmu_error(handle: FMUHandle | None, what: str, e: Exception) -> FMUError:
