@@ -220,9 +220,12 @@ def test_parameter_validation(given, pattern):
 
 
 def test_inconsistent_pair_allowed_when_check_is_off():
-    make_params(
-        AdaptiveSlaveController(), Lambda_s=[[0, 0, 1, 0], [0, 0, 0, 1]], check_lambda=False
-    )
+    blk = AdaptiveSlaveController()
+    bad = [[0, 0, 1, 0], [0, 0, 0, 1]]
+    with pytest.raises(CosimError, match="Lambda_s"):
+        make_params(blk, Lambda_s=bad)
+    p = make_params(blk, Lambda_s=bad, check_lambda=False)
+    assert [list(r) for r in p.Lambda_s] == bad  # taken as given
 
 
 # -- closed loop: slave robot behind the Section 5 dead-zone, master motion prescribed --------
