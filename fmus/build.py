@@ -616,9 +616,7 @@ def _generate_md2(plant: Plant, values: dict, token: str, sources: list[str]) ->
     ms = _sub(root, "ModelStructure")
 
     def deps(v: Variable) -> str | None:
-        if v.dependencies is None:
-            return None
-        return " ".join(str(index[d]) for d in sorted(v.dependencies, key=index.get))
+        return _dependencies(v, index)
 
     outputs = _sub(ms, "Outputs")
     for v in plant.variables:
@@ -633,6 +631,14 @@ def _generate_md2(plant: Plant, values: dict, token: str, sources: list[str]) ->
         for v in initial:
             _sub(iu, "Unknown", index=index[v.name])
     return _xml_bytes(root)
+
+
+def _dependencies(v: Variable, number: dict[str, int]) -> str | None:
+    """``dependencies`` attribute: the variables ``v`` depends on, by their number (FMI 2:
+    1-based index, FMI 3: value reference); ``None`` when unknown (= all)."""
+    if v.dependencies is None:
+        return None
+    return " ".join(str(number[d]) for d in sorted(v.dependencies, key=number.get))
 
 
 def _initial_unknowns(plant: Plant) -> list[Variable]:
@@ -716,9 +722,7 @@ def _generate_md3(plant: Plant, values: dict, token: str) -> bytes:
     vr_of = {v.name: v.vr for v in plant.variables}
 
     def deps(v: Variable) -> str | None:
-        if v.dependencies is None:
-            return None
-        return " ".join(str(vr_of[d]) for d in sorted(v.dependencies, key=vr_of.get))
+        return _dependencies(v, vr_of)
 
     ms = _sub(root, "ModelStructure")
     for v in plant.variables:
