@@ -15,10 +15,13 @@ from __future__ import annotations
 
 from cosim.block import Param, Params, Port, StaticBlock
 from cosim.registry import register
+from cosim.symbolic import Sym, select
 
 
 def deadzone(v: float, m_r: float, m_l: float, b_r: float, b_l: float) -> float:
     """Dead-zone output ``DZ(v)`` (N m) of eq. (3) for input ``v`` (N m)."""
+    if v.__class__ is Sym:  # the same branches, traced for the compiled engine
+        return select(v >= b_r, m_r * (v - b_r), select(v <= b_l, m_l * (v - b_l), 0.0))
     if v >= b_r:
         return m_r * (v - b_r)  # eq. (3), right branch
     if v <= b_l:

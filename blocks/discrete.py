@@ -16,9 +16,11 @@ import math
 
 from cosim.block import DiscreteBlock, Param, Params, Port, State
 from cosim.registry import register
+from cosim.symbolic import apply
 
 _MASK64 = (1 << 64) - 1
 _TWO_POW_M53 = 2.0**-53
+_TWO_PI = 2.0 * math.pi
 
 
 def splitmix64(x: int) -> int:
@@ -31,10 +33,15 @@ def splitmix64(x: int) -> int:
 
 def standard_normal(seed: int, index: int, element: int) -> float:
     """A N(0, 1) sample determined by ``(seed, index, element)`` (Box-Muller on two hashes)."""
-    h = splitmix64(splitmix64(splitmix64(seed & _MASK64) ^ (index & _MASK64)) ^ (element & _MASK64))
+    return _normal(splitmix64(splitmix64(seed & _MASK64) ^ (index & _MASK64)), element)
+
+
+def _normal(index_hash: int, element: int) -> float:
+    """:func:`standard_normal` from the hash of its seed and index."""
+    h = splitmix64(index_hash ^ (element & _MASK64))
     u1 = ((h >> 11) + 1) * _TWO_POW_M53  # uniform on (0, 1]
     u2 = (splitmix64(h) >> 11) * _TWO_POW_M53  # uniform on [0, 1)
-    return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)  # Box-Muller
+    return math.sqrt(-2.0 * math.log(u1)) * math.cos(_TWO_PI * u2)  # Box-Muller
 
 
 @register("unit_delay")
@@ -97,11 +104,12 @@ class Noise(DiscreteBlock):
         bad = [f"sigma[{i}] = {v:g}" for i, v in enumerate(p.sigma) if v < 0.0]
         return ["parameter 'sigma': must be non-negative, got " + ", ".join(bad)] if bad else []
 
+    def resolve_params(self, given):
+        p, problems = super().resolve_params(given)
+        return p.replace(seed_hash=splitmix64(p.seed & _MASK64)), problems
+
     def _sample(self, k: int, p: Params) -> list[float]:
-        return [
-            mu + sg * standard_normal(p.seed, k, i)  # w = mean + sigma * N(0, 1)
-            for i, (mu, sg) in enumerate(zip(p.mean, p.sigma))
-        ]
+        return noise_values(p.seed_hash, k, p.mean, p.sigma)
 
     def default_initial(self, s, p):
         return self._sample(-1, p) if s.name == "w" else -1.0
@@ -110,6 +118,22 @@ class Noise(DiscreteBlock):
         return ([v + w for v, w in zip(u[0], x)],)  # y = u + w
 
     def update(self, t, x, u, p):
-        ts = p.sample_time
-        k = round(t / ts) if ts > 0.0 else int(x[-1]) + 1  # sample index of instant t
-        return [*self._sample(k, p), float(k)]
+        k = apply(sample_index, t, p.sample_time, x[-1])  # sample index of instant t
+        return [*apply(noise_values, p.seed_hash, k, p.mean, p.sigma, n=p.n), k]
+
+
+def sample_index(t: float, ts: float, k_last: float) -> float:
+    """Index (as a float) of the sample at instant ``t`` (s): ``t / ts`` rounded, or the one
+    after ``k_last`` when ``ts`` is 0 (one sample per communication step)."""
+    return float(round(t / ts) if ts > 0.0 else int(k_last) + 1)
+
+
+def noise_values(seed_hash: int, k: float, mean, sigma) -> list[float]:
+    """``mean + sigma * N(0, 1)`` per element for sample ``k`` (units of the signal), the
+    normal deviates :func:`standard_normal` ``(seed, k, element)`` with ``seed_hash =
+    splitmix64(seed)``."""
+    hk = splitmix64(seed_hash ^ (int(k) & _MASK64))  # shared by the elements
+    return [
+        mu + sg * _normal(hk, i)  # w = mean + sigma * N(0, 1)
+        for i, (mu, sg) in enumerate(zip(mean, sigma))
+    ]

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from cosim.block import SUBSTEPS, ContinuousBlock, Param, Params, Port, State, StaticBlock
 from cosim.registry import register
+from cosim.symbolic import total
 
 
 @register("gain")
@@ -58,7 +59,7 @@ class Sum(StaticBlock):
             a, b, c = u
             w0, w1, w2 = w
             return ([w0 * ai + w1 * bi + w2 * ci for ai, bi, ci in zip(a, b, c)],)
-        return ([sum(wj * uj[i] for wj, uj in zip(w, u)) for i in range(p.n)],)
+        return ([total(wj * uj[i] for wj, uj in zip(w, u)) for i in range(p.n)],)
 
 
 @register("integrator")

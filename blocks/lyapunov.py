@@ -18,10 +18,11 @@ from collections.abc import Sequence
 from blocks.robot import ALPHA_PAPER, mass_matrix
 from cosim.block import Param, Port, StaticBlock
 from cosim.registry import register
+from cosim.symbolic import total
 
 
 def _quad(M, s) -> float:
-    return sum(M[i][j] * s[i] * s[j] for i in range(2) for j in range(2))  # s^T M s
+    return total(M[i][j] * s[i] * s[j] for i in range(2) for j in range(2))  # s^T M s
 
 
 def lyapunov_terms(
@@ -50,11 +51,11 @@ def lyapunov_terms(
         0.5
         * C3
         / C2
-        * (_quad(mass_matrix(q_m, theta_m), s_m) + sum(d * d / g for d, g in zip(dth_m, Gamma_m)))
+        * (_quad(mass_matrix(q_m, theta_m), s_m) + total(d * d / g for d, g in zip(dth_m, Gamma_m)))
     )  # (27), master
     V_s = 0.5 * (
         _quad(mass_matrix(q_s, theta_s_star), s_eps) / m
-        + sum(d * d / g for d, g in zip(dth_s, Gamma_s))
+        + total(d * d / g for d, g in zip(dth_s, Gamma_s))
         + dphi * dphi / eta
     )  # (27), slave
     return V_m, V_s

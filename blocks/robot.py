@@ -27,11 +27,11 @@ expressions and must agree to 1e-9): do not reorder it casually.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 from cosim.block import SUBSTEPS, ContinuousBlock, Param, Params, Port, State
 from cosim.registry import register
+from cosim.symbolic import cos, sin  # math's, and traceable (cosim.codegen)
 
 ALPHA_PAPER = (0.06256, 0.00289, 0.04194)  # Section 5: alpha1, alpha2, alpha3 (kg m^2)
 CORIOLIS_VARIANTS = ("derived", "printed")
@@ -43,7 +43,7 @@ Regressor = tuple[tuple[float, float, float], tuple[float, float, float]]
 def mass_matrix(q: Sequence[float], alpha: Sequence[float]) -> Matrix2:
     """Inertia matrix M(q) (kg m^2) of Section 5; ``alpha = (alpha1, alpha2, alpha3)``."""
     a1, a2, a3 = alpha
-    m12 = -0.5 * a2 * math.sin(q[0] - q[1])  # M12 = M21 = -alpha2/2 sin(q1 - q2)
+    m12 = -0.5 * a2 * sin(q[0] - q[1])  # M12 = M21 = -alpha2/2 sin(q1 - q2)
     return ((a1, m12), (m12, a3))
 
 
@@ -54,10 +54,10 @@ def coriolis_matrix(
     g = 0.5 * alpha[1]
     d = q[0] - q[1]
     if variant == "derived":
-        c = math.cos(d)
+        c = cos(d)
         return ((0.0, g * c * qd[1]), (-g * c * qd[0], 0.0))  # Christoffel symbols of M
     if variant == "printed":
-        s = math.sin(d)
+        s = sin(d)
         return ((0.0, g * s * qd[1]), (g * s * qd[0], 0.0))  # Section 5 / Appendix as printed
     raise ValueError(f"coriolis variant must be one of {CORIOLIS_VARIANTS}, got {variant!r}")
 
@@ -74,9 +74,9 @@ def Y_mr(
     "printed" gives the Appendix's ``Y_mr``; "derived" the same with the derived ``C``.
     """
     d = q[0] - q[1]
-    s = math.sin(d)
+    s = sin(d)
     if variant == "derived":
-        c = math.cos(d)
+        c = cos(d)
         y12 = 0.5 * (c * qd[1] * qd_r[1] - s * qdd_r[1])  # alpha2 column, row 1
         y22 = -0.5 * (c * qd[0] * qd_r[0] + s * qdd_r[0])  # alpha2 column, row 2
     elif variant == "printed":
@@ -183,8 +183,8 @@ class Robot2DOF(ContinuousBlock):
         q1, q2, qd1, qd2 = x
         tau, tau_ext = u
         d = q1 - q2
-        s = math.sin(d)
-        c = math.cos(d)
+        s = sin(d)
+        c = cos(d)
         g = 0.5 * p.alpha2
         if p.coriolis == "derived":
             C12 = g * c * qd2  # derived C, entry (1,2)

@@ -30,12 +30,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from operator import mul
 
 from blocks.master_controller import THETA_HAT0
 from blocks.robot import CORIOLIS_PARAM, Y, Y_s, regressor_times, regressor_transpose_times
 from cosim.block import SUBSTEPS, ContinuousBlock, Param, Params, Port, State
 from cosim.registry import register
+from cosim.symbolic import Sym, dot, select
 
 LAMBDA_TS_PAPER = ((1.0, 1.0, 1.0, 0.0), (1.0, 1.0, 0.0, 1.0))  # Section 5
 LAMBDA_S_PAPER = ((0.0, 0.0, 1.0, 1.0), (0.0, 0.0, 1.0, 1.0))  # Section 5
@@ -45,6 +45,8 @@ E_S_TERMS = ("printed", "regressor")
 
 def sat(s: float, eps: float) -> float:
     """``sat(s / eps)`` of eq. (17)."""
+    if s.__class__ is Sym:  # the same branches, traced for the compiled engine
+        return select(s > eps, 1.0, select(s < -eps, -1.0, s / eps))
     if s > eps:
         return 1.0  # (17), s > eps
     if s < -eps:
@@ -54,6 +56,8 @@ def sat(s: float, eps: float) -> float:
 
 def s_eps_of(s: float, eps: float) -> float:
     """``s - eps sat(s / eps)`` of eq. (16), exactly 0 inside the boundary layer."""
+    if s.__class__ is Sym:  # the same branches, traced for the compiled engine
+        return select(s > eps, s - eps, select(s < -eps, s + eps, 0.0))
     if s > eps:
         return s - eps  # (16)
     if s < -eps:
@@ -62,7 +66,7 @@ def s_eps_of(s: float, eps: float) -> float:
 
 
 def matvec(A: Sequence[Sequence[float]], v: Sequence[float]) -> list[float]:
-    return [sum(map(mul, row, v)) for row in A]
+    return [dot(row, v) for row in A]
 
 
 def slave_signals(q_s, qd_s, q_m, qd_m, qdd_m, Lambda_ts, Lambda_s):

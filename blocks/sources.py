@@ -5,8 +5,9 @@ from __future__ import annotations
 import math
 
 from cosim.block import Param, Params, Port, SourceBlock
-from cosim.expr import ExpressionError, compile_expr
+from cosim.expr import ExpressionError, cannot_fail, compile_expr
 from cosim.registry import register
+from cosim.symbolic import Sym, TracingError
 
 
 @register("constant")
@@ -43,11 +44,16 @@ class Expression(SourceBlock):
     def resolve_params(self, given):
         p, problems = super().resolve_params(given)
         fns = []
+        safe = False
         if not problems:
             fns = [compile_expr(e) for e in p.expr]
-        return p.replace(n=len(p.expr), fns=tuple(fns)), problems
+            safe = all(cannot_fail(e) for e in p.expr)
+        return p.replace(n=len(p.expr), fns=tuple(fns), cannot_fail=safe), problems
 
     def output(self, t, x, u, p):
+        if t.__class__ is Sym and not p.cannot_fail:
+            # traced, an arithmetic error would lose the ExpressionError that names it
+            raise TracingError("an expression that can fail is called, not traced")
         try:
             return ([f(t) for f in p.fns],)
         except (ArithmeticError, ValueError, TypeError) as e:

@@ -33,6 +33,8 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
+from cosim.symbolic import Sym, TracingError, apply
+
 ALL_INPUTS = None  # feedthrough marker: depends on every input
 
 
@@ -399,7 +401,7 @@ class DiscreteBlock(Block):
         ts = p.sample_time
         if ts <= 0.0:
             return [t]
-        eps = 1e-9 * max(h, ts)
+        eps = 1e-9 * max(h, ts)  # the same in only_instant
         k0 = math.ceil((t - eps) / ts)
         out = []
         k = k0
@@ -411,9 +413,29 @@ class DiscreteBlock(Block):
     def step(
         self, t: float, h: float, x: list[float], u: Sequence[Sequence[float]], p: Params
     ) -> list[float]:
+        if t.__class__ is Sym:  # traced (cosim.codegen): one sample per step, or not traced
+            if p.sample_time <= 0.0:
+                return self.update(t, x, u, p)
+            if p.sample_time != h:
+                raise TracingError("the number of samples per step varies")
+            return self.update(apply(only_instant, t, h, p.sample_time), x, u, p)
         for ti in self.sample_instants(t, h, p):
             x = self.update(ti, x, u, p)
         return x
+
+
+def only_instant(t: float, h: float, ts: float) -> float:
+    """The sample instant of :meth:`DiscreteBlock.sample_instants` in ``[t, t + h)`` when
+    ``sample_time == h``: there is exactly one unless rounding of ``t`` exceeds ``1e-9 h``
+    (beyond some 10^7 steps), which is refused rather than guessed."""
+    eps = 1e-9 * max(h, ts)
+    k0 = math.ceil((t - eps) / ts)
+    end = t + h - eps
+    if not k0 * ts < end <= (k0 + 1) * ts:
+        raise ArithmeticError(
+            f"not one sample instant in [{t!r}, {t + h!r}): run with solver.engine: interpreted"
+        )
+    return k0 * ts
 
 
 class ExternalStateBlock(Block):

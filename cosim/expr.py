@@ -13,25 +13,26 @@ import math
 import operator
 from collections.abc import Callable
 
+from cosim import symbolic
 from cosim.errors import CosimError
 
 MAX_EXPR_LENGTH = 2000
 
 FUNCTIONS: dict[str, Callable[..., float]] = {
-    "sin": math.sin,
-    "cos": math.cos,
-    "tan": math.tan,
-    "exp": math.exp,
-    "log": math.log,
-    "sqrt": math.sqrt,
+    "sin": symbolic.sin,
+    "cos": symbolic.cos,
+    "tan": symbolic.tan,
+    "exp": symbolic.exp,
+    "log": symbolic.log,
+    "sqrt": symbolic.sqrt,
     "abs": abs,
-    "tanh": math.tanh,
-    "atan": math.atan,
+    "tanh": symbolic.tanh,
+    "atan": symbolic.atan,
     "atan2": math.atan2,
-    "asin": math.asin,
-    "acos": math.acos,
-    "sinh": math.sinh,
-    "cosh": math.cosh,
+    "asin": symbolic.asin,
+    "acos": symbolic.acos,
+    "sinh": symbolic.sinh,
+    "cosh": symbolic.cosh,
     "floor": lambda v: float(math.floor(v)),
     "ceil": lambda v: float(math.ceil(v)),
     "min": min,
@@ -59,6 +60,28 @@ _CMPOPS = {
     ast.Eq: operator.eq,
     ast.NotEq: operator.ne,
 }
+
+
+# what cannot raise at evaluation: an expression of only these can be traced (cosim.codegen)
+# without losing the ExpressionError that names it
+_SAFE_FUNCTIONS = ("sin", "cos", "tanh", "atan", "abs")
+_SAFE_NODES = (ast.Expression, ast.Constant, ast.Name, ast.BinOp, ast.UnaryOp, ast.Call)
+_SAFE_OPS = (ast.Add, ast.Sub, ast.Mult, ast.USub, ast.UAdd)
+
+
+def cannot_fail(text: str) -> bool:
+    """Whether the (valid) expression ``text`` can raise at no ``t``: numbers, names, ``+ - *``,
+    unary signs and the functions sin, cos, tanh, atan, abs."""
+    for node in ast.walk(ast.parse(text.strip(), mode="eval")):
+        if isinstance(node, ast.BinOp | ast.UnaryOp) and not isinstance(node.op, _SAFE_OPS):
+            return False
+        if isinstance(node, ast.Call) and not (
+            isinstance(node.func, ast.Name) and node.func.id in _SAFE_FUNCTIONS
+        ):
+            return False
+        if not isinstance(node, (*_SAFE_NODES, ast.operator, ast.unaryop, ast.expr_context)):
+            return False
+    return True
 
 
 class ExpressionError(CosimError):
