@@ -79,9 +79,12 @@ def run_info(sc: Scenario, rr: RunResult | None, **extra) -> dict:
         "sim_wall_s": rr.sim_wall_s if rr else 0.0,
         "step": sc.solver.step,
         "algorithm": sc.solver.algorithm,
+        "engine": rr.engine if rr else sc.solver.engine,
         "scenario": sc.file,
         "versions": versions(),
     }
+    if rr and rr.engine_note:
+        info["engine_note"] = rr.engine_note
     if rr and rr.loop_stats:
         info["algebraic_loops"] = rr.loop_stats
     info.update(extra)

@@ -26,11 +26,13 @@ preallocated lists and calls bound methods.
 from __future__ import annotations
 
 import math
+import signal
+import threading
 import time
 from array import array
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from operator import itemgetter, mul
+from operator import itemgetter
 from typing import Any
 
 from cosim.block import ExternalStateBlock
@@ -42,6 +44,7 @@ from cosim.errors import (
     NonFiniteError,
     RunInterrupted,
 )
+from cosim.symbolic import dot, total
 
 
 @dataclass
@@ -485,14 +488,50 @@ def _solve_inverse(J: list[list[float]]) -> list[list[float]] | None:
 def _broyden(Ji: list[list[float]], dz: list[float], dr: list[float]) -> list[list[float]]:
     """Broyden's ("good") update of an inverse Jacobian after the step ``dz`` changed the
     residual by ``dr`` (Sherman-Morrison): ``Ji + (dz - Ji dr) dz' Ji / (dz' Ji dr)``."""
-    Jdr = [sum(map(mul, row, dr)) for row in Ji]
+    Jdr = [dot(row, dr) for row in Ji]
     n = len(dz)
-    dzJ = [sum(dz[i] * Ji[i][j] for i in range(n)) for j in range(n)]
-    den = sum(map(mul, dz, Jdr))
+    dzJ = [total(dz[i] * Ji[i][j] for i in range(n)) for j in range(n)]
+    den = dot(dz, Jdr)
     if den == 0.0 or not math.isfinite(den):
         return Ji
     u = [(a - b) / den for a, b in zip(dz, Jdr)]
     return [[Ji[i][j] + u[i] * dzJ[j] for j in range(n)] for i in range(n)]
+
+
+class _InterruptGuard:
+    """Defers Ctrl-C (SIGINT) while its ``with`` block runs, so that rows are never half
+    delivered; installed only in the main thread (signals are delivered there alone)."""
+
+    def __init__(self):
+        self.inside = False
+        self.deferred = False
+        self.closing = False  # the run is ending: a deferred Ctrl-C is not raised any more
+        self.previous = None
+        if threading.current_thread() is threading.main_thread():
+            try:
+                self.previous = signal.signal(signal.SIGINT, self._handler)
+            except ValueError:  # pragma: no cover - not the main interpreter
+                self.previous = None
+
+    def _handler(self, signum, frame) -> None:
+        if self.inside:
+            self.deferred = True
+            return
+        raise KeyboardInterrupt
+
+    def __enter__(self) -> None:
+        self.inside = True
+
+    def __exit__(self, *exc) -> None:
+        self.inside = False
+        if self.deferred and exc[0] is None and not self.closing:
+            self.deferred = False
+            raise KeyboardInterrupt
+
+    def close(self) -> None:
+        if self.previous is not None:
+            signal.signal(signal.SIGINT, self.previous)
+            self.previous = None
 
 
 @dataclass
@@ -508,6 +547,8 @@ class RunResult:
     columns: list[str]
     data: array
     loop_stats: list[dict] = field(default_factory=list)
+    engine: str = "interpreted"  # compiled | interpreted: which engine ran
+    engine_note: str = ""  # why a compiled run was interpreted
 
     @property
     def rows(self) -> int:
@@ -527,6 +568,10 @@ class Master:
         self.record_every = s.record_every
         self.algorithm = s.algorithm
         self.loop_cfg = s.loops
+        self.engine = getattr(s, "engine", "compiled")
+        self.compiled = None  # the generated run function (cosim.codegen), made on first run
+        self.engine_used = "interpreted"
+        self.engine_note = ""
         c = self.c
         for lp in c.loops:  # each pass through a loop, resolved once
             lp.passes = [
@@ -637,7 +682,7 @@ class Master:
                 loop.jac_inv = _broyden(loop.jac_inv, prev[2], [a - b for a, b in zip(r, prev[1])])
             last_norm = norm
             Ji = loop.jac_inv
-            dz = [-sum(map(mul, row, r)) for row in Ji]
+            dz = [-dot(row, r) for row in Ji]
             prev = (z, r, dz)
             z = [zi + d for zi, d in zip(z, dz)]
         raise LoopConvergenceError(
@@ -661,6 +706,56 @@ class Master:
             cols.append([(a - b) / dz for a, b in zip(rp, r)])
         J = [[cols[j][i] for j in range(n)] for i in range(n)]
         return _solve_inverse(J)
+
+    # -- what the generated code (cosim.codegen) calls on its failure paths ---------------------
+    def _loop_fail(self, li: int, t: float, norm: float) -> None:
+        raise LoopConvergenceError(
+            t,
+            self.c.loops[li].names,
+            norm,
+            self.loop_cfg.max_iterations,
+            "Raise solver.loops.max_iterations or tolerance, reduce the step, or break the loop "
+            "with a delayed connection.",
+        )
+
+    def _loop_singular(self, li: int, t: float, norm: float, it: int) -> None:
+        raise LoopConvergenceError(
+            t,
+            self.c.loops[li].names,
+            norm,
+            it,
+            "The loop's Jacobian is singular; mark a connection in the loop "
+            "'delayed: true' or try solver.loops.method: fixed_point.",
+        )
+
+    def _nonfinite_from(self, t: float, states: tuple, outputs: tuple) -> None:
+        """:meth:`_raise_nonfinite` on the generated code's values."""
+        self._raise_nonfinite(t, list(states), outputs)
+
+    def _check_states_from(self, t: float, states: tuple, outputs: tuple) -> None:
+        """The interpreter's per-block state check, on the generated code's values."""
+        ext = {
+            b for b in range(len(self.c.blocks)) if isinstance(self.c.blocks[b], ExternalStateBlock)
+        }
+        for b in self.c.stepping:
+            xb = states[b]
+            if b in ext or xb is None:
+                continue
+            if not math.isfinite(sum(xb)) and not all(map(math.isfinite, xb)):
+                self._raise_nonfinite(t, list(states), outputs)
+
+    def _compile(self) -> None:
+        """Generate the run function once (``solver.engine: compiled``); note why not."""
+        if self.engine != "compiled" or self.compiled is not None:
+            return
+        from cosim.codegen import NotCompilable, generate
+
+        try:
+            self.compiled = generate(self)
+        except NotCompilable as e:
+            self.engine_note = f"interpreted: {e}"
+        except Exception as e:  # a generator bug must not cost the run: interpret it
+            self.engine_note = f"interpreted: code generation failed ({type(e).__name__}: {e})"
 
     # -- the run ------------------------------------------------------------------------------
     def output_pass(self, t: float, X: list, schedule: list | None = None) -> None:
@@ -722,14 +817,38 @@ class Master:
         op = "setup"
         started = [False] * len(blocks)
         self.error = None
+
+        def flush() -> None:
+            """Move the pending rows to the results and the sink, never half-way: a Ctrl-C
+            arriving meanwhile waits until the rows are in both."""
+            nonlocal sink_time
+            with guard:
+                rows = pending[:]
+                pending.clear()
+                data.extend(rows)
+                if on_rows is not None:
+                    ts = time.perf_counter()
+                    on_rows(rows)
+                    sink_time += time.perf_counter() - ts
+
+        guard = _InterruptGuard()
         wall0 = time.perf_counter()
+        self._compile()
+        run: Any = self.compiled
+        self.engine_used = "compiled" if run is not None else "interpreted"
+        self.codegen_s = time.perf_counter() - wall0
         try:
             for b, blk in enumerate(blocks):
                 blk.setup(c.names[b], params[b], self.dg.scenario.base_dir)
                 started[b] = True
             for b in external:
                 X[b] = blocks[b].initial_state(params[b], self.dg.nodes[c.names[b]].x0 or {})
-            while True:
+            if run is not None:
+                op = "output"
+                every = progress_every if progress is not None else 0
+                run.fn(X, pending.extend, pending, flush, progress, every)
+                k = n_steps
+            while run is None:
                 t = t0 + k * h
                 op = "output"
                 self.output_pass(t, X, schedule if k else None)
@@ -740,12 +859,7 @@ class Master:
                         self._raise_nonfinite(t, X)
                     pending.extend(row)
                     if len(pending) >= flush_every:
-                        data.extend(pending)
-                        if on_rows is not None:
-                            ts = time.perf_counter()
-                            on_rows(pending)
-                            sink_time += time.perf_counter() - ts
-                        pending = []
+                        flush()
                 if k == n_steps:
                     if progress is not None:
                         progress(t)
@@ -789,9 +903,14 @@ class Master:
                     self._apply_delayed(captured)
                 k += 1
         except CosimError as e:
+            if run is not None:
+                k = run.locate(e.__traceback__)[1].get("k", k)
             status, err, err_type = "failed", str(e), type(e).__name__
             self.error = e
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as e:
+            if run is not None:
+                loc = run.locate(e.__traceback__)[1]
+                k, t = loc.get("k", k), loc.get("t", t)
             e = RunInterrupted(f"interrupted at t={t:.6g} s")
             status, err, err_type = "failed", str(e), "RunInterrupted"
             self.error = e
@@ -799,18 +918,29 @@ class Master:
             import traceback
 
             frame = traceback.extract_tb(e.__traceback__)[-1]
-            where = f" ({frame.filename}:{frame.lineno})"
-            be = BlockRuntimeError(
-                self._culprit(op, t, X), op, t, f"{type(e).__name__}: {e}{where}"
-            )
+            if run is not None and frame.filename == run.filename:
+                where = " (generated code)"
+            else:
+                where = f" ({frame.filename}:{frame.lineno})"
+            if run is not None:
+                owner, loc = run.locate(e.__traceback__)
+                k = loc.get("k", k)
+                culprit, op = owner if owner is not None else ("<unknown>", op)
+                t = loc.get("tp" if op == "step" else "t", t)
+                where = "" if owner is None else where
+            else:
+                culprit = self._culprit(op, t, X)
+            be = BlockRuntimeError(culprit, op, t, f"{type(e).__name__}: {e}{where}")
             status, err, err_type = "failed", str(be), "BlockRuntimeError"
             self.error = be
         finally:
             wall = time.perf_counter() - wall0
-            if pending:
-                data.extend(pending)
-                if on_rows is not None:
-                    on_rows(pending)
+            guard.closing = True
+            try:
+                if pending:
+                    flush()
+            finally:
+                guard.close()
             for b, blk in enumerate(blocks):
                 if started[b]:
                     try:
@@ -835,6 +965,8 @@ class Master:
                 {"loop": lp.names, "evaluations": lp.evaluations, "jacobians": lp.jacobians}
                 for lp in c.loops
             ],
+            self.engine_used,
+            self.engine_note,
         )
         return result
 
@@ -865,8 +997,9 @@ class Master:
                 return c.names[b]
         return "<unknown>"
 
-    def _raise_nonfinite(self, t: float, X: list) -> None:
+    def _raise_nonfinite(self, t: float, X: list, Y: Any = None) -> None:
         c = self.c
+        Y = c.Y if Y is None else Y
         for b, name in enumerate(c.names):
             blk = c.blocks[b]
             if not isinstance(blk, ExternalStateBlock) and blk.has_state:
@@ -877,7 +1010,7 @@ class Master:
                             raise NonFiniteError(name, f"state {s.name}[{j}]", t, v)
         for b, name in enumerate(c.names):
             for o, port in enumerate(c.blocks[b].outputs):
-                for j, v in enumerate(c.Y[b][o]):
+                for j, v in enumerate(Y[b][o]):
                     if not math.isfinite(v):
                         raise NonFiniteError(name, f"output {port.name}[{j}]", t, v)
         # the sum overflowed but every value is finite: nothing to stop for

@@ -51,11 +51,12 @@ TOP_KEYS = (
 )
 BLOCK_KEYS = ("type", "params", "initial", "description")
 CONNECTION_KEYS = ("from", "to", "delayed", "initial")
-SOLVER_KEYS = ("step", "stop", "start", "algorithm", "record_every", "loops")
+SOLVER_KEYS = ("step", "stop", "start", "algorithm", "engine", "record_every", "loops")
 LOOP_KEYS = ("mode", "method", "tolerance", "max_iterations", "relaxation")
 PLOT_KEYS = ("signals", "error", "title", "ylabel")
 METRIC_KINDS = ("rmse", "max_abs")
 ALGORITHMS = ("gauss-seidel", "jacobi")
+ENGINES = ("compiled", "interpreted")
 MAX_EXTENDS_DEPTH = 10
 
 _REF = re.compile(
@@ -138,6 +139,7 @@ class SolverSpec:
     stop: float = 1.0
     start: float = 0.0
     algorithm: str = "gauss-seidel"
+    engine: str = "compiled"  # compiled (cosim.codegen) | interpreted (cosim.master)
     record_every: int = 1
     loops: LoopSettings = field(default_factory=LoopSettings)
     loc: Location = field(default_factory=Location)
@@ -692,6 +694,17 @@ def _parse_solver(raw: YMap, problems: list[Problem]) -> SolverSpec:
         )
     else:
         s.algorithm = alg
+    eng = node.get("engine", s.engine)
+    if eng not in ENGINES:
+        problems.append(
+            Problem(
+                "solver",
+                f"solver.engine must be one of {', '.join(ENGINES)}, got {eng!r}",
+                node.where("engine"),
+            )
+        )
+    else:
+        s.engine = eng
     re_ = node.get("record_every", 1)
     if isinstance(re_, bool) or not isinstance(re_, int) or re_ < 1:
         problems.append(

@@ -71,3 +71,17 @@ def simulate_block(
         x = block.step(k * h, h, x, u, p)
         xs.append(x)
     return xs
+
+
+def traced_block(block: Block, *, h: float = 1e-3, **params: Any):
+    """``block``'s maths as the compiled engine runs them (:func:`cosim.codegen.trace_block`):
+    ``.output(t, x, u)`` and ``.step(t, h, x, u)``, ``None`` where the block is called, not
+    traced. Compare them with ``block.output``/``block.step`` to check a block compiles to the
+    same floats."""
+    from cosim.codegen import trace_block
+
+    p = make_params(block, **params)
+    block.configure("test", p, ".")
+    sizes = [block.port_size(port, p) for port in block.inputs]
+    n_x = len(block.initial_state(p, {})) if block.has_state else 0
+    return trace_block(block, p, sizes, n_x, h), p

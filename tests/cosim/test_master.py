@@ -1,4 +1,6 @@
-"""The master algorithm against exact solutions: order of convergence, loops, delays, NaN."""
+"""The master algorithm against exact solutions: order of convergence, loops, delays, NaN.
+
+Every test runs twice: through the compiled engine (the default) and the interpreter."""
 
 from __future__ import annotations
 
@@ -10,7 +12,43 @@ import pytest
 from scipy.linalg import expm
 
 from cosim import api
+from cosim.block import SUBSTEPS, ContinuousBlock, Port, State, StaticBlock
+from cosim.master import Master
+from cosim.registry import register
 from tests.cosim.conftest import scenario
+
+
+@register("test_buggy")
+class Buggy(StaticBlock):
+    inputs = (Port("u", 1),)
+    outputs = (Port("y", 1),)
+
+    def output(self, t, x, u, p):
+        if t > 0.25:
+            raise RuntimeError("boom")
+        return (u[0],)
+
+
+@register("test_buggy_step")
+class BuggyStep(ContinuousBlock):
+    params = (SUBSTEPS,)
+    inputs = (Port("u", 1),)
+    outputs = (Port("y", 1, feedthrough=()),)
+    states = (State("x", 1),)
+
+    def output(self, t, x, u, p):
+        return (x,)
+
+    def derivative(self, t, x, u, p):
+        return [1.0 / (0.45 - u[0][0])]  # divides by zero when u = 0.45
+
+
+@pytest.fixture(autouse=True, params=["compiled", "interpreted"])
+def engine(request, monkeypatch):
+    if request.param == "interpreted":
+        monkeypatch.setattr(Master, "_compile", lambda self: None)
+    return request.param
+
 
 M, B, K = 1.0, 0.4, 2.0  # plant
 KP, KD, TF = 6.0, 1.5, 0.05  # PD with filtered derivative
@@ -198,19 +236,6 @@ metrics:
 
 
 def test_a_bug_in_a_block_fails_the_run_naming_the_block(tmp_path):
-    from cosim.block import Port, StaticBlock
-    from cosim.registry import register
-
-    @register("test_buggy")
-    class Buggy(StaticBlock):
-        inputs = (Port("u", 1),)
-        outputs = (Port("y", 1),)
-
-        def output(self, t, x, u, p):
-            if t > 0.25:
-                raise RuntimeError("boom")
-            return (u[0],)
-
     res = api.run(
         scenario("""\
 blocks:
@@ -224,6 +249,23 @@ solver: {step: 0.1, stop: 1.0}
     assert res.status == "failed"
     assert "block 'b' failed in output at t=0.3 s: RuntimeError: boom" in res.run["error"]
     assert len(res.time) == 3
+
+
+def test_a_bug_in_a_step_fails_the_run_naming_the_block_and_phase(tmp_path, engine):
+    res = api.run(
+        scenario("""\
+blocks:
+  s: {type: expression, params: {expr: "t + 0.05"}}
+  b: {type: test_buggy_step}
+connections: [s.y -> b.u]
+solver: {step: 0.1, stop: 1.0}
+"""),
+        out_dir=tmp_path,
+    )
+    assert res.run["engine"] == engine
+    assert res.status == "failed"
+    assert "block 'b' failed in step at t=0.3 s: ZeroDivisionError" in res.run["error"]
+    assert len(res.time) == 4  # the sweep steps b from 0.3 s with u(0.4 s) = 0.45
 
 
 def test_finite_values_whose_sum_overflows_are_not_a_nonfinite_stop(tmp_path):

@@ -1,0 +1,903 @@
+"""The compiled engine: a diagram's whole run loop generated as one Python function.
+
+:class:`cosim.master.Master` interprets a compiled diagram: per step it calls every block's
+methods and routes tuples between them. That costs far more than the blocks' arithmetic for
+the small models of teleoperation (2-vectors). This module instead generates, once per run,
+the source of one function that does exactly what the interpreter does, in the same order,
+with every block's maths inlined as statements on local variables:
+
+1. **Tracing.** Each block's own ``output``/``step`` is called with :class:`cosim.symbolic.Sym`
+   values; every operation it performs becomes a statement (:class:`Program`). The block's code
+   is written once, for floats; the generated code performs the same operations on the same
+   operands in the same order, so the results are the interpreter's bit for bit. A block that
+   cannot be traced (it branches on a value, it is an FMU) is called instead, as a method.
+2. **Routing** is resolved at generation time: a block's input is the variable that holds its
+   source's output at that point of the schedule (an environment of names), so a wire costs
+   nothing at run time.
+3. **Algebraic loops**: the interpreter's Newton/Broyden iteration (same start value, same
+   finite-difference Jacobian, same update, same tests), unrolled for the loop's unknowns, with
+   the loop's blocks inlined in the iteration. Statements that do not depend on the unknowns
+   are hoisted out of the iteration (computed once per step).
+4. **Clean-up**: common subexpressions are computed once, unused values not at all, and a value
+   used once is written into its use.
+
+Everything a run promises stays: recording, streaming to the sink, progress, non-finite stops
+(same messages), loop statistics, and an error in a block named with its phase and time (from
+the line of generated code that raised).
+"""
+
+from __future__ import annotations
+
+import linecache
+import math
+import re
+from collections import Counter
+from dataclasses import dataclass, field
+from typing import Any
+
+from cosim.block import ExternalStateBlock
+from cosim.symbolic import Sym, Tracer, TracingError
+
+_NAME = re.compile(r"\bv\d+\b")
+_IDENT = re.compile(r"\b[A-Za-z_][A-Za-z0-9_]*\b")
+MAX_NEST = 40  # parenthesis depth up to which single-use values are written into their use
+MAX_UNKNOWNS = 12  # loops with more torn scalars are left to the interpreter
+
+
+class Stmt:
+    """``targets = text``: one generated statement."""
+
+    __slots__ = ("depth", "owner", "pure", "region", "targets", "text")
+
+    def __init__(self, targets, text, pure, owner, region):
+        self.targets = targets
+        self.text = text
+        self.pure = pure
+        self.owner = owner
+        self.region = region
+        self.depth = 0
+
+
+def _is_one(v: Any) -> bool:
+    return v.__class__ in (float, int) and v == 1
+
+
+class Program(Tracer):
+    """The statements and template lines of the generated function, and the tracer."""
+
+    def __init__(self):
+        self.items: list[tuple[int, Any]] = []  # (indent, Stmt | str)
+        self.indent = 1
+        self.cse: dict[str, Any] = {}
+        self.glb: dict[str, Any] = {"_inf": math.inf, "_nan": math.nan, "abs": abs}
+        self.counter = 0
+        self.owner: tuple[str, str] | None = None
+        self.region = 0
+        self.capture: list[Stmt] | None = None
+        self.undo: list[str] = []
+
+    # -- text of values -----------------------------------------------------------------
+    def fmt(self, v: Any) -> str:
+        cls = v.__class__
+        if cls is Sym:
+            return v.text
+        if cls is float:
+            if v != v:
+                return "_nan"
+            if v in (math.inf, -math.inf):
+                return "_inf" if v > 0 else "(-_inf)"
+            r = repr(v)
+            return f"({r})" if r[0] == "-" else r
+        if cls is int:
+            return repr(v) if v >= 0 else f"({v!r})"
+        if cls is tuple and all(e.__class__ in (float, int, Sym) for e in v):
+            return "(" + "".join(self.fmt(e) + ", " for e in v) + ")"
+        raise TracingError(f"cannot trace a value of type {cls.__name__}")
+
+    def global_name(self, base: str, obj: Any) -> str:
+        name = base
+        k = 0
+        while name in self.glb and self.glb[name] is not obj:
+            k += 1
+            name = f"{base}_{k}"
+        self.glb[name] = obj
+        return name
+
+    # -- statements -----------------------------------------------------------------------
+    def _add(self, st: Stmt) -> None:
+        if self.capture is not None:
+            self.capture.append(st)
+        else:
+            self.items.append((self.indent, st))
+
+    def let(self, text: str, region: int) -> Sym:
+        hit = self.cse.get(text)
+        if hit is not None:
+            return hit
+        name = f"v{self.counter}"
+        self.counter += 1
+        self._add(Stmt([name], text, True, self.owner, region))
+        s = Sym(name, self, region)
+        self.cse[text] = s
+        self.undo.append(text)
+        return s
+
+    def effect(self, text: str) -> Sym:
+        """A statement with effects (a method call): never shared, moved or dropped."""
+        name = f"v{self.counter}"
+        self.counter += 1
+        region = self.region
+        self._add(Stmt([name], text, False, self.owner, region))
+        return Sym(name, self, region)
+
+    def line(self, text: str, indent: int | None = None) -> None:
+        self.items.append((self.indent if indent is None else indent, text))
+
+    def mark(self) -> tuple[int, int, int]:
+        target = self.capture if self.capture is not None else self.items
+        return (len(target), len(self.undo), self.counter)
+
+    def rollback(self, mark: tuple[int, int, int]) -> None:
+        target = self.capture if self.capture is not None else self.items
+        del target[mark[0] :]
+        for text in self.undo[mark[1] :]:
+            self.cse.pop(text, None)
+        del self.undo[mark[1] :]
+
+    # -- the tracer -----------------------------------------------------------------------
+    @staticmethod
+    def _region(*vals: Any) -> int:
+        return max((v.region for v in vals if v.__class__ is Sym), default=0)
+
+    def binop(self, op: str, a: Any, b: Any) -> Any:
+        # exact identities only: the generated code must give the interpreter's bits
+        if op == "*":
+            if _is_one(a) and b.__class__ is Sym:
+                return b
+            if _is_one(b) and a.__class__ is Sym:
+                return a
+        elif (op == "/" and _is_one(b)) or (
+            op == "-" and b.__class__ in (float, int) and b == 0 and math.copysign(1, b) > 0
+        ):
+            return a
+        return self.let(f"{self.fmt(a)} {op} {self.fmt(b)}", self._region(a, b))
+
+    def unary(self, op: str, a: Sym) -> Sym:
+        return self.let(f"{op}{a.text}", a.region)
+
+    def call(self, name: str, fn, args: tuple, n: int | None = None):
+        g = self.global_name(name, fn)
+        text = f"{g}({', '.join(self.fmt(a) for a in args)})"
+        region = self._region(*args)
+        if n is None:
+            return self.let(text, region)
+        hit = self.cse.get(text)
+        if hit is not None:
+            return hit
+        names = [f"v{self.counter + i}" for i in range(n)]
+        self.counter += n
+        self._add(Stmt(names, text, True, self.owner, region))
+        out = [Sym(nm, self, region) for nm in names]
+        self.cse[text] = out
+        self.undo.append(text)
+        return out
+
+    def select(self, c: Sym, a: Any, b: Any) -> Any:
+        return self.let(f"{self.fmt(a)} if {c.text} else {self.fmt(b)}", self._region(c, a, b))
+
+    # -- clean-up and rendering -----------------------------------------------------------
+    def _texts(self):
+        for _, it in self.items:
+            yield it.text if it.__class__ is Stmt else it
+
+    def optimize(self) -> None:
+        """Drop unused pure statements; write single-use values into their use."""
+        uses: Counter = Counter()
+        for text in self._texts():
+            uses.update(_NAME.findall(text))
+        items = self.items
+        alive = [True] * len(items)
+        defs = {}
+        for k, (_, it) in enumerate(items):
+            if it.__class__ is Stmt:
+                for nm in it.targets:
+                    defs[nm] = k
+        work = list(range(len(items)))
+        while work:
+            k = work.pop()
+            it = items[k][1]
+            if not alive[k] or it.__class__ is not Stmt or not it.pure:
+                continue
+            if any(uses[nm] for nm in it.targets):
+                continue
+            alive[k] = False
+            for nm in _NAME.findall(it.text):
+                uses[nm] -= 1
+                if uses[nm] == 0 and nm in defs:
+                    work.append(defs[nm])
+        self.items = items = [x for x, a in zip(items, alive) if a]
+        # forward substitution within runs of statements at one indentation
+        user: dict[str, int] = {}
+        for k, (_, it) in enumerate(items):
+            text = it.text if it.__class__ is Stmt else it
+            for nm in set(_NAME.findall(text)):
+                user[nm] = k if nm not in user else -1
+        drop = set()
+        for k, (ind, it) in enumerate(items):
+            if it.__class__ is not Stmt or not it.pure or len(it.targets) != 1:
+                continue
+            nm = it.targets[0]
+            j = user.get(nm, -1)
+            if j <= k or uses[nm] != 1:
+                continue
+            ok = all(items[m][1].__class__ is Stmt and items[m][0] == ind for m in range(k, j + 1))
+            tgt = items[j][1]
+            if not ok or tgt.owner != it.owner or it.depth >= MAX_NEST:
+                continue
+            tgt.text = re.sub(rf"\b{nm}\b", lambda _m, s=f"({it.text})": s, tgt.text, count=1)
+            tgt.depth = max(tgt.depth, it.depth + 1)
+            drop.add(k)
+        self.items = [x for k, x in enumerate(items) if k not in drop]
+
+    def render(self, header: str) -> tuple[str, dict[int, tuple[str, str]]]:
+        lines = [header]
+        owners: dict[int, tuple[str, str]] = {}
+        for ind, it in self.items:
+            pad = "    " * ind
+            if it.__class__ is Stmt:
+                lines.append(f"{pad}{', '.join(it.targets)} = {it.text}")
+                if it.owner is not None:
+                    owners[len(lines)] = it.owner
+            else:
+                lines.append(pad + it)
+        return "\n".join(lines) + "\n", owners
+
+
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass
+class CompiledRun:
+    """The generated function and what is needed to interpret its failures."""
+
+    fn: Any
+    source: str
+    filename: str
+    owners: dict[int, tuple[str, str]]
+    traced: list[str] = field(default_factory=list)  # "block.output" / "block.step" inlined
+    called: list[str] = field(default_factory=list)  # ... called as methods
+
+    def locate(self, tb) -> tuple[tuple[str, str] | None, dict]:
+        """(block, phase) of the generated line a traceback passes through, and that frame's
+        locals."""
+        found, loc = None, {}
+        while tb is not None:
+            if tb.tb_frame.f_code.co_filename == self.filename:
+                found = self.owners.get(tb.tb_lineno)
+                loc = tb.tb_frame.f_locals
+            tb = tb.tb_next
+        return found, loc
+
+
+class NotCompilable(Exception):
+    """The diagram needs the interpreter (the message says why)."""
+
+
+_counter = [0]
+
+
+class Generator:
+    """Generates the run function of a :class:`cosim.master.Master`."""
+
+    def __init__(self, master):
+        self.m = master
+        c = master.c
+        self.c = c
+        self.P = Program()
+        self.traced: set[str] = set()
+        self.called: set[str] = set()
+        dg = master.dg
+        bidx = {n: i for i, n in enumerate(c.names)}
+        self.in_sizes = [[len(u) for u in c.U[b]] for b in range(len(c.names))]
+        self.out_sizes = [[len(y) for y in c.Y[b]] for b in range(len(c.names))]
+        self.external = [isinstance(blk, ExternalStateBlock) for blk in c.blocks]
+        self.routes: dict[tuple[int, int], list[tuple[int, tuple]]] = {}
+        self.delayed: list[tuple[tuple, tuple]] = []
+        for w in dg.wires:
+            s, d = bidx[w.src], bidx[w.dst]
+            didx = w.dst_idx if w.dst_idx is not None else list(range(len(w.src_idx)))
+            for ks, kd in zip(w.src_idx, didx):
+                key = (d, w.dst_port, kd)
+                if w.delayed:
+                    self.delayed.append(((s, w.src_port, ks), key))
+                else:
+                    self.routes.setdefault((s, w.src_port), []).append((ks, key))
+        # the environment: what holds each output, input and state element now
+        self.Y: dict[tuple, Any] = {}
+        self.U: dict[tuple, Any] = {}
+        self.X: dict[tuple, Any] = {}
+        for b in range(len(c.names)):
+            for o, n in enumerate(self.out_sizes[b]):
+                for k in range(n):
+                    self.Y[(b, o, k)] = float(c.Y[b][o][k])
+            for i, n in enumerate(self.in_sizes[b]):
+                for j in range(n):
+                    self.U[(b, i, j)] = c.U[b][i][j]
+        self.regions = 0
+
+    # -- small helpers ------------------------------------------------------------------------
+    def sym(self, name: str, region: int = 0) -> Sym:
+        return Sym(name, self.P, region)
+
+    def state_names(self, b: int) -> list[str]:
+        if self.external[b]:
+            return [f"cx{b}_h"]
+        return [f"cx{b}_{j}" for j in range(len(self.c.x0[b]))]
+
+    def inputs_of(self, b: int) -> list[tuple]:
+        return [tuple(self.U[(b, i, j)] for j in range(n)) for i, n in enumerate(self.in_sizes[b])]
+
+    def state_of(self, b: int) -> Any:
+        if self.external[b]:
+            return self.X[(b, "h")]
+        return [self.X[(b, j)] for j in range(len(self.c.x0[b]))]
+
+    def _args_text(self, b: int, x: Any) -> tuple[str, str]:
+        P = self.P
+        xt = P.fmt(x) if x.__class__ is Sym else "[" + ", ".join(P.fmt(v) for v in x) + "]"
+        ut = "[" + ", ".join(P.fmt(u) for u in self.inputs_of(b)) + "]"
+        return xt, ut
+
+    def route(self, b: int, o: int) -> None:
+        for k, key in self.routes.get((b, o), ()):
+            self.U[key] = self.Y[(b, o, k)]
+
+    def _valid(self, vals: Any, sizes: list[int]) -> bool:
+        if not isinstance(vals, list | tuple) or len(vals) != len(sizes):
+            return False
+        for v, n in zip(vals, sizes):
+            if not isinstance(v, list | tuple) or len(v) != n:
+                return False
+            for e in v:
+                if e.__class__ not in (Sym, float, int):
+                    return False
+                if e.__class__ is Sym and e.tracer is not self.P:
+                    return False
+        return True
+
+    # -- one block's output and step ------------------------------------------------------------
+    def emit_output(self, b: int, t: Sym, phase: str, outs: list[int] | None = None) -> None:
+        c, P = self.c, self.P
+        blk, p, name = c.blocks[b], c.params[b], c.names[b]
+        P.owner = (name, phase)
+        x = self.state_of(b)
+        sizes = self.out_sizes[b]
+        ys = None
+        if not self.external[b]:
+            mark = P.mark()
+            try:
+                ys = blk.output(t, x, self.inputs_of(b), p)
+                if not self._valid(ys, sizes):
+                    raise TracingError("outputs of the wrong shape")
+                self.traced.add(f"{name}.output")
+            except Exception:
+                P.rollback(mark)
+                ys = None
+        if ys is None:
+            self.called.add(f"{name}.output")
+            xt, ut = self._args_text(b, x)
+            bn = P.global_name(f"B{b}", blk)
+            pn = P.global_name(f"P{b}", p)
+            r = P.effect(f"{bn}.output({t.text}, {xt}, {ut}, {pn})")
+            ys = [
+                [P.let(f"{r.text}[{o}][{k}]", r.region) for k in range(n)]
+                for o, n in enumerate(sizes)
+            ]
+        P.owner = None
+        for o in range(len(sizes)) if outs is None else outs:
+            for k in range(sizes[o]):
+                self.Y[(b, o, k)] = ys[o][k]
+            self.route(b, o)
+
+    def emit_step(self, b: int, t: Sym, h: float) -> None:
+        c, P = self.c, self.P
+        blk, p, name = c.blocks[b], c.params[b], c.names[b]
+        P.owner = (name, "step")
+        x = self.state_of(b)
+        if self.external[b]:
+            self.called.add(f"{name}.step")
+            xt, ut = self._args_text(b, x)
+            bn = P.global_name(f"B{b}", blk)
+            pn = P.global_name(f"P{b}", p)
+            self.X[(b, "h")] = P.effect(f"{bn}.step({t.text}, {h!r}, {xt}, {ut}, {pn})")
+            P.owner = None
+            return
+        n = len(x)
+        xn = None
+        mark = P.mark()
+        try:
+            xn = blk.step(t, h, x, self.inputs_of(b), p)
+            if not self._valid([xn], [n]):
+                raise TracingError("state of the wrong shape")
+            self.traced.add(f"{name}.step")
+        except Exception:
+            P.rollback(mark)
+            xn = None
+        if xn is None:
+            self.called.add(f"{name}.step")
+            xt, ut = self._args_text(b, x)
+            bn = P.global_name(f"B{b}", blk)
+            pn = P.global_name(f"P{b}", p)
+            r = P.effect(f"{bn}.step({t.text}, {h!r}, {xt}, {ut}, {pn})")
+            xn = [P.let(f"{r.text}[{j}]", r.region) for j in range(n)]
+        for j in range(n):
+            self.X[(b, j)] = xn[j]
+        P.owner = None
+
+    # -- algebraic loops -----------------------------------------------------------------------
+    def emit_loop(self, li: int, loop, t: Sym) -> None:
+        P, m = self.P, self.m
+        cfg = m.loop_cfg
+        pre = f"L{li}_"
+        n = sum(size for _, _, size in loop.torn)
+        elems = [(b, o, k) for b, o, size in loop.torn for k in range(size)]
+        Z = [f"{pre}z{i}" for i in range(n)]
+        R = [f"{pre}r{i}" for i in range(n)]
+        rs = ", ".join(R)
+        J = [[f"{pre}j{i}_{j}" for j in range(n)] for i in range(n)]
+
+        def tup(names):
+            return ", ".join(names) + ","
+
+        def mx(names):
+            return (
+                f"abs({names[0]})"
+                if len(names) == 1
+                else f"max({', '.join(map('abs({})'.format, names))})"
+            )
+
+        L = P.line
+        cur = [P.fmt(self.Y[e]) for e in elems]
+        L(f"if {pre}nh >= 2:")
+        L(f"{tup(Z)} = {tup([f'2.0 * {pre}n{i} - {pre}o{i}' for i in range(n)])}", P.indent + 1)
+        L("else:")
+        L(f"{tup(Z)} = {tup(cur)}", P.indent + 1)
+        # the loop's pass, captured: what does not depend on z is hoisted
+        self.regions += 1
+        rid = self.regions
+        P.region, P.capture = rid, []
+        zsym = [self.sym(z, rid) for z in Z]
+
+        def set_torn(j: int) -> None:
+            b, o, size = loop.torn[j]
+            a = sum(s for _, _, s in loop.torn[:j])
+            for k in range(size):
+                self.Y[(b, o, k)] = zsym[a + k]
+            self.route(b, o)
+
+        for j in range(len(loop.torn)):
+            set_torn(j)
+        for b, pins in loop.sequence:
+            self.emit_output(b, t, "output")
+            for j in pins:
+                set_torn(j)
+        g = [P.fmt(self.Y[e]) for e in elems]
+        captured = P.capture
+        P.region, P.capture = 0, None
+        base = P.indent
+        for st in captured:
+            if st.region < rid:
+                P.items.append((base, st))
+        tol, maxit = cfg.tolerance, cfg.max_iterations
+        L(f"{pre}it = 0")
+        L(f"{pre}last = _inf")
+        L(f"{pre}prev = False")
+        L(f"{pre}col = -1")
+        L("while True:")
+        P.indent = base + 1
+        for st in captured:
+            if st.region >= rid:
+                P.items.append((base + 1, st))
+        for i in range(n):
+            L(f"{R[i]} = {g[i]} - {Z[i]}")
+        L(f"{pre}nev += 1")
+        L(f"if {pre}col >= 0:")
+        P.indent = base + 2
+        col = ", ".join(f"({R[i]} - {pre}rb{i}) / {pre}dzj" for i in range(n))
+        L(f"{pre}cols.append(({col},))")
+        L(f"{pre}col += 1")
+        L(f"if {pre}col < {n}:")
+        zb = [f"{pre}zb{i}" for i in range(n)]
+        L(f"{pre}zl = [{', '.join(zb)}]", base + 3)
+        L(f"{pre}dzj = 1e-07 * max(1.0, abs({pre}zl[{pre}col]))", base + 3)
+        L(f"{pre}zl[{pre}col] += {pre}dzj", base + 3)
+        L(f"{tup(Z)} = {pre}zl", base + 3)
+        L("continue", base + 3)
+        L(f"{pre}Ji = _solve_inverse([list(_row) for _row in zip(*{pre}cols)])")
+        L(f"if {pre}Ji is None:")
+        L(f"_loop_singular({li}, t, {pre}normb, {pre}it)", base + 3)
+        L(f"{', '.join('(' + tup(row) + ')' for row in J)}, = {pre}Ji")
+        L(f"{pre}hasJ = True")
+        L(f"{pre}njac += 1")
+        L(f"{pre}col = -1")
+        L(f"{tup(Z)} = {tup(zb)}")
+        L(f"{tup(R)} = {tup([f'{pre}rb{i}' for i in range(n)])}")
+        L(f"{pre}norm = {pre}normb")
+        P.indent = base + 1
+        L("else:")
+        P.indent = base + 2
+        L(f"{pre}it += 1")
+        L(f"{pre}norm = {mx(R)}")
+        L(f"if {pre}norm <= {tol!r} * (1.0 + {mx(Z)}):")
+        L("break", base + 3)
+        L(f"if not isfinite({pre}norm):")
+        L(f"_loop_fail({li}, t, {pre}norm)", base + 3)
+        if cfg.method == "fixed_point":
+            w = cfg.relaxation
+            L(f"{tup(Z)} = {tup([f'{Z[i]} + {w!r} * {R[i]}' for i in range(n)])}")
+            L(f"if {pre}it >= {maxit}:")
+            L(f"_loop_fail({li}, t, {pre}norm)", base + 3)
+            L("continue")
+        else:
+            L(f"if not {pre}hasJ or {pre}norm > 0.5 * {pre}last:")
+            P.indent = base + 3
+            L(f"{tup(zb)} = {tup(Z)}")
+            L(f"{', '.join(f'{pre}rb{i}' for i in range(n))}, = {rs},")
+            L(f"{pre}normb = {pre}norm")
+            L(f"{pre}cols = []")
+            L(f"{pre}col = 0")
+            L(f"{pre}dzj = 1e-07 * max(1.0, abs({Z[0]}))")
+            L(f"{Z[0]} = {Z[0]} + {pre}dzj")
+            L("continue")
+            P.indent = base + 2
+            L(f"if {pre}prev:")
+            P.indent = base + 3
+            # Broyden's good update, the interpreter's arithmetic (cosim.master._broyden)
+            for i in range(n):
+                L(f"{pre}e{i} = {R[i]} - {pre}pr{i}")
+            for i in range(n):
+                terms = " + ".join(f"{J[i][j]} * {pre}e{j}" for j in range(n))
+                L(f"{pre}u{i} = 0.0 + {terms}")
+            for j in range(n):
+                terms = " + ".join(f"{pre}pd{i} * {J[i][j]}" for i in range(n))
+                L(f"{pre}w{j} = 0.0 + {terms}")
+            L(f"{pre}den = 0.0 + {' + '.join(f'{pre}pd{i} * {pre}u{i}' for i in range(n))}")
+            L(f"if not ({pre}den == 0.0 or not isfinite({pre}den)):")
+            for i in range(n):
+                L(f"{pre}q = ({pre}pd{i} - {pre}u{i}) / {pre}den", base + 4)
+                row = tup([f"{J[i][j]} + {pre}q * {pre}w{j}" for j in range(n)])
+                L(f"{tup(J[i])} = {row}", base + 4)
+        P.indent = base + 1
+        L(f"{pre}last = {pre}norm")
+        L(f"{', '.join(f'{pre}pr{i}' for i in range(n))}, = {rs},")
+        for i in range(n):
+            terms = " + ".join(f"{J[i][j]} * {R[j]}" for j in range(n))
+            L(f"{pre}pd{i} = -(0.0 + {terms})")
+        L(f"{pre}prev = True")
+        L(f"{tup(Z)} = {tup([f'{Z[i]} + {pre}pd{i}' for i in range(n)])}")
+        L(f"if {pre}it >= {maxit}:")
+        L(f"_loop_fail({li}, t, {pre}norm)", base + 2)
+        P.indent = base
+        o = [f"{pre}o{i}" for i in range(n)]
+        nn = [f"{pre}n{i}" for i in range(n)]
+        L(f"{tup(o)} = {tup(nn)}")
+        L(f"{tup(nn)} = {tup(Z)}")
+        L(f"{pre}nh += 1")
+        # after the loop the environment holds G(z) of the last pass: the interpreter's Y
+
+    # -- a pass over the schedule -----------------------------------------------------------------
+    def output_pass(self, t: Sym, schedule: list) -> None:
+        from cosim.master import Loop
+
+        for item in schedule:
+            if isinstance(item, Loop):
+                self.emit_loop(self.c.loops.index(item), item, t)
+            else:
+                self.emit_output(item, t, "output")
+
+    def emit_record(self, t: Sym) -> None:
+        P = self.P
+        vals = [P.fmt(self.Y[(b, o, k)]) for b, o, k in self.c.rec_get]
+        P.line(f"_row = ({', '.join(['t', *vals])},)")
+        P.line("if not isfinite(sum(_row)) and not all(map(isfinite, _row)):")
+        P.line(f"_nonfinite(t, {self._all_states()}, {self._all_outputs()})", P.indent + 1)
+        P.line("_extend(_row)")
+        P.line(f"if len(_pending) >= {self.flush_every}:")
+        P.line("_flush()", P.indent + 1)
+
+    def _all_states(self) -> str:
+        c, P = self.c, self.P
+        parts = []
+        for b in range(len(c.names)):
+            if self.external[b] or not c.blocks[b].has_state:
+                parts.append("None")
+            else:
+                parts.append("(" + "".join(P.fmt(v) + ", " for v in self.state_of(b)) + ")")
+        return "(" + "".join(p + ", " for p in parts) + ")"
+
+    def _all_outputs(self) -> str:
+        c, P = self.c, self.P
+        return (
+            "("
+            + "".join(
+                "("
+                + "".join(
+                    "(" + "".join(P.fmt(self.Y[(b, o, k)]) + ", " for k in range(n)) + "), "
+                    for o, n in enumerate(self.out_sizes[b])
+                )
+                + "), "
+                for b in range(len(c.names))
+            )
+            + ")"
+        )
+
+    # -- the whole function ---------------------------------------------------------------------
+    def generate(self) -> CompiledRun:
+        m, c, P = self.m, self.c, self.P
+        for lp in c.loops:
+            if sum(s for _, _, s in lp.torn) > MAX_UNKNOWNS:
+                raise NotCompilable(f"an algebraic loop with more than {MAX_UNKNOWNS} unknowns")
+        h, t0, n_steps = m.h, m.t0, m.n_steps
+        ncol = 1 + len(c.rec_get)
+        self.flush_every = max(1, 2000 // ncol) * ncol
+        gs = m.algorithm == "gauss-seidel"
+        L = P.line
+        nb = len(c.names)
+        stateful = [b for b in range(nb) if c.blocks[b].has_state]
+        for b in stateful:
+            names = self.state_names(b)
+            if self.external[b]:
+                self.X[(b, "h")] = self.sym(names[0])
+                L(f"{names[0]} = X[{b}]")
+            else:
+                for j, nm in enumerate(names):
+                    self.X[(b, j)] = self.sym(nm)
+                if names:
+                    L(f"{', '.join(names)}, = X[{b}]")
+        for li, lp in enumerate(c.loops):
+            n = sum(s for _, _, s in lp.torn)
+            pre = f"L{li}_"
+            L(f"{pre}nh = len(_LOOPS[{li}].history)")
+            L(f"{pre}nev = _LOOPS[{li}].evaluations")
+            L(f"{pre}njac = _LOOPS[{li}].jacobians")
+            L(f"if {pre}nh >= 2:")
+            L(f"({', '.join(f'{pre}o{i}' for i in range(n))},) = _LOOPS[{li}].history[-2]", 2)
+            L(f"({', '.join(f'{pre}n{i}' for i in range(n))},) = _LOOPS[{li}].history[-1]", 2)
+            L("else:")
+            L(
+                " = ".join(
+                    [*(f"{pre}o{i}" for i in range(n)), *(f"{pre}n{i}" for i in range(n)), "0.0"]
+                ),
+                2,
+            )
+            L(f"{pre}hasJ = _LOOPS[{li}].jac_inv is not None")
+            L(f"if {pre}hasJ:")
+            L(
+                ", ".join(
+                    "(" + ", ".join(f"{pre}j{i}_{j}" for j in range(n)) + ",)" for i in range(n)
+                )
+                + f", = _LOOPS[{li}].jac_inv",
+                2,
+            )
+            L("else:")
+            L(" = ".join([*(f"{pre}j{i}_{j}" for i in range(n) for j in range(n)), "0.0"]), 2)
+            L(
+                " = ".join(
+                    [*(f"{pre}pr{i}" for i in range(n)), *(f"{pre}pd{i}" for i in range(n)), "0.0"]
+                )
+            )
+        L("k = 0")
+        L("t = tp = " + repr(t0))
+        L("try:")
+        P.indent = 2
+        tsym, tpsym = self.sym("t"), self.sym("tp")
+        L(f"t = {t0!r} + 0 * {h!r}")
+        self.output_pass(tsym, c.schedule)
+        self.emit_record(tsym)
+        # the steps: the loop body is emitted once; what it reads before writing is carried
+        swept = {b for b, _, reeval, _ in c.gs_order if reeval} if gs else set()
+        schedule = [
+            it
+            for it in c.schedule
+            if not (isinstance(it, int) and it in swept and c.blocks[it].kind == "source")
+        ]
+        before = dict(self.Y), dict(self.U)
+        carried: dict[str, tuple[str, tuple]] = {}
+        for key in self.Y:
+            nm = "cy" + "_".join(map(str, key))
+            carried[nm] = ("Y", key)
+            self.Y[key] = self.sym(nm)
+        for key in self.U:
+            nm = "cu" + "_".join(map(str, key))
+            carried[nm] = ("U", key)
+            self.U[key] = self.sym(nm)
+        P.cse.clear()
+        for_at = len(P.items)
+        L(f"for k in range(1, {n_steps + 1}):")
+        P.indent = 3
+        body_at = len(P.items)
+        L("if _progress_every and (k - 1) % _progress_every == 0:")
+        L("_progress(t)", 4)
+        L("tp = t")
+        L(f"t = {t0!r} + k * {h!r}")
+        captured = [self.Y[src] for src, _ in self.delayed]
+        if gs:
+            for b, st, reeval, part in c.gs_order:
+                if st:
+                    self.emit_step(b, tpsym, h)
+                if reeval:
+                    self.emit_output(b, tsym, "step", None if part is None else part[0])
+        else:
+            for b in c.stepping:
+                self.emit_step(b, tpsym, h)
+        check = [b for b in c.stepping if not self.external[b]]
+        xs = [P.fmt(self.X[(b, j)]) for b in check for j in range(len(c.x0[b]))]
+        if xs:
+            L(f"if not isfinite({' + '.join(['0.0', *xs])}):")
+            L(f"_check_states(tp + {h!r}, {self._all_states()}, {self._all_outputs()})", 4)
+        for (_, dst), v in zip(self.delayed, captured):
+            self.U[dst] = v
+        self.output_pass(tsym, schedule)
+        re_ = m.record_every
+        if re_ == 1:
+            self.emit_record(tsym)
+        else:
+            L(f"if k % {re_} == 0 or k == {n_steps}:")
+            P.indent = 4
+            self.emit_record(tsym)
+            P.indent = 3
+        # carry: what the body reads of the previous iteration
+        used: set[str] = set()
+        for _, it in P.items[body_at:]:
+            used.update(_IDENT.findall(it.text if it.__class__ is Stmt else it))
+        need = {nm for nm in carried if nm in used}
+        ends: dict[str, str] = {}
+        while True:
+            grew = False
+            for nm in list(need):
+                kind, key = carried[nm]
+                v = (self.Y if kind == "Y" else self.U)[key]
+                txt = P.fmt(v)
+                ends[nm] = txt
+                if v.__class__ is Sym and v.text in carried and v.text not in need:
+                    need.add(v.text)
+                    grew = True
+            if not grew:
+                break
+        assign = [(nm, txt) for nm, txt in sorted(ends.items()) if txt != nm]
+        for b in stateful:
+            names = self.state_names(b)
+            vals = (
+                [P.fmt(self.X[(b, "h")])]
+                if self.external[b]
+                else [P.fmt(self.X[(b, j)]) for j in range(len(names))]
+            )
+            assign += [(nm, v) for nm, v in zip(names, vals) if nm != v]
+        if assign:
+            L(f"{', '.join(a for a, _ in assign)}, = {', '.join(v for _, v in assign)},")
+        init = []
+        for nm in sorted(need):
+            kind, key = carried[nm]
+            init.append((nm, P.fmt((before[0] if kind == "Y" else before[1])[key])))
+        P.items[for_at:for_at] = [(2, f"{nm} = {v}") for nm, v in init]
+        P.indent = 2
+        L("if _progress_every or _progress is not None:")
+        L("_progress(t)", 3)
+        P.indent = 1
+        L("finally:")
+        for b in stateful:
+            names = self.state_names(b)
+            L(f"X[{b}] = {names[0]}" if self.external[b] else f"X[{b}] = [{', '.join(names)}]", 2)
+        for li, lp in enumerate(c.loops):
+            n = sum(s for _, _, s in lp.torn)
+            pre = f"L{li}_"
+            L(f"_LOOPS[{li}].evaluations = {pre}nev", 2)
+            L(f"_LOOPS[{li}].jacobians = {pre}njac", 2)
+            L(f"if {pre}hasJ:", 2)
+            L(
+                f"_LOOPS[{li}].jac_inv = ["
+                + ", ".join(
+                    "[" + ", ".join(f"{pre}j{i}_{j}" for j in range(n)) + "]" for i in range(n)
+                )
+                + "]",
+                3,
+            )
+            L(f"if {pre}nh >= 2:", 2)
+            L(
+                f"_LOOPS[{li}].history = [[{', '.join(f'{pre}o{i}' for i in range(n))}], "
+                f"[{', '.join(f'{pre}n{i}' for i in range(n))}]]",
+                3,
+            )
+            L(f"elif {pre}nh == 1:", 2)
+            L(f"_LOOPS[{li}].history = [[{', '.join(f'{pre}n{i}' for i in range(n))}]]", 3)
+        P.optimize()
+        header = "def _run(X, _extend, _pending, _flush, _progress, _progress_every):"
+        src, owners = P.render(header)
+        _counter[0] += 1
+        filename = f"<cosim-generated-{_counter[0]}>"
+        glb = dict(P.glb)
+        glb.update(
+            isfinite=math.isfinite,
+            _LOOPS=c.loops,
+            _solve_inverse=_solve_inverse(),
+            _loop_fail=m._loop_fail,
+            _loop_singular=m._loop_singular,
+            _nonfinite=m._nonfinite_from,
+            _check_states=m._check_states_from,
+        )
+        code = compile(src, filename, "exec")
+        linecache.cache[filename] = (len(src), None, src.splitlines(True), filename)
+        ns: dict[str, Any] = {}
+        exec(code, glb, ns)
+        return CompiledRun(
+            ns["_run"], src, filename, owners, sorted(self.traced), sorted(self.called)
+        )
+
+
+def _solve_inverse():
+    from cosim.master import _solve_inverse as f
+
+    return f
+
+
+def generate(master) -> CompiledRun:
+    """The run function for ``master``; raises :class:`NotCompilable` if it needs the
+    interpreter."""
+    return Generator(master).generate()
+
+
+# -- one block on its own (cosim.testing.traced_block) -------------------------------------------
+
+
+@dataclass
+class TracedBlock:
+    """A block's ``output`` and ``step`` as generated code, callable with floats.
+
+    ``output``/``step`` are ``None`` where the block's method cannot be traced (the compiled
+    engine then calls the method instead); ``source`` is the generated code.
+    """
+
+    output: Any
+    step: Any
+    source: str
+
+
+def _function(P: Program, name: str, args: list[str], unpack: list[str], result: str):
+    P.items[0:0] = [(1, line) for line in unpack]
+    P.line(f"return {result}")
+    P.optimize()
+    src, _ = P.render(f"def {name}({', '.join(args)}):")
+    _counter[0] += 1
+    filename = f"<cosim-traced-{_counter[0]}>"
+    linecache.cache[filename] = (len(src), None, src.splitlines(True), filename)
+    ns: dict[str, Any] = {}
+    exec(compile(src, filename, "exec"), {**P.glb, "isfinite": math.isfinite}, ns)
+    return ns[name], src
+
+
+def trace_block(block, p, in_sizes: list[int], n_x: int, h: float) -> TracedBlock:
+    """Trace ``block.output`` and ``block.step`` (step ``h``, s) for inputs of ``in_sizes``
+    and ``n_x`` states."""
+    sources = []
+    fns = []
+    for what in ("output", "step"):
+        P = Program()
+        t = Sym("t", P)
+        x = [Sym(f"x{j}", P) for j in range(n_x)]
+        u = [tuple(Sym(f"u{i}_{j}", P) for j in range(n)) for i, n in enumerate(in_sizes)]
+        unpack = [f"{', '.join(s.text for s in x)}, = x"] if x else []
+        unpack += [f"{', '.join(s.text for s in ui)}, = u[{i}]" for i, ui in enumerate(u) if ui]
+        try:
+            if what == "output":
+                vals = block.output(t, x, u, p)
+                result = "(" + "".join(P.fmt(tuple(v)) + ", " for v in vals) + ")"
+                fn, src = _function(P, "traced_output", ["t", "x", "u"], unpack, result)
+            else:
+                vals = block.step(t, h, x, u, p)
+                result = "[" + ", ".join(P.fmt(v) for v in vals) + "]"
+                fn, src = _function(P, "traced_step", ["t", "h", "x", "u"], unpack, result)
+        except Exception:
+            fn, src = None, ""
+        fns.append(fn)
+        sources.append(src)
+    return TracedBlock(fns[0], fns[1], "\n".join(sources))

@@ -1,0 +1,274 @@
+"""The compiled engine (cosim.codegen) gives the interpreter's floats, bit for bit."""
+
+from __future__ import annotations
+
+import math
+import struct
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from cosim import api
+from cosim.codegen import Program, trace_block
+from cosim.master import Master
+from cosim.registry import block_types
+from cosim.symbolic import Sym
+from cosim.testing import make_params, traced_block
+from tests.cosim.conftest import scenario
+
+ROOT = Path(__file__).resolve().parents[2]
+SCENARIOS = sorted(p for p in (ROOT / "scenarios").rglob("*.yaml") if "fragments" not in p.parts)
+
+
+def bits(v: float) -> int:
+    """The float's bit pattern; every NaN counts as one value (payloads may differ)."""
+    return -1 if v != v else struct.unpack("<q", struct.pack("<d", v))[0]
+
+
+def same_bits(a, b) -> bool:
+    a, b = np.asarray(a, dtype=float).ravel(), np.asarray(b, dtype=float).ravel()
+    return a.shape == b.shape and all(bits(x) == bits(y) for x, y in zip(a, b))
+
+
+def run_both(sc):
+    out = {}
+    for engine in ("interpreted", "compiled"):
+        dg = api.validate(sc)
+        dg.scenario.solver.engine = engine
+        m = Master(dg)
+        rr, _ = api.simulate(dg, master=m)
+        out[engine] = (m, rr)
+    return out
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
+def test_every_shipped_scenario_compiles_to_the_interpreters_bits(path):
+    sc = api.load(path, ["solver.stop=1.5"] if "paper" in path.parts else None)
+    both = run_both(sc)
+    (_, ri), (mc, rc) = both["interpreted"], both["compiled"]
+    assert mc.engine_used == "compiled", mc.engine_note
+    assert ri.status == rc.status == "complete"
+    assert ri.columns == rc.columns
+    a, b = np.frombuffer(ri.data), np.frombuffer(rc.data)
+    assert a.shape == b.shape and np.array_equal(a.view(np.int64), b.view(np.int64))
+    assert ri.loop_stats == rc.loop_stats
+    # every block is inlined except the FMUs, which are called
+    fmus = {n for n, nd in mc.dg.nodes.items() if nd.block.type_name == "fmu"}
+    assert {c.split(".")[0] for c in mc.compiled.called} == fmus
+
+
+def test_the_loops_invariant_work_is_hoisted_out_of_the_iteration():
+    """The robots' and controllers' sin/cos depend on the states only: none is left inside
+    the Newton iteration of the paper's loop, which holds only what depends on its unknowns."""
+    dg = api.validate(api.load(ROOT / "scenarios/paper/proposed_noise.yaml"))
+    m = Master(dg)
+    m._compile()
+    lines = m.compiled.source.splitlines()
+    k = next(i for i, ln in enumerate(lines) if ln.strip().startswith("for k in range"))
+    w = next(i for i in range(k, len(lines)) if lines[i].strip() == "while True:")
+    indent = len(lines[w]) - len(lines[w].lstrip())
+    body = []
+    for ln in lines[w + 1 :]:
+        if ln.strip() and len(ln) - len(ln.lstrip()) <= indent:
+            break
+        body.append(ln)
+    text = "\n".join(body)
+    assert "L0_z0" in text  # the loop's pass is inlined here
+    assert "sin(" not in text and "cos(" not in text
+    assert "noise_values" not in text  # the sensors' noise is drawn once per step
+
+
+# -- the tracer on its own ---------------------------------------------------------------------
+
+SPECIAL = [0.0, -0.0, 1.0, -1.0, 2.0, 0.5, 1e308, -1e-310, math.inf, -math.inf, math.nan]
+leaf = st.one_of(st.sampled_from(["x", "y", "z"]), st.sampled_from(SPECIAL), st.floats())
+OPS = ["+", "-", "*", "/", "neg", "sin", "abs", "sel"]
+
+
+def tree(depth):
+    if depth == 0:
+        return leaf
+    sub = tree(depth - 1)
+    return st.one_of(leaf, st.tuples(st.sampled_from(OPS), sub, sub))
+
+
+def evaluate(node, env, sin):
+    from cosim.symbolic import select
+
+    if isinstance(node, str):
+        return env[node]
+    if isinstance(node, float):
+        return node
+    op, a, b = node
+    a, b = evaluate(a, env, sin), evaluate(b, env, sin)
+    if op == "+":
+        return a + b
+    if op == "-":
+        return a - b
+    if op == "*":
+        return a * b
+    if op == "/":
+        return a / b if (b.__class__ is Sym or b != 0.0) else a
+    if op == "neg":
+        return -a
+    if op == "sin":
+        return sin(a) if (a.__class__ is Sym or math.isfinite(a)) else a
+    if op == "abs":
+        return abs(a)
+    return (
+        select(a > b, a, b) if (a.__class__ is Sym or b.__class__ is Sym) else (a if a > b else b)
+    )
+
+
+@settings(max_examples=300, deadline=None)
+@given(tree(4), st.lists(st.sampled_from(SPECIAL) | st.floats(), min_size=3, max_size=3))
+def test_traced_arithmetic_gives_the_same_bits_as_floats(node, vals):
+    """Random expressions over special values (signed zeros, 1, -1, inf, NaN): the generated
+    code, with its shared subexpressions and rewritten identities, gives Python's floats."""
+    from cosim import symbolic
+
+    P = Program()
+    env = {v: Sym(v, P) for v in "xyz"}
+    try:
+        sym = evaluate(node, env, symbolic.sin)
+    except ZeroDivisionError:
+        return
+    result = P.fmt(sym)
+    P.items[0:0] = [(1, "x, y, z = args")]
+    P.line(f"return {result}")
+    P.optimize()
+    src, _ = P.render("def f(args):")
+    ns: dict = {}
+    exec(compile(src, "<test>", "exec"), dict(P.glb), ns)
+    fenv = dict(zip("xyz", vals))
+    try:
+        want = evaluate(node, fenv, math.sin)
+    except (ZeroDivisionError, ValueError, OverflowError):
+        return  # symbolic guards differ from the float ones only where floats raise
+    try:
+        got = ns["f"](vals)
+    except (ZeroDivisionError, ValueError, OverflowError):
+        return  # where the float evaluation's guards (b != 0, finite sin) stepped in
+    assert bits(got) == bits(want), src
+
+
+def test_an_untraceable_branch_is_called_not_traced():
+    """A block that branches on a value is called as a method; its result is the same."""
+    res_i = api.run(scenario(STEP_SOURCE, overrides=["solver.engine=interpreted"]))
+    res_c = api.run(scenario(STEP_SOURCE))
+    assert same_bits(res_i.data, res_c.data)
+    dg = api.validate(scenario(STEP_SOURCE))
+    m = Master(dg)
+    m._compile()
+    assert "s.output" in m.compiled.called and "i.step" in m.compiled.traced
+
+
+STEP_SOURCE = """\
+blocks:
+  s: {type: step, params: {time: 0.35, initial: 1.0, final: -2.0}}
+  i: {type: integrator}
+connections: [s.y -> i.u]
+solver: {step: 0.1, stop: 1.0}
+"""
+
+
+# -- every block type, traced against its own methods ------------------------------------------
+
+MUST_TRACE = {
+    "adaptive_master_controller",
+    "adaptive_slave_controller",
+    "conventional_slave_controller",
+    "constant",
+    "deadzone",
+    "environment_impedance",
+    "first_order",
+    "force_channel",
+    "gain",
+    "impedance",
+    "integrator",
+    "local_force_feedback",
+    "mass_spring_damper",
+    "noise",
+    "operator_impedance",
+    "pd_controller",
+    "robot2dof",
+    "sum",
+    "unit_delay",
+}
+
+
+def _values(rng, n):
+    """Inputs near the blocks' branch points (dead band +-15, boundary layer +-0.1) and
+    elsewhere."""
+    pool = np.array([0.0, -0.0, 15.0, -15.0, 0.1, -0.1, 1.0, -1.0])
+    v = rng.uniform(-20.0, 20.0, n)
+    pick = rng.random(n) < 0.3
+    v[pick] = rng.choice(pool, pick.sum())
+    return [float(e) for e in v]
+
+
+@pytest.mark.parametrize("name", sorted(set(block_types()) - {"fmu"}))
+def test_each_block_type_traces_to_its_own_floats(name):
+    cls = block_types()[name]
+    blk = cls()
+    tb, p = traced_block(blk, h=1e-3)
+    if name in MUST_TRACE:
+        assert tb.output is not None and (tb.step is not None or not blk.has_state), name
+    rng = np.random.default_rng(abs(hash(name)) % 2**32)
+    sizes = [blk.port_size(port, p) for port in blk.inputs]
+    x0 = blk.initial_state(p, {}) if blk.has_state else []
+    for _ in range(200):
+        t = float(rng.uniform(0.0, 5.0))
+        u = [tuple(_values(rng, n)) for n in sizes]
+        x = [float(v) for v in (np.asarray(x0) + rng.normal(0.0, 0.3, len(x0)))]
+        if name == "noise":
+            x[-1] = float(rng.integers(-1, 100))
+        if tb.output is not None:
+            want = blk.output(t, list(x), u, p)
+            got = tb.output(t, list(x), u)
+            assert all(same_bits(a, b) for a, b in zip(want, got)), (name, t, x, u)
+        if tb.step is not None:
+            t = round(t, 3)  # a communication point: one noise sample per step
+            want = blk.step(t, 1e-3, list(x), u, p)
+            got = tb.step(t, 1e-3, list(x), u)
+            assert same_bits(want, got), (name, t, x, u)
+
+
+def test_paper_blocks_with_their_alternatives_trace_too():
+    """The parameters that switch a decision of the paper (docs/paper-notes.md) keep the block
+    compiled."""
+    cases = [
+        ("robot2dof", {"coriolis": "printed", "substeps": 3, "b": [0.1, 0.2]}),
+        ("adaptive_master_controller", {"adaptation_regressor": "Y_m"}),
+        ("adaptive_slave_controller", {"E_s_term": "regressor", "theta_s0_mode": "as_printed"}),
+        ("impedance", {"mass_term": "none", "role": "environment"}),
+        ("conventional_slave_controller", {"variant": "slotine_li"}),
+    ]
+    rng = np.random.default_rng(5)
+    for name, params in cases:
+        blk = block_types()[name]()
+        p = make_params(blk, **params)
+        blk.configure("b", p, ".")
+        sizes = [blk.port_size(port, p) for port in blk.inputs]
+        x0 = blk.initial_state(p, {})
+        tb = trace_block(blk, p, sizes, len(x0), 1e-3)
+        assert tb.output is not None and tb.step is not None, name
+        for _ in range(50):
+            u = [tuple(_values(rng, n)) for n in sizes]
+            x = list(x0)
+            assert all(
+                same_bits(a, b) for a, b in zip(blk.output(0.2, x, u, p), tb.output(0.2, x, u))
+            ), name
+            assert same_bits(blk.step(0.2, 1e-3, x, u, p), tb.step(0.2, 1e-3, x, u)), name
+
+
+def test_engine_is_a_solver_choice_and_reported(tmp_path):
+    import json
+
+    res = api.run(scenario(STEP_SOURCE, overrides=["solver.engine=interpreted"]), out_dir=tmp_path)
+    assert json.loads((tmp_path / "run.json").read_text())["engine"] == "interpreted"
+    assert res.run["engine"] == "interpreted"
+    assert api.run(scenario(STEP_SOURCE)).run["engine"] == "compiled"
