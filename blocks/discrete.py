@@ -131,9 +131,26 @@ def sample_index(t: float, ts: float, k_last: float) -> float:
 def noise_values(seed_hash: int, k: float, mean, sigma) -> list[float]:
     """``mean + sigma * N(0, 1)`` per element for sample ``k`` (units of the signal), the
     normal deviates :func:`standard_normal` ``(seed, k, element)`` with ``seed_hash =
-    splitmix64(seed)``."""
-    hk = splitmix64(seed_hash ^ (int(k) & _MASK64))  # shared by the elements
-    return [
-        mu + sg * _normal(hk, i)  # w = mean + sigma * N(0, 1)
-        for i, (mu, sg) in enumerate(zip(mean, sigma))
-    ]
+    splitmix64(seed)``.
+
+    The hot path of noisy runs: :func:`splitmix64` and :func:`_normal` inlined (the same
+    integer and float operations; ``tests/blocks/test_discrete.py`` compares them)."""
+    M = _MASK64
+    z = ((seed_hash ^ (int(k) & M)) + 0x9E3779B97F4A7C15) & M
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & M
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & M
+    hk = z ^ (z >> 31)  # the index hash, shared by the elements
+    out = []
+    for i, (mu, sg) in enumerate(zip(mean, sigma)):
+        z = ((hk ^ i) + 0x9E3779B97F4A7C15) & M
+        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & M
+        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & M
+        h = z ^ (z >> 31)
+        z = (h + 0x9E3779B97F4A7C15) & M
+        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & M
+        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & M
+        u1 = ((h >> 11) + 1) * _TWO_POW_M53  # uniform on (0, 1]
+        u2 = ((z ^ (z >> 31)) >> 11) * _TWO_POW_M53  # uniform on [0, 1)
+        w = math.sqrt(-2.0 * math.log(u1)) * math.cos(_TWO_PI * u2)  # Box-Muller
+        out.append(mu + sg * w)  # w = mean + sigma * N(0, 1)
+    return out

@@ -75,6 +75,7 @@ class Program(Tracer):
         self.region = 0
         self.capture: list[Stmt] | None = None
         self.undo: list[str] = []
+        self.negated: dict[str, Sym] = {}  # name of -x -> x
 
     # -- text of values -----------------------------------------------------------------
     def fmt(self, v: Any) -> str:
@@ -150,20 +151,34 @@ class Program(Tracer):
         return max((v.region for v in vals if v.__class__ is Sym), default=0)
 
     def binop(self, op: str, a: Any, b: Any) -> Any:
-        # exact identities only: the generated code must give the interpreter's bits
+        # exact identities only (IEEE 754: x - y is x + (-y), negation flips the sign bit):
+        # the generated code must give the interpreter's bits
+        neg = self.negated
         if op == "*":
-            if _is_one(a) and b.__class__ is Sym:
-                return b
-            if _is_one(b) and a.__class__ is Sym:
-                return a
-        elif (op == "/" and _is_one(b)) or (
-            op == "-" and b.__class__ in (float, int) and b == 0 and math.copysign(1, b) > 0
-        ):
+            if b.__class__ is Sym and a.__class__ in (float, int) and abs(a) == 1:
+                return b if a > 0 else self.unary("-", b)
+            if a.__class__ is Sym and b.__class__ in (float, int) and abs(b) == 1:
+                return a if b > 0 else self.unary("-", a)
+        elif op == "/" and _is_one(b):
             return a
+        elif op == "-":
+            if b.__class__ in (float, int) and b == 0 and math.copysign(1, b) > 0:
+                return a
+            if b.__class__ is Sym and b.text in neg:
+                return self.binop("+", a, neg[b.text])  # a - (-x) = a + x
+        elif op == "+":
+            if b.__class__ is Sym and b.text in neg:
+                return self.binop("-", a, neg[b.text])  # a + (-x) = a - x
+            if a.__class__ is Sym and a.text in neg:
+                return self.binop("-", b, neg[a.text])  # (-x) + b = b - x
         return self.let(f"{self.fmt(a)} {op} {self.fmt(b)}", self._region(a, b))
 
     def unary(self, op: str, a: Sym) -> Sym:
-        return self.let(f"{op}{a.text}", a.region)
+        if a.text in self.negated:
+            return self.negated[a.text]  # -(-x) = x
+        s = self.let(f"{op}{a.text}", a.region)
+        self.negated[s.text] = a
+        return s
 
     def call(self, name: str, fn, args: tuple, n: int | None = None):
         g = self.global_name(name, fn)
@@ -449,12 +464,16 @@ class Generator:
         def tup(names):
             return ", ".join(names) + ","
 
-        def mx(names):
-            return (
-                f"abs({names[0]})"
-                if len(names) == 1
-                else f"max({', '.join(map('abs({})'.format, names))})"
-            )
+        def max_abs(target: str, names: list[str]) -> None:
+            """``target = max(abs(n) for n in names)`` as conditional expressions: the same
+            comparisons (NaN included: max keeps the first NaN and skips later ones), only the
+            sign of a zero may differ, which no use of a norm sees; no builtin calls."""
+            v = names[0]
+            L(f"{target} = {v} if {v} >= 0.0 else -{v}")
+            for v in names[1:]:
+                L(f"{pre}a = {v} if {v} >= 0.0 else -{v}")
+                L(f"if {pre}a > {target}:")
+                L(f"{target} = {pre}a", P.indent + 1)
 
         L = P.line
         cur = [P.fmt(self.Y[e]) for e in elems]
@@ -488,6 +507,18 @@ class Generator:
         for st in captured:
             if st.region < rid:
                 P.items.append((base, st))
+        # what the residual does not need (values only recorded) is computed once, after
+        # the iteration, from its final values
+        body = [st for st in captured if st.region >= rid]
+        need = set(_NAME.findall(" ".join(g)))
+        inside = []
+        for st in reversed(body):
+            if not st.pure or any(nm in need for nm in st.targets):
+                inside.append(st)
+                need.update(_NAME.findall(st.text))
+        inside.reverse()
+        keep = set(map(id, inside))
+        after = [st for st in body if id(st) not in keep]
         tol, maxit = cfg.tolerance, cfg.max_iterations
         L(f"{pre}it = 0")
         L(f"{pre}last = _inf")
@@ -495,9 +526,8 @@ class Generator:
         L(f"{pre}col = -1")
         L("while True:")
         P.indent = base + 1
-        for st in captured:
-            if st.region >= rid:
-                P.items.append((base + 1, st))
+        for st in inside:
+            P.items.append((base + 1, st))
         for i in range(n):
             L(f"{R[i]} = {g[i]} - {Z[i]}")
         L(f"{pre}nev += 1")
@@ -527,8 +557,9 @@ class Generator:
         L("else:")
         P.indent = base + 2
         L(f"{pre}it += 1")
-        L(f"{pre}norm = {mx(R)}")
-        L(f"if {pre}norm <= {tol!r} * (1.0 + {mx(Z)}):")
+        max_abs(f"{pre}norm", R)
+        max_abs(f"{pre}zmax", Z)
+        L(f"if {pre}norm <= {tol!r} * (1.0 + {pre}zmax):")
         L("break", base + 3)
         L(f"if not isfinite({pre}norm):")
         L(f"_loop_fail({li}, t, {pre}norm)", base + 3)
@@ -583,6 +614,8 @@ class Generator:
         L(f"{tup(o)} = {tup(nn)}")
         L(f"{tup(nn)} = {tup(Z)}")
         L(f"{pre}nh += 1")
+        for st in after:
+            P.items.append((base, st))
         # after the loop the environment holds G(z) of the last pass: the interpreter's Y
 
     # -- a pass over the schedule -----------------------------------------------------------------
@@ -601,8 +634,8 @@ class Generator:
         P.line(f"_row = ({', '.join(['t', *vals])},)")
         P.line("if not isfinite(sum(_row)) and not all(map(isfinite, _row)):")
         P.line(f"_nonfinite(t, {self._all_states()}, {self._all_outputs()})", P.indent + 1)
-        P.line("_extend(_row)")
-        P.line(f"if len(_pending) >= {self.flush_every}:")
+        P.line("_append(_pack(*_row))")  # packed doubles: far cheaper than floats in a list
+        P.line(f"if len(_chunks) >= {self.flush_rows}:")
         P.line("_flush()", P.indent + 1)
 
     def _all_states(self) -> str:
@@ -639,7 +672,7 @@ class Generator:
                 raise NotCompilable(f"an algebraic loop with more than {MAX_UNKNOWNS} unknowns")
         h, t0, n_steps = m.h, m.t0, m.n_steps
         ncol = 1 + len(c.rec_get)
-        self.flush_every = max(1, 2000 // ncol) * ncol
+        self.flush_rows = max(1, 2000 // ncol)  # the interpreter's flush size
         gs = m.algorithm == "gauss-seidel"
         L = P.line
         nb = len(c.names)
@@ -687,65 +720,91 @@ class Generator:
                 )
             )
         L("k = 0")
-        L("t = tp = " + repr(t0))
+        L("t = " + repr(t0))
         L("try:")
         P.indent = 2
-        tsym, tpsym = self.sym("t"), self.sym("tp")
-        L(f"t = {t0!r} + 0 * {h!r}")
-        self.output_pass(tsym, c.schedule)
-        self.emit_record(tsym)
-        # the steps: the loop body is emitted once; what it reads before writing is carried
+        tsym, t1sym = self.sym("t"), self.sym("t1")
+        # one iteration per communication point: output pass, record, then the step to the
+        # next point (so that the step reuses what the pass computed). A source the sweep
+        # re-evaluates at t + h is evaluated once before the first point, not in the pass.
         swept = {b for b, _, reeval, _ in c.gs_order if reeval} if gs else set()
         schedule = [
             it
             for it in c.schedule
             if not (isinstance(it, int) and it in swept and c.blocks[it].kind == "source")
         ]
+        L(f"t = {t0!r} + 0 * {h!r}")
+        for it in c.schedule:
+            if isinstance(it, int) and it not in schedule:
+                self.emit_output(it, tsym, "output")
         before = dict(self.Y), dict(self.U)
-        carried: dict[str, tuple[str, tuple]] = {}
-        for key in self.Y:
-            nm = "cy" + "_".join(map(str, key))
-            carried[nm] = ("Y", key)
-            self.Y[key] = self.sym(nm)
-        for key in self.U:
-            nm = "cu" + "_".join(map(str, key))
-            carried[nm] = ("U", key)
-            self.U[key] = self.sym(nm)
-        P.cse.clear()
-        for_at = len(P.items)
-        L(f"for k in range(1, {n_steps + 1}):")
-        P.indent = 3
-        body_at = len(P.items)
-        L("if _progress_every and (k - 1) % _progress_every == 0:")
-        L("_progress(t)", 4)
-        L("tp = t")
-        L(f"t = {t0!r} + k * {h!r}")
-        captured = [self.Y[src] for src, _ in self.delayed]
-        if gs:
-            for b, st, reeval, part in c.gs_order:
-                if st:
-                    self.emit_step(b, tpsym, h)
-                if reeval:
-                    self.emit_output(b, tsym, "step", None if part is None else part[0])
-        else:
-            for b in c.stepping:
-                self.emit_step(b, tpsym, h)
-        check = [b for b in c.stepping if not self.external[b]]
-        xs = [P.fmt(self.X[(b, j)]) for b in check for j in range(len(c.x0[b]))]
-        if xs:
-            L(f"if not isfinite({' + '.join(['0.0', *xs])}):")
-            L(f"_check_states(tp + {h!r}, {self._all_states()}, {self._all_outputs()})", 4)
-        for (_, dst), v in zip(self.delayed, captured):
-            self.U[dst] = v
-        self.output_pass(tsym, schedule)
-        re_ = m.record_every
-        if re_ == 1:
-            self.emit_record(tsym)
-        else:
-            L(f"if k % {re_} == 0 or k == {n_steps}:")
-            P.indent = 4
-            self.emit_record(tsym)
+        Xenv = dict(self.X)
+
+        def const(v: Any) -> str | None:
+            return repr(v) if v.__class__ in (float, int) else None
+
+        # an input or output that holds the same constant at the start and the end of the
+        # body is that constant throughout: found by iterating the body's generation
+        fixed = {("Y", k) for k, v in before[0].items() if const(v)}
+        fixed |= {("U", k) for k, v in before[1].items() if const(v)}
+        mark = (len(P.items), P.indent)
+        while True:
+            self.Y, self.U, self.X = dict(before[0]), dict(before[1]), dict(Xenv)
+            carried: dict[str, tuple[str, tuple]] = {}
+            for kind, env in (("Y", self.Y), ("U", self.U)):
+                for key in env:
+                    if (kind, key) not in fixed:
+                        nm = ("cy" if kind == "Y" else "cu") + "_".join(map(str, key))
+                        carried[nm] = (kind, key)
+                        env[key] = self.sym(nm)
+            P.cse.clear()
+            for_at = len(P.items)
+            L(f"for k in range({n_steps + 1}):")
             P.indent = 3
+            body_at = len(P.items)
+            L(f"t = {t0!r} + k * {h!r}")
+            self.output_pass(tsym, schedule)
+            re_ = m.record_every
+            if re_ == 1:
+                self.emit_record(tsym)
+            else:
+                L(f"if k % {re_} == 0 or k == {n_steps}:")
+                P.indent = 4
+                self.emit_record(tsym)
+                P.indent = 3
+            L(f"if k == {n_steps}:")
+            L("break", 4)
+            L("if _progress_every and k % _progress_every == 0:")
+            L("_progress(t)", 4)
+            captured = [self.Y[src] for src, _ in self.delayed]
+            if gs:
+                L(f"t1 = {t0!r} + (k + 1) * {h!r}")
+                for b, st, reeval, part in c.gs_order:
+                    if st:
+                        self.emit_step(b, tsym, h)
+                    if reeval:
+                        self.emit_output(b, t1sym, "step", None if part is None else part[0])
+            else:
+                for b in c.stepping:
+                    self.emit_step(b, tsym, h)
+            check = [b for b in c.stepping if not self.external[b]]
+            xs = [P.fmt(self.X[(b, j)]) for b in check for j in range(len(c.x0[b]))]
+            if xs:
+                L(f"if not isfinite({' + '.join(['0.0', *xs])}):")
+                L(f"_check_states(t + {h!r}, {self._all_states()})", 4)
+            for (_, dst), v in zip(self.delayed, captured):
+                self.U[dst] = v
+            changed = {
+                (kind, key)
+                for kind, key in fixed
+                if const((self.Y if kind == "Y" else self.U)[key])
+                != const((before[0] if kind == "Y" else before[1])[key])
+            }
+            if not changed:
+                break
+            fixed -= changed
+            del P.items[mark[0] :]
+            P.indent = mark[1]
         # carry: what the body reads of the previous iteration
         used: set[str] = set()
         for _, it in P.items[body_at:]:
@@ -781,7 +840,7 @@ class Generator:
             init.append((nm, P.fmt((before[0] if kind == "Y" else before[1])[key])))
         P.items[for_at:for_at] = [(2, f"{nm} = {v}") for nm, v in init]
         P.indent = 2
-        L("if _progress_every or _progress is not None:")
+        L("if _progress is not None:")
         L("_progress(t)", 3)
         P.indent = 1
         L("finally:")
@@ -811,7 +870,7 @@ class Generator:
             L(f"elif {pre}nh == 1:", 2)
             L(f"_LOOPS[{li}].history = [[{', '.join(f'{pre}n{i}' for i in range(n))}]]", 3)
         P.optimize()
-        header = "def _run(X, _extend, _pending, _flush, _progress, _progress_every):"
+        header = "def _run(X, _append, _chunks, _pack, _flush, _progress, _progress_every):"
         src, owners = P.render(header)
         _counter[0] += 1
         filename = f"<cosim-generated-{_counter[0]}>"

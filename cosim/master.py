@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 import signal
+import struct
 import threading
 import time
 from array import array
@@ -732,8 +733,10 @@ class Master:
         """:meth:`_raise_nonfinite` on the generated code's values."""
         self._raise_nonfinite(t, list(states), outputs)
 
-    def _check_states_from(self, t: float, states: tuple, outputs: tuple) -> None:
-        """The interpreter's per-block state check, on the generated code's values."""
+    def _check_states_from(self, t: float, states: tuple) -> None:
+        """The interpreter's per-block state check, on the generated code's values (a
+        non-finite state is found before any output is looked at)."""
+        c = self.c
         ext = {
             b for b in range(len(self.c.blocks)) if isinstance(self.c.blocks[b], ExternalStateBlock)
         }
@@ -742,7 +745,7 @@ class Master:
             if b in ext or xb is None:
                 continue
             if not math.isfinite(sum(xb)) and not all(map(math.isfinite, xb)):
-                self._raise_nonfinite(t, list(states), outputs)
+                self._raise_nonfinite(t, list(states), c.Y)
 
     def _compile(self) -> None:
         """Generate the run function once (``solver.engine: compiled``); note why not."""
@@ -793,6 +796,7 @@ class Master:
         ncol = 1 + len(rec_get)
         data = array("d")
         pending: list[float] = []
+        chunks: list[bytes] = []
         flush_every = max(1, 2000 // ncol) * ncol
         record_every = self.record_every
         gs = self.algorithm == "gauss-seidel"
@@ -823,12 +827,18 @@ class Master:
             arriving meanwhile waits until the rows are in both."""
             nonlocal sink_time
             with guard:
-                rows = pending[:]
-                pending.clear()
-                data.extend(rows)
+                if chunks:  # rows of the compiled engine, packed doubles
+                    buf = b"".join(chunks)
+                    chunks.clear()
+                    data.frombytes(buf)
+                    rows = None
+                else:
+                    rows = pending[:]
+                    pending.clear()
+                    data.extend(rows)
                 if on_rows is not None:
                     ts = time.perf_counter()
-                    on_rows(rows)
+                    on_rows(rows if rows is not None else array("d", buf).tolist())
                     sink_time += time.perf_counter() - ts
 
         guard = _InterruptGuard()
@@ -846,7 +856,8 @@ class Master:
             if run is not None:
                 op = "output"
                 every = progress_every if progress is not None else 0
-                run.fn(X, pending.extend, pending, flush, progress, every)
+                pack = struct.Struct(f"{ncol}d").pack  # native, as array("d")
+                run.fn(X, chunks.append, chunks, pack, flush, progress, every)
                 k = n_steps
             while run is None:
                 t = t0 + k * h
@@ -926,7 +937,7 @@ class Master:
                 owner, loc = run.locate(e.__traceback__)
                 k = loc.get("k", k)
                 culprit, op = owner if owner is not None else ("<unknown>", op)
-                t = loc.get("tp" if op == "step" else "t", t)
+                t = loc.get("t", t)
                 where = "" if owner is None else where
             else:
                 culprit = self._culprit(op, t, X)
@@ -937,7 +948,7 @@ class Master:
             wall = time.perf_counter() - wall0
             guard.closing = True
             try:
-                if pending:
+                if pending or chunks:
                     flush()
             finally:
                 guard.close()

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from blocks.discrete import Noise, UnitDelay, splitmix64, standard_normal
+from blocks.discrete import Noise, UnitDelay, noise_values, splitmix64, standard_normal
 from cosim.errors import CosimError
 from cosim.testing import make_params
 
@@ -116,3 +116,16 @@ def test_noise_step_is_pure_for_rollback():
 def test_noise_parameter_validation(given, pattern):
     with pytest.raises(CosimError, match=pattern):
         make_params(Noise(), **given)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, -5, 2**63 + 7])
+def test_noise_values_is_standard_normal_per_element(seed):
+    """The inlined hot path draws exactly standard_normal(seed, k, element)."""
+    h = splitmix64(seed & (2**64 - 1))
+    for k in (-1, 0, 1, 17, 10**6):
+        got = noise_values(h, float(k), (0.5, -1.0, 0.0), (0.1, 2.0, 1.0))
+        want = [
+            mu + sg * standard_normal(seed, k, i)
+            for i, (mu, sg) in enumerate([(0.5, 0.1), (-1.0, 2.0), (0.0, 1.0)])
+        ]
+        assert got == want
