@@ -41,8 +41,10 @@ from __future__ import annotations
 import argparse
 import cProfile
 import math
+import os
 import platform
 import pstats
+import tempfile
 import time
 from pathlib import Path
 
@@ -586,16 +588,51 @@ def main() -> None:
     dg = api.validate(sc)
     _check_scenario(dg)
 
-    eng = math.inf
-    for _ in range(args.repeat):
-        rr, res = api.simulate(dg)
+    def engine_run(engine: str):
+        dg.scenario.solver.engine = engine
+        m = Master(dg)
+        rr, res = api.simulate(dg, master=m)
         if rr.status != "complete":
             raise SystemExit(f"engine run failed: {rr.error}")
-        eng = min(eng, rr.sim_wall_s)
+        return m, rr, res
+
+    # each engine's best of --repeat, side by side with the hand-written loop, in one run
+    walls: dict[str, float] = {}
+    codegen: dict[str, float] = {}
+    data: dict[str, np.ndarray] = {}
+    for label, engine in (("interpreted", "interpreted"), ("python", "python")):
+        for _ in range(args.repeat):
+            m, rr, res = engine_run(engine)
+            walls[label] = min(walls.get(label, math.inf), rr.sim_wall_s)
+            codegen[label] = m.codegen_s
+        data[label] = np.frombuffer(rr.data)
+    # C: built in an empty cache (gcc included), then from the cache
+    old = os.environ.get("TELEOP_COSIM_CACHE")
+    for _ in range(args.repeat):
+        with tempfile.TemporaryDirectory() as d:
+            os.environ["TELEOP_COSIM_CACHE"] = d
+            m, rr, res = engine_run("compiled")
+            if m.engine_used != "c":
+                raise SystemExit(f"the compiled engine did not run C: {m.engine_note}")
+            walls["c, built"] = min(walls.get("c, built", math.inf), rr.sim_wall_s)
+            codegen["c, built"] = m.codegen_s
+    if old is None:
+        os.environ.pop("TELEOP_COSIM_CACHE")
+    else:
+        os.environ["TELEOP_COSIM_CACHE"] = old
+    engine_run("compiled")  # fill the cache
+    for _ in range(args.repeat):
+        m, rr, res = engine_run("compiled")
+        walls["c, cached"] = min(walls.get("c, cached", math.inf), rr.sim_wall_s)
+        codegen["c, cached"] = m.codegen_s
+    data["c"] = np.frombuffer(rr.data)
     hand = math.inf
     for _ in range(args.repeat):
         wall, rows, n_eval, n_jac = hand_written()
         hand = min(hand, wall)
+    engines_agree = all(
+        np.array_equal(data["c"].view(np.int64), d.view(np.int64)) for d in data.values()
+    )
 
     H = np.array(rows)
     hm = {
@@ -628,9 +665,14 @@ def main() -> None:
         f"{SCENARIO.name}, 20 s at h = 1 ms, best of {args.repeat} "
         f"(python {platform.python_version()}, {platform.machine()})"
     )
-    print(f"engine (cosim)           {eng:6.2f} s")
-    print(f"hand-written loop        {hand:6.2f} s")
-    print(f"ratio engine/hand        {eng / hand:6.2f}   (target <= 1.0)")
+    print(f"{'':24s} {'wall s':>7s} {'/ hand':>7s} {'code generation s':>18s}")
+    for label in ("interpreted", "python", "c, built", "c, cached"):
+        print(
+            f"engine: {label:16s} {walls[label]:7.3f} {walls[label] / hand:7.2f} "
+            f"{codegen[label]:18.3f}"
+        )
+    print(f"{'hand-written loop':24s} {hand:7.3f} {1.0:7.2f}")
+    print(f"the three engines' recorded samples bit-identical: {engines_agree}")
     print(
         f"loop evaluations, Jacobians: engine {stats['evaluations']}, {stats['jacobians']}; "
         f"hand {n_eval}, {n_jac}"

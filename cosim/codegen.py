@@ -281,6 +281,8 @@ class CompiledRun:
     owners: dict[int, tuple[str, str]]
     traced: list[str] = field(default_factory=list)  # "block.output" / "block.step" inlined
     called: list[str] = field(default_factory=list)  # ... called as methods
+    c: Any = None  # the C backend's runner (cosim.codegen_c), where the code translates
+    c_note: str = ""  # why not
 
     def locate(self, tb) -> tuple[tuple[str, str] | None, dict]:
         """(block, phase) of the generated line a traceback passes through, and that frame's
@@ -291,6 +293,8 @@ class CompiledRun:
                 found = self.owners.get(tb.tb_lineno)
                 loc = tb.tb_frame.f_locals
             tb = tb.tb_next
+        if self.c is not None and not loc:  # the C backend: where its last chunk got to
+            loc = {"k": self.c.k}
         return found, loc
 
 
@@ -888,9 +892,21 @@ class Generator:
         linecache.cache[filename] = (len(src), None, src.splitlines(True), filename)
         ns: dict[str, Any] = {}
         exec(code, glb, ns)
-        return CompiledRun(
+        run = CompiledRun(
             ns["_run"], src, filename, owners, sorted(self.traced), sorted(self.called)
         )
+        if m.engine == "compiled":  # the same code in C, where it translates
+            from cosim.codegen_c import NotTranslatable, make_runner
+            from fmus.build import CompilerNotFoundError
+
+            sizes = {f"L{li}_": sum(s for _, _, s in lp.torn) for li, lp in enumerate(c.loops)}
+            try:
+                run.c = make_runner(
+                    src, glb, owners, ncol, sizes, max(self.flush_rows, 512), n_steps
+                )
+            except (NotTranslatable, CompilerNotFoundError) as e:
+                run.c_note = str(e)
+        return run
 
 
 def _solve_inverse():

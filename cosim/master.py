@@ -749,7 +749,7 @@ class Master:
 
     def _compile(self) -> None:
         """Generate the run function once (``solver.engine: compiled``); note why not."""
-        if self.engine != "compiled" or self.compiled is not None:
+        if self.engine == "interpreted" or self.compiled is not None:
             return
         from cosim.codegen import NotCompilable, generate
 
@@ -845,7 +845,11 @@ class Master:
         wall0 = time.perf_counter()
         self._compile()
         run: Any = self.compiled
-        self.engine_used = "compiled" if run is not None else "interpreted"
+        self.engine_used = (
+            "interpreted" if run is None else ("c" if run.c is not None else "python")
+        )
+        if run is not None and run.c is None and run.c_note:
+            self.engine_note = f"python, not c: {run.c_note}"
         self.codegen_s = time.perf_counter() - wall0
         try:
             for b, blk in enumerate(blocks):
@@ -856,8 +860,11 @@ class Master:
             if run is not None:
                 op = "output"
                 every = progress_every if progress is not None else 0
-                pack = struct.Struct(f"{ncol}d").pack  # native, as array("d")
-                run.fn(X, chunks.append, chunks, pack, flush, progress, every)
+                if run.c is not None:
+                    run.c.run(self, X, chunks.append, flush, progress, every)
+                else:
+                    pack = struct.Struct(f"{ncol}d").pack  # native, as array("d")
+                    run.fn(X, chunks.append, chunks, pack, flush, progress, every)
                 k = n_steps
             while run is None:
                 t = t0 + k * h

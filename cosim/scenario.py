@@ -56,7 +56,7 @@ LOOP_KEYS = ("mode", "method", "tolerance", "max_iterations", "relaxation")
 PLOT_KEYS = ("signals", "error", "title", "ylabel")
 METRIC_KINDS = ("rmse", "max_abs")
 ALGORITHMS = ("gauss-seidel", "jacobi")
-ENGINES = ("compiled", "interpreted")
+ENGINES = ("compiled", "python", "interpreted")
 MAX_EXTENDS_DEPTH = 10
 
 _REF = re.compile(

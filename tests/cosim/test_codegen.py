@@ -33,9 +33,9 @@ def same_bits(a, b) -> bool:
     return a.shape == b.shape and all(bits(x) == bits(y) for x, y in zip(a, b))
 
 
-def run_both(sc):
+def run_both(sc, engines=("interpreted", "compiled")):
     out = {}
-    for engine in ("interpreted", "compiled"):
+    for engine in engines:
         dg = api.validate(sc)
         dg.scenario.solver.engine = engine
         m = Master(dg)
@@ -47,17 +47,20 @@ def run_both(sc):
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
 def test_every_shipped_scenario_compiles_to_the_interpreters_bits(path):
     sc = api.load(path, ["solver.stop=1.5"] if "paper" in path.parts else None)
-    both = run_both(sc)
-    (_, ri), (mc, rc) = both["interpreted"], both["compiled"]
-    assert mc.engine_used == "compiled", mc.engine_note
-    assert ri.status == rc.status == "complete"
-    assert ri.columns == rc.columns
-    a, b = np.frombuffer(ri.data), np.frombuffer(rc.data)
-    assert a.shape == b.shape and np.array_equal(a.view(np.int64), b.view(np.int64))
-    assert ri.loop_stats == rc.loop_stats
-    # every block is inlined except the FMUs, which are called
+    runs = run_both(sc, ("interpreted", "python", "compiled"))
+    _, ri = runs["interpreted"]
+    for engine in ("python", "compiled"):
+        mc, rc = runs[engine]
+        assert ri.status == rc.status == "complete"
+        assert ri.columns == rc.columns
+        a, b = np.frombuffer(ri.data), np.frombuffer(rc.data)
+        assert a.shape == b.shape and np.array_equal(a.view(np.int64), b.view(np.int64)), engine
+        assert ri.loop_stats == rc.loop_stats
+    # every block is inlined except the FMUs, which are called; then C cannot run it
     fmus = {n for n, nd in mc.dg.nodes.items() if nd.block.type_name == "fmu"}
     assert {c.split(".")[0] for c in mc.compiled.called} == fmus
+    assert runs["python"][0].engine_used == "python"
+    assert mc.engine_used == ("python" if fmus else "c"), mc.engine_note
 
 
 def test_the_loops_invariant_work_is_hoisted_out_of_the_iteration():
@@ -271,4 +274,65 @@ def test_engine_is_a_solver_choice_and_reported(tmp_path):
     res = api.run(scenario(STEP_SOURCE, overrides=["solver.engine=interpreted"]), out_dir=tmp_path)
     assert json.loads((tmp_path / "run.json").read_text())["engine"] == "interpreted"
     assert res.run["engine"] == "interpreted"
-    assert api.run(scenario(STEP_SOURCE)).run["engine"] == "compiled"
+    assert api.run(scenario(STEP_SOURCE)).run["engine"] == "python"  # a step: called
+    assert (
+        api.run(
+            scenario(
+                STEP_SOURCE.replace("type: step", "type: constant").replace(
+                    "time: 0.35, initial: 1.0, final: -2.0", "value: 2.0"
+                )
+            )
+        ).run["engine"]
+        == "c"
+    )
+
+
+# -- the C backend -------------------------------------------------------------------------------
+
+NOISE = """\
+blocks:
+  c: {type: expression, params: {expr: ["sin(t)", "cos(3*t)"]}}
+  a: {type: noise, params: {seed: SEED_A, sigma: [0.5, 2.0], mean: [0.1, -1.0],
+                            sample_time: 0.01}}
+  b: {type: noise, params: {seed: SEED_B, sigma: 1.0}}
+  i: {type: integrator, params: {n: 2}}
+connections: [c.y -> a.u, a.y -> b.u, b.y -> i.u]
+solver: {step: 0.01, stop: 0.5}
+"""
+
+
+@pytest.mark.parametrize("seeds", [(0, 1), (7, 999_999), (-3, 123_456)])
+def test_c_noise_draws_the_interpreters_numbers(seeds, tmp_path, monkeypatch):
+    """The C splitmix64 / Box-Muller, with a sample per step (sample_time = h) and per
+    communication step (sample_time 0, counting from the held index)."""
+    monkeypatch.setenv("TELEOP_COSIM_CACHE", str(tmp_path))
+    text = NOISE.replace("SEED_A", str(seeds[0])).replace("SEED_B", str(seeds[1]))
+    runs = run_both(scenario(text), ("interpreted", "compiled"))
+    (_, ri), (mc, rc) = runs["interpreted"], runs["compiled"]
+    assert mc.engine_used == "c", mc.engine_note
+    assert same_bits(np.frombuffer(ri.data), np.frombuffer(rc.data))
+
+
+def test_c_library_is_cached_and_rebuilt_when_the_code_changes(tmp_path, monkeypatch):
+    monkeypatch.setenv("TELEOP_COSIM_CACHE", str(tmp_path))
+    for _ in range(2):
+        assert (
+            api.run(scenario(NOISE.replace("SEED_A", "1").replace("SEED_B", "2"))).run["engine"]
+            == "c"
+        )
+    assert len(list((tmp_path / "codegen").glob("*.so"))) == 1
+    api.run(scenario(NOISE.replace("SEED_A", "1").replace("SEED_B", "3")))
+    assert len(list((tmp_path / "codegen").glob("*.so"))) == 2
+
+
+def test_without_a_c_compiler_the_generated_python_runs(monkeypatch):
+    import fmus.build
+    from fmus.build import CompilerNotFoundError
+
+    def none():
+        raise CompilerNotFoundError("no C compiler here")
+
+    monkeypatch.setattr(fmus.build, "find_compiler", none)
+    res = api.run(scenario(NOISE.replace("SEED_A", "1").replace("SEED_B", "5")))
+    assert res.status == "complete"
+    assert res.run["engine"] == "python" and "no C compiler" in res.run["engine_note"]

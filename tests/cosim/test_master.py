@@ -1,6 +1,6 @@
 """The master algorithm against exact solutions: order of convergence, loops, delays, NaN.
 
-Every test runs twice: through the compiled engine (the default) and the interpreter."""
+Every test runs three times: compiled to C (the default), as generated Python, interpreted."""
 
 from __future__ import annotations
 
@@ -43,11 +43,17 @@ class BuggyStep(ContinuousBlock):
         return [1.0 / (0.45 - u[0][0])]  # divides by zero when u = 0.45
 
 
-@pytest.fixture(autouse=True, params=["compiled", "interpreted"])
+@pytest.fixture(autouse=True, params=["compiled", "python", "interpreted"])
 def engine(request, monkeypatch):
-    if request.param == "interpreted":
-        monkeypatch.setattr(Master, "_compile", lambda self: None)
-    return request.param
+    """Every test under each engine: compiled (to C here), generated Python, interpreter."""
+    init = Master.__init__
+
+    def with_engine(self, dg):
+        init(self, dg)
+        self.engine = request.param
+
+    monkeypatch.setattr(Master, "__init__", with_engine)
+    return {"compiled": "c", "python": "python", "interpreted": "interpreted"}[request.param]
 
 
 M, B, K = 1.0, 0.4, 2.0  # plant
@@ -133,6 +139,21 @@ def test_static_loop_fixed_point_diverges_with_clear_error():
     assert res.status == "failed"
     assert "did not converge at t=0" in res.run["error"]
     assert "max_iterations" in res.run["error"]
+
+
+def test_a_singular_loop_jacobian_is_a_clear_error():
+    """y = y + 1 has no solution: the residual does not depend on the unknown."""
+    res = api.run(
+        scenario("""\
+blocks:
+  c: {type: constant, params: {value: 1.0}}
+  s: {type: sum, params: {signs: "++"}}
+connections: [s.y -> s.u0, c.y -> s.u1]
+solver: {step: 0.1, stop: 0.5, loops: {mode: iterate}}
+""")
+    )
+    assert res.status == "failed"
+    assert "Jacobian is singular" in res.run["error"] and "at t=0" in res.run["error"]
 
 
 def test_delayed_connection_is_exactly_one_step_late():

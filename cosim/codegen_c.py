@@ -1,0 +1,779 @@
+"""The compiled engine's C backend: the generated run function translated to C, built by gcc.
+
+:mod:`cosim.codegen` generates the run loop as Python source. Where every statement of it is
+arithmetic on floats that C computes identically, this module translates that same source, via
+its syntax tree, into one C function, compiles it to a shared library (cached by a hash of the
+source and the compiler) and runs it through :mod:`ctypes`, in chunks of rows between which
+Python records, streams, reports progress and sees Ctrl-C.
+
+Identical results, bit for bit, rest on: IEEE 754 doubles on both sides; the operations in the
+same order (the translation keeps every parenthesis; ``-ffp-contract=off`` forbids fused
+multiply-adds); the same libm for sin, cos, log and sqrt (Python's ``math`` calls the C
+library; the compiler is told not to evaluate them itself); and Python's errors kept: a
+division by zero, ``sin(inf)`` or a failing helper stops the C code, and Python repeats that
+one operation to raise its own exception, named with the block and phase of the statement.
+
+What is not arithmetic (a block called as a method, an FMU, an unknown helper) keeps the
+Python backend: :class:`NotTranslatable`.
+"""
+
+from __future__ import annotations
+
+import ast
+import ctypes
+import hashlib
+import math
+import os
+import subprocess
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from blocks.discrete import noise_values, sample_index
+from cosim.block import only_instant
+
+# -O0 compiles the paper's run in 0.15 s (-O2: 1 s) and runs it in 0.03 s (-O2: 0.02 s): for
+# runs of a few million steps or more, -O2 pays (see optimization_flag)
+O2_FROM_STEPS = 2_000_000
+CFLAGS = [
+    "-fPIC",
+    "-shared",
+    "-ffp-contract=off",  # no fused multiply-add: every rounding as in Python
+    "-fno-math-errno",
+    *(f"-fno-builtin-{f}" for f in ("sin", "cos", "tan", "tanh", "atan", "exp", "log", "pow")),
+]
+E_SIZE = 8192  # doubles for the values of a failure (states and outputs)
+LONG_NAMES = ("col", "it", "nh", "nev", "njac", "hasJ", "prev")
+# error kinds returned in EI[0]
+ERR_OP, ERR_NONFINITE, ERR_STATES, ERR_LOOP_FAIL, ERR_LOOP_SINGULAR = 1, 2, 3, 4, 5
+
+
+class NotTranslatable(Exception):
+    """The generated code uses something C does not compute identically."""
+
+
+HEADER = r"""
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+/* per thread: runs of one library in several threads do not share their failure */
+static __thread int err_kind;
+static __thread long err_id;
+static __thread double err_args[4];
+
+static double py_div(double a, double b, long id) {
+    if (b == 0.0) { err_kind = 1; err_id = id; err_args[0] = a; err_args[1] = b; return 0.0; }
+    return a / b;
+}
+#define PY_MATH1(name, fn, bad)                                              \
+    static double name(double x, long id) {                                  \
+        if (bad) { err_kind = 1; err_id = id; err_args[0] = x; return 0.0; } \
+        return fn(x);                                                        \
+    }
+PY_MATH1(py_sin, sin, isinf(x))
+PY_MATH1(py_cos, cos, isinf(x))
+PY_MATH1(py_tan, tan, isinf(x))
+static double py_max2(double a, double b) { return b > a ? b : a; }
+
+/* blocks.discrete.sample_index */
+static double c_sample_index(double t, double ts, double k_last, long id) {
+    if (ts > 0.0) {
+        double q = t / ts;
+        if (!isfinite(q)) { err_kind = 1; err_id = id; err_args[0] = t; err_args[1] = ts;
+                            err_args[2] = k_last; return 0.0; }
+        return nearbyint(q);
+    }
+    if (!isfinite(k_last)) { err_kind = 1; err_id = id; err_args[0] = t; err_args[1] = ts;
+                             err_args[2] = k_last; return 0.0; }
+    return (double)((int64_t)k_last + 1);
+}
+
+/* cosim.block.only_instant */
+static double c_only_instant(double t, double h, double ts, long id) {
+    double eps = 1e-9 * (ts > h ? ts : h);
+    double q = (t - eps) / ts;
+    double end = t + h - eps;
+    double k0 = isfinite(q) ? ceil(q) : NAN;
+    if (!(isfinite(q) && k0 * ts < end && end <= (k0 + 1) * ts)) {
+        err_kind = 1; err_id = id; err_args[0] = t; err_args[1] = h; err_args[2] = ts;
+        return 0.0;
+    }
+    return k0 * ts;
+}
+
+/* blocks.discrete.noise_values */
+static void c_noise_values(uint64_t seed_hash, double k, const double *mean,
+                           const double *sigma, int n, double *out, long id) {
+    if (!isfinite(k)) { err_kind = 1; err_id = id; err_args[0] = k; return; }
+    uint64_t z = (seed_hash ^ (uint64_t)(int64_t)k) + 0x9E3779B97F4A7C15ULL;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    uint64_t hk = z ^ (z >> 31);
+    for (int i = 0; i < n; i++) {
+        z = (hk ^ (uint64_t)i) + 0x9E3779B97F4A7C15ULL;
+        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+        z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+        uint64_t h = z ^ (z >> 31);
+        z = h + 0x9E3779B97F4A7C15ULL;
+        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+        z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+        double u1 = (double)((h >> 11) + 1) * 0x1p-53;
+        double u2 = (double)((z ^ (z >> 31)) >> 11) * 0x1p-53;
+        double w = sqrt(-2.0 * log(u1)) * cos(TWO_PI * u2);
+        out[i] = mean[i] + sigma[i] * w;
+    }
+}
+
+/* cosim.master._solve_inverse: Gauss-Jordan with partial pivoting, the same operations;
+   cols[j][i] is J[i][j]. Returns 1 if singular. */
+static int c_inverse(int n, const double *cols, double *Ji) {
+    double A[16][32];
+    double scale = 0.0;
+    int first = 1;
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < n; j++) {
+            double v = fabs(cols[j * n + i]);
+            if (first || v > scale) { scale = v; first = 0; }
+        }
+    if (scale == 0.0) scale = 1.0;
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < 2 * n; j++)
+            A[i][j] = j < n ? cols[j * n + i] : (j - n == i ? 1.0 : 0.0);
+    for (int c = 0; c < n; c++) {
+        int p = c;
+        double best = fabs(A[c][c]);
+        for (int r = c + 1; r < n; r++) {
+            double v = fabs(A[r][c]);
+            if (v > best) { best = v; p = r; }
+        }
+        if (fabs(A[p][c]) <= 1e-14 * scale) return 1;
+        if (p != c)
+            for (int j = 0; j < 2 * n; j++) { double s = A[c][j]; A[c][j] = A[p][j]; A[p][j] = s; }
+        double piv = A[c][c];
+        for (int j = 0; j < 2 * n; j++) A[c][j] = A[c][j] / piv;
+        for (int r = 0; r < n; r++) {
+            if (r != c && A[r][c] != 0.0) {
+                double f = A[r][c];
+                for (int j = 0; j < 2 * n; j++) A[r][j] = A[r][j] - f * A[c][j];
+            }
+        }
+    }
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < n; j++) Ji[i * n + j] = A[i][n + j];
+    return 0;
+}
+"""
+
+# Python's pi, as Python prints it (the C literal then holds the same double)
+HEADER = HEADER.replace("TWO_PI", f"(2.0 * {math.pi!r})")
+
+
+_FALLIBLE = ("py_div(", "py_sin(", "py_cos(", "py_tan(", "c_sample_index(", "c_only_instant(")
+
+
+def _is_long(name: str) -> bool:
+    if name == "k":
+        return True
+    head, _, tail = name.partition("_")
+    return head[:1] == "L" and head[1:].isdigit() and tail in LONG_NAMES
+
+
+@dataclass
+class Translation:
+    source: str
+    doubles: list[str]
+    longs: list[str]
+    ncol: int
+    # error id (Python line) -> (python callable, arg count) for repeating a failed op
+    ops: dict[int, tuple[Any, int]] = field(default_factory=dict)
+    # shapes of the tuples handed to the failure helpers, by error kind
+    shapes: dict[int, Any] = field(default_factory=dict)
+
+
+class _Translator:
+    def __init__(self, tree: ast.FunctionDef, glb: dict, owners: dict, ncol: int):
+        self.glb = glb
+        self.owners = owners
+        self.ncol = ncol
+        self.names: set[str] = set()
+        self.lines: list[str] = []
+        self.ops: dict[int, tuple[Any, int]] = {}
+        self.shapes: dict[int, Any] = {}
+        self.arrays: dict[str, int] = {}  # array name -> length
+        self.tmp = 0
+        self.loop_sizes: dict[str, int] = {}
+        self.tree = tree
+
+    # -- expressions ------------------------------------------------------------------------
+    def expr(self, node: ast.AST, owned: int | None) -> str:
+        e = self.expr
+        if isinstance(node, ast.Constant):
+            v = node.value
+            if isinstance(v, bool):
+                return "1" if v else "0"
+            if isinstance(v, int):
+                return f"{v}ULL" if v > 2**62 else (f"{v}L" if v >= 0 else f"({v}L)")
+            if isinstance(v, float):
+                if not math.isfinite(v):
+                    raise NotTranslatable("a non-finite literal")
+                return repr(v)
+            raise NotTranslatable(f"constant {v!r}")
+        if isinstance(node, ast.Name):
+            if node.id == "_inf":
+                return "INFINITY"
+            if node.id == "_nan":
+                return "NAN"
+            if node.id in self.glb and node.id not in self.names:
+                raise NotTranslatable(f"global {node.id}")
+            self.names.add(node.id)
+            return node.id
+        if isinstance(node, ast.BinOp):
+            a, b = e(node.left, owned), e(node.right, owned)
+            if isinstance(node.op, ast.Add):
+                return f"({a} + {b})"
+            if isinstance(node.op, ast.Sub):
+                return f"({a} - {b})"
+            if isinstance(node.op, ast.Mult):
+                return f"({a} * {b})"
+            if isinstance(node.op, ast.Div):
+                if owned is None:
+                    return f"({a} / {b})"
+                self.ops[owned] = (lambda x, y: x / y, 2)
+                return f"py_div({a}, {b}, {owned}L)"
+            if isinstance(node.op, ast.Mod) and self._is_int_expr(node):
+                return f"({a} % {b})"
+            raise NotTranslatable(f"operator {type(node.op).__name__}")
+        if isinstance(node, ast.UnaryOp):
+            a = e(node.operand, owned)
+            if isinstance(node.op, ast.USub):
+                return f"(-{a})"
+            if isinstance(node.op, ast.Not):
+                return f"(!{a})"
+            raise NotTranslatable("unary operator")
+        if isinstance(node, ast.BoolOp):
+            op = " && " if isinstance(node.op, ast.And) else " || "
+            return "(" + op.join(e(v, owned) for v in node.values) + ")"
+        if isinstance(node, ast.Compare) and len(node.ops) == 1:
+            ops = {ast.Lt: "<", ast.LtE: "<=", ast.Gt: ">", ast.GtE: ">=", ast.Eq: "==",
+                   ast.NotEq: "!="}  # fmt: skip
+            op = ops.get(type(node.ops[0]))
+            if op is None:
+                raise NotTranslatable("comparison")
+            return f"({e(node.left, owned)} {op} {e(node.comparators[0], owned)})"
+        if isinstance(node, ast.IfExp):
+            return f"({e(node.test, owned)} ? {e(node.body, owned)} : {e(node.orelse, owned)})"
+        if isinstance(node, ast.Subscript) and isinstance(node.value, ast.Name):
+            if node.value.id not in self.arrays:
+                raise NotTranslatable("subscript")
+            return f"{node.value.id}[{e(node.slice, owned)}]"
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and not node.keywords:
+            return self.call(node, owned)
+        raise NotTranslatable(f"expression {ast.dump(node)[:60]}")
+
+    def _is_int_expr(self, node) -> bool:
+        return all(
+            (isinstance(n, ast.Name) and _is_long(n.id)) or isinstance(n, ast.Constant | ast.BinOp)
+            for n in (node.left, node.right)
+        )
+
+    def call(self, node: ast.Call, owned: int | None) -> str:
+        name = node.func.id
+        fn = self.glb.get(name)
+        args = node.args
+        if name == "isfinite":
+            return f"isfinite({self.expr(args[0], owned)})"
+        if name == "abs":
+            return f"fabs({self.expr(args[0], owned)})"
+        if name == "max" and len(args) == 2:
+            return f"py_max2({self.expr(args[0], owned)}, {self.expr(args[1], owned)})"
+        if (
+            fn is math.sin
+            or fn is math.cos
+            or fn is math.tan
+            or getattr(fn, "__name__", "")
+            in (
+                "sin",
+                "cos",
+                "tan",
+            )
+        ):
+            base = getattr(fn, "__name__", name)
+            if base not in ("sin", "cos", "tan") or len(args) != 1:
+                raise NotTranslatable(f"call {name}")
+            pyf = getattr(math, base)
+            if owned is None:
+                return f"{base}({self.expr(args[0], owned)})"
+            self.ops[owned] = (pyf, 1)
+            return f"py_{base}({self.expr(args[0], owned)}, {owned}L)"
+        if getattr(fn, "__name__", "") in ("tanh", "atan") and len(args) == 1:
+            return f"{fn.__name__}({self.expr(args[0], owned)})"
+        if fn is sample_index and owned is not None:
+            self.ops[owned] = (sample_index, 3)
+            a = ", ".join(self.expr(x, owned) for x in args)
+            return f"c_sample_index({a}, {owned}L)"
+        if fn is only_instant and owned is not None:
+            self.ops[owned] = (only_instant, 3)
+            a = ", ".join(self.expr(x, owned) for x in args)
+            return f"c_only_instant({a}, {owned}L)"
+        raise NotTranslatable(f"call {name}")
+
+    # -- statements ---------------------------------------------------------------------------
+    def emit(self, text: str, depth: int) -> None:
+        self.lines.append("    " * depth + text)
+
+    def owned(self, node) -> int | None:
+        return node.lineno if node.lineno in self.owners else None
+
+    def block(self, body: list, depth: int) -> None:
+        for st in body:
+            self.stmt(st, depth)
+
+    def _tuple_parts(self, node) -> list:
+        return list(node.elts) if isinstance(node, ast.Tuple | ast.List) else [node]
+
+    def _flat(self, node) -> tuple[list, Any]:
+        """Leaves of a nested tuple (None leaves dropped) and its shape."""
+        if isinstance(node, ast.Tuple):
+            leaves, shape = [], []
+            for el in node.elts:
+                lv, sh = self._flat(el)
+                leaves += lv
+                shape.append(sh)
+            return leaves, tuple(shape)
+        if isinstance(node, ast.Constant) and node.value is None:
+            return [], None
+        return [node], 1
+
+    def fail(self, kind: int, args: list, depth: int) -> None:
+        if len(args) >= E_SIZE - 1:
+            raise NotTranslatable("too many values to report on a failure")
+        for i, a in enumerate(args):
+            self.emit(f"E[{i + 1}] = {self.expr(a, None)};", depth)
+        self.emit(f"EI[0] = {kind}; EI[1] = {len(args)};", depth)
+        self.emit("goto fail;", depth)
+
+    def stmt(self, st: ast.stmt, depth: int) -> None:
+        E = self.emit
+        own = self.owned(st)
+        if isinstance(st, ast.Assign) and len(st.targets) == 1:
+            tgt, val = st.targets[0], st.value
+            # special forms of the template
+            if isinstance(tgt, ast.Name) and tgt.id == "_row":
+                for j, el in enumerate(val.elts):
+                    E(f"row[{j}] = {self.expr(el, own)};", depth)
+                return
+            if isinstance(val, ast.Call) and isinstance(val.func, ast.Name):
+                if val.func.id == "_solve_inverse":
+                    lp = tgt.id[: tgt.id.index("_") + 1]
+                    n = self.loop_sizes[lp]
+                    E(f"{lp}sing = c_inverse({n}, &{lp}cols[0][0], &{lp}Jarr[0][0]);", depth)
+                    self.names.add(f"{lp}sing")
+                    return
+                if self.glb.get(val.func.id) is noise_values:
+                    outs = [t.id for t in tgt.elts]
+                    seed, kk, mean, sigma = val.args
+                    m = ", ".join(self.expr(x, own) for x in mean.elts)
+                    s = ", ".join(self.expr(x, own) for x in sigma.elts)
+                    self.tmp += 1
+                    buf = f"_nv{self.tmp}"
+                    self.ops[st.lineno] = (noise_values, 4)
+                    E(f"{{ double {buf}[{len(outs)}];", depth)
+                    E(
+                        f"c_noise_values({self.expr(seed, own)}, {self.expr(kk, own)}, "
+                        f"(const double[]){{{m}}}, (const double[]){{{s}}}, {len(outs)}, "
+                        f"{buf}, {st.lineno}L);",
+                        depth + 1,
+                    )
+                    for i, o in enumerate(outs):
+                        self.names.add(o)
+                        E(f"{o} = {buf}[{i}];", depth + 1)
+                    E("}", depth)
+                    E("if (err_kind) goto fail;", depth)
+                    return
+            if isinstance(val, ast.List):  # L0_zl = [...]
+                name = tgt.id
+                self.arrays[name] = len(val.elts)
+                for i, el in enumerate(val.elts):
+                    E(f"{name}[{i}] = {self.expr(el, own)};", depth)
+                return
+            if isinstance(tgt, ast.Name) and tgt.id.endswith("_cols"):
+                return  # L0_cols = []: the columns are written by index
+            if isinstance(tgt, ast.Tuple) and isinstance(val, ast.Name) and val.id.endswith("_Ji"):
+                lp = val.id[: val.id.index("_") + 1]
+                for i, row in enumerate(tgt.elts):
+                    for j, el in enumerate(row.elts):
+                        self.names.add(el.id)
+                        E(f"{el.id} = {lp}Jarr[{i}][{j}];", depth)
+                return
+            if isinstance(tgt, ast.Tuple) and isinstance(val, ast.Name) and val.id in self.arrays:
+                for i, el in enumerate(tgt.elts):
+                    self.names.add(el.id)
+                    E(f"{el.id} = {val.id}[{i}];", depth)
+                return
+            if isinstance(tgt, ast.Tuple):
+                vals = self._tuple_parts(val)
+                if len(vals) != len(tgt.elts):
+                    raise NotTranslatable("tuple assignment")
+                temps = []
+                for v in vals:
+                    self.tmp += 1
+                    temps.append(f"_t{self.tmp}")
+                    E(f"double {temps[-1]} = {self.expr(v, own)};", depth)
+                for t_, v in zip(tgt.elts, temps):
+                    self.names.add(t_.id)
+                    E(f"{t_.id} = {v};", depth)
+                if own is not None:
+                    E("if (err_kind) goto fail;", depth)
+                return
+            if isinstance(tgt, ast.Name):
+                self.names.add(tgt.id)
+                E(f"{tgt.id} = {self.expr(val, own)};", depth)
+                if own is not None and any(f in self.lines[-1] for f in _FALLIBLE):
+                    E("if (err_kind) goto fail;", depth)
+                return
+            raise NotTranslatable("assignment")
+        if isinstance(st, ast.Assign):  # a = b = c = 0.0
+            v = self.expr(st.value, own)
+            for tg in st.targets:
+                self.names.add(tg.id)
+                E(f"{tg.id} = {v};", depth)
+            return
+        if isinstance(st, ast.AugAssign):
+            op = {ast.Add: "+=", ast.Sub: "-="}[type(st.op)]
+            if isinstance(st.target, ast.Name):
+                self.names.add(st.target.id)
+                E(f"{st.target.id} {op} {self.expr(st.value, own)};", depth)
+            else:
+                E(f"{self.expr(st.target, own)} {op} {self.expr(st.value, own)};", depth)
+            return
+        if isinstance(st, ast.Expr) and isinstance(st.value, ast.Call):
+            c = st.value
+            name = c.func.id if isinstance(c.func, ast.Name) else ""
+            if isinstance(c.func, ast.Attribute) and c.func.attr == "append":
+                lp = c.func.value.id[: c.func.value.id.index("_") + 1]
+                for i, el in enumerate(c.args[0].elts):
+                    E(f"{lp}cols[{lp}col][{i}] = {self.expr(el, own)};", depth)
+                return
+            if name == "_append":
+                E("(*nrows)++;", depth)
+                E("row += NCOL;", depth)
+                return
+            if name in ("_nonfinite", "_check_states"):
+                leaves0, _ = self._flat(c.args[0])
+                leaves1, shape1 = self._flat(c.args[1])
+                rest, shape2 = self._flat(c.args[2]) if len(c.args) > 2 else ([], None)
+                kind = ERR_NONFINITE if name == "_nonfinite" else ERR_STATES
+                self.shapes[kind] = (shape1, shape2)
+                if kind == ERR_STATES:  # the interpreter's per-block test, then the failure
+                    for blk in c.args[1].elts:
+                        if isinstance(blk, ast.Tuple):
+                            xs = [self.expr(x, None) for x in blk.elts]
+                            E(
+                                f"if (!isfinite({' + '.join(['0.0', *xs])}) && !("
+                                + " && ".join(f"isfinite({x})" for x in xs)
+                                + ")) {",
+                                depth,
+                            )
+                            self.fail(kind, [*leaves0, *leaves1], depth + 1)
+                            E("}", depth)
+                    return
+                self.fail(kind, [*leaves0, *leaves1, *rest], depth)
+                return
+            if name == "_loop_fail":
+                self.fail(ERR_LOOP_FAIL, list(c.args), depth)
+                return
+            if name == "_loop_singular":
+                self.fail(ERR_LOOP_SINGULAR, list(c.args), depth)
+                return
+            raise NotTranslatable(f"call {name}")
+        if isinstance(st, ast.If):
+            test = st.test
+            text = ast.unparse(test)
+            if "_progress" in text or "_chunks" in text:
+                return  # Python's part: between chunks
+            if "sum(_row)" in text:  # the row's finiteness test
+                E("{ double s_ = 0.0; int bad_ = 0;", depth)
+                E(f"for (int j_ = 0; j_ < {self.ncol}; j_++) s_ = s_ + row[j_];", depth + 1)
+                E(f"if (!isfinite(s_)) for (int j_ = 0; j_ < {self.ncol}; j_++) "
+                  "bad_ |= !isfinite(row[j_]);", depth + 1)  # fmt: skip
+                E("if (bad_) {", depth + 1)
+                self.block(st.body, depth + 2)
+                E("} }", depth + 1)
+                return
+            if isinstance(test, ast.Compare) and isinstance(test.ops[0], ast.Is):
+                lp = test.left.id[: test.left.id.index("_") + 1]
+                E(f"if ({lp}sing) {{", depth)
+            else:
+                E(f"if ({self.expr(test, None)}) {{", depth)
+            self.block(st.body, depth + 1)
+            if st.orelse:
+                E("} else {", depth)
+                self.block(st.orelse, depth + 1)
+            E("}", depth)
+            return
+        if isinstance(st, ast.While):
+            E("while (1) {", depth)
+            self.block(st.body, depth + 1)
+            E("}", depth)
+            return
+        if isinstance(st, ast.For):
+            n = self.expr(st.iter.args[0], None)
+            E(f"for (; k < {n}; k++) {{", depth)
+            E("if (*nrows >= cap) { SAVE; return 1; }", depth + 1)
+            self.block(st.body, depth + 1)
+            E("}", depth)
+            return
+        if isinstance(st, ast.Break):
+            E("break;", depth)
+            return
+        if isinstance(st, ast.Continue):
+            E("continue;", depth)
+            return
+        raise NotTranslatable(f"statement {type(st).__name__}")
+
+
+def translate(source: str, glb: dict, owners: dict, ncol: int, loop_sizes: dict) -> tuple:
+    """(Translation, init statements, final statements) of the generated Python source."""
+    mod = ast.parse(source)
+    fn = mod.body[0]
+    if not isinstance(fn, ast.FunctionDef):
+        raise NotTranslatable("not a function")
+    idx = next(i for i, st in enumerate(fn.body) if isinstance(st, ast.Try))
+    try_ = fn.body[idx]
+    head = fn.body[:idx]  # X and loop state from Python objects, then k = 0, t = t0
+    init = [st for st in head if not (isinstance(st, ast.Assign) and _is_kt(st))]
+    kt = [st for st in head if isinstance(st, ast.Assign) and _is_kt(st)]
+    tr = _Translator(fn, glb, owners, ncol)
+    tr.loop_sizes = loop_sizes
+    for lp, n in loop_sizes.items():
+        tr.arrays[f"{lp}zl"] = n
+    for_i = next(i for i, st in enumerate(try_.body) if isinstance(st, ast.For))
+    prologue, loop, after = try_.body[:for_i], try_.body[for_i], try_.body[for_i + 1 :]
+    # the names the Python init assigns (their values come in through S)
+    init_names: set[str] = set()
+    for st in init:
+        for node in ast.walk(st):
+            if isinstance(node, ast.Name) and isinstance(node.ctx, ast.Store):
+                init_names.add(node.id)
+    tr.names |= init_names
+    tr.block(kt, 2)
+    tr.block(prologue, 2)
+    pro = tr.lines
+    tr.lines = []
+    tr.stmt(loop, 1)
+    for st in after:
+        tr.stmt(st, 1)
+    body = tr.lines
+    names = sorted(tr.names - set(tr.arrays) - {"row"})
+    longs = [n for n in names if _is_long(n)]
+    doubles = [n for n in names if not _is_long(n) and not n.endswith("sing")]
+    sings = [n for n in names if n.endswith("sing")]
+    out = [HEADER, f"#define NCOL {ncol}"]
+    save = [f"S[{i}] = {n};" for i, n in enumerate(doubles)]
+    save += [f"SI[{i + 2}] = {n};" for i, n in enumerate(longs)]
+    load = [f"{n} = S[{i}];" for i, n in enumerate(doubles)]
+    load += [f"{n} = SI[{i + 2}];" for i, n in enumerate(longs)]
+    out.append("#define SAVE do { " + " ".join(save) + " } while (0)")
+    out.append(
+        "int run_chunk(double *S, long *SI, double *R, long cap, long *nrows, double *E, "
+        "long *EI) {"
+    )
+    if doubles:
+        out.append("    double " + ", ".join(doubles) + ";")
+    if longs:
+        out.append("    long " + ", ".join(longs) + ";")
+    for s in sings:
+        out.append(f"    int {s} = 0;")
+    for lp, n in loop_sizes.items():
+        out.append(f"    double {lp}zl[{n}], {lp}cols[{n}][{n}], {lp}Jarr[{n}][{n}];")
+        out.append(f"    (void){lp}zl; (void){lp}cols; (void){lp}Jarr;")
+    out.append("    double *row = R;")
+    out.append("    err_kind = 0;")
+    out += ["    " + ln for ln in load]
+    out.append("    if (SI[0] == 0) {")
+    out += ["    " + ln for ln in pro]
+    out.append("        SI[0] = 1;")
+    out.append("    }")
+    out += body
+    out.append("    SAVE; return 0;")
+    out.append("fail:")
+    out.append("    if (err_kind) {")
+    out.append("        EI[0] = 1; EI[2] = err_id;")
+    out.append("        E[0] = err_args[0]; E[1] = err_args[1]; E[2] = err_args[2];")
+    out.append("    }")
+    out.append("    SAVE; return 2;")
+    out.append("}")
+    t = Translation("\n".join(out) + "\n", doubles, longs, ncol, tr.ops, tr.shapes)
+    return t, init, [*try_.finalbody]
+
+
+def _is_kt(st: ast.Assign) -> bool:
+    return all(isinstance(t, ast.Name) and t.id in ("k", "t") for t in st.targets)
+
+
+def cache_dir() -> Path:
+    env = os.environ.get("TELEOP_COSIM_CACHE")
+    base = Path(env).expanduser() if env else Path.home() / ".cache" / "teleop-cosim"
+    return base / "codegen"
+
+
+def optimization_flag(n_steps: int) -> str:
+    """``$TELEOP_COSIM_COPT`` if set, else -O0 (fast to build) below
+    :data:`O2_FROM_STEPS` steps and -O2 (fast to run) from there on."""
+    return os.environ.get("TELEOP_COSIM_COPT") or ("-O2" if n_steps >= O2_FROM_STEPS else "-O0")
+
+
+def build(source: str, opt: str = "-O0") -> tuple[ctypes.CDLL, float]:
+    """Compile ``source`` to a shared library (cached); returns it and the build seconds."""
+    from fmus.build import _compiler_identity, find_compiler
+
+    cc = find_compiler()
+    flags = [opt, *CFLAGS]
+    key = hashlib.sha256(
+        "\n".join([_compiler_identity(cc), " ".join(flags), source]).encode()
+    ).hexdigest()[:24]
+    d = cache_dir()
+    lib = d / f"run_{key}.so"
+    t0 = time.perf_counter()
+    try:
+        if not lib.exists():
+            d.mkdir(parents=True, exist_ok=True)
+            src = d / f"run_{key}.c"
+            src.write_text(source, encoding="utf-8")
+            tmp = d / f"run_{key}.{os.getpid()}.so"
+            r = subprocess.run(
+                [*cc, *flags, "-o", str(tmp), str(src), "-lm"],
+                capture_output=True,
+                text=True,
+                timeout=600,
+            )
+            if r.returncode != 0:
+                raise NotTranslatable(f"the C compiler failed: {r.stderr[-2000:]}")
+            os.replace(tmp, lib)
+        return ctypes.CDLL(str(lib)), time.perf_counter() - t0
+    except (OSError, subprocess.SubprocessError) as e:  # no cache folder, a broken compiler
+        raise NotTranslatable(f"cannot build the C code: {e}") from e
+
+
+def _rebuild(shape, it):
+    if shape is None:
+        return None
+    if shape == 1:
+        return next(it)
+    return tuple(_rebuild(s, it) for s in shape)
+
+
+class CRunner:
+    """Runs the compiled C function chunk by chunk; Python keeps its part of the run."""
+
+    def __init__(self, tr: Translation, lib, init, final, glb: dict, owners: dict, rows: int):
+        self.tr = tr
+        self.fn = lib.run_chunk
+        P = ctypes.POINTER
+        self.fn.argtypes = [
+            P(ctypes.c_double),
+            P(ctypes.c_long),
+            P(ctypes.c_double),
+            ctypes.c_long,
+            P(ctypes.c_long),
+            P(ctypes.c_double),
+            P(ctypes.c_long),
+        ]
+        self.fn.restype = ctypes.c_int
+        self.init = compile(ast.Module(init, []), "<cosim-c-init>", "exec")
+        self.final = compile(ast.Module(final, []), "<cosim-c-final>", "exec")
+        self.glb = glb
+        self.owners = owners
+        self.rows = rows
+        self.k = 0
+
+    def run(self, master, X, append, flush, progress, every) -> None:
+        tr = self.tr
+        ns: dict[str, Any] = {"X": X}
+        exec(self.init, self.glb, ns)
+        S = (ctypes.c_double * max(1, len(tr.doubles)))(
+            *[float(ns.get(n, 0.0)) for n in tr.doubles]
+        )
+        SI = (ctypes.c_long * (2 + len(tr.longs)))(0, 0, *[int(ns.get(n, 0)) for n in tr.longs])
+        cap = self.rows
+        R = (ctypes.c_double * (cap * tr.ncol))()
+        nrows = ctypes.c_long(0)
+        E = (ctypes.c_double * E_SIZE)()
+        EI = (ctypes.c_long * 4)()
+        ki = tr.longs.index("k") + 2 if "k" in tr.longs else None
+        next_progress = 0
+        try:
+            while True:
+                nrows.value = 0
+                status = self.fn(S, SI, R, cap, ctypes.byref(nrows), E, EI)
+                if ki is not None:
+                    self.k = SI[ki]
+                if nrows.value:
+                    append(ctypes.string_at(R, nrows.value * tr.ncol * 8))
+                    flush()
+                if progress is not None and every and self.k >= next_progress:
+                    progress(master.t0 + self.k * master.h)
+                    next_progress = self.k + every
+                if status == 0:
+                    if progress is not None:
+                        progress(master.t0 + self.k * master.h)
+                    return
+                if status == 2:
+                    self._raise(master, S, E, EI)
+        finally:
+            vals = dict(zip(tr.doubles, S))
+            vals.update(zip(tr.longs, list(SI)[2:]))
+            vals["X"] = X
+            exec(self.final, self.glb, vals)
+
+    def _raise(self, master, S, E, EI) -> None:
+        from cosim.errors import BlockRuntimeError
+
+        kind, n = EI[0], EI[1]
+        t = master.t0 + self.k * master.h
+        if kind == ERR_OP:  # an operation that raises in Python: repeat it there
+            line = EI[2]
+            fn, nargs = self.tr.ops[line]
+            args = [E[0], E[1], E[2]][:nargs]
+            owner = self.owners.get(line, ("<unknown>", "output"))
+            try:
+                if fn is noise_values:
+                    noise_values(0, E[0], (), ())
+                else:
+                    fn(*args)
+            except Exception as e:  # the genuine Python exception and message
+                raise BlockRuntimeError(
+                    owner[0], owner[1], t, f"{type(e).__name__}: {e} (generated code)"
+                ) from None
+            raise BlockRuntimeError(owner[0], owner[1], t, "arithmetic error (generated code)")
+        vals = [E[i + 1] for i in range(n)]
+        if kind in (ERR_NONFINITE, ERR_STATES):
+            shape1, shape2 = self.tr.shapes[kind]
+            it = iter(vals)
+            t_ = next(it)
+            states = _rebuild(shape1, it)
+            if kind == ERR_STATES:
+                master._check_states_from(t_, states)
+            else:
+                outputs = _rebuild(shape2, it)
+                master._nonfinite_from(t_, states, outputs)
+            raise RuntimeError("a non-finite value the checks did not name")  # pragma: no cover
+        if kind == ERR_LOOP_FAIL:
+            master._loop_fail(int(vals[0]), vals[1], vals[2])
+        if kind == ERR_LOOP_SINGULAR:
+            master._loop_singular(int(vals[0]), vals[1], vals[2], int(vals[3]))
+        raise RuntimeError(f"unknown failure {kind}")  # pragma: no cover
+
+
+def make_runner(
+    source: str, glb: dict, owners: dict, ncol: int, loop_sizes: dict, rows: int, n_steps: int
+):
+    """A :class:`CRunner` for the generated Python ``source``, or raise
+    :class:`NotTranslatable`."""
+    tr, init, final = translate(source, glb, owners, ncol, loop_sizes)
+    lib, build_s = build(tr.source, optimization_flag(n_steps))
+    runner = CRunner(tr, lib, init, final, glb, owners, rows)
+    runner.build_s = build_s
+    return runner
