@@ -4,8 +4,10 @@
 
 Diagrams of N trivial blocks: a chain of static gains (``static``) and a chain of integrators
 (``integrator``, one RK4 substep each), recording only the last block. Figures per block-step
-(wall time / (blocks x steps)): the simulation loop (``sim_wall_s``), the blocks' own calls
-made straight in a loop (same calls, no master), and their difference, the master overhead.
+(wall time / (blocks x steps)): the blocks' own calls made straight in a loop (same calls, no
+master); the interpreter (``solver.engine: interpreted``) and its overhead over those calls;
+the generated Python (``python``) and C (``compiled``, the library from the cache: best of 3),
+whose ``sim_wall_s`` include generating the code.
 """
 
 from __future__ import annotations
@@ -38,15 +40,26 @@ def chain(kind: str, n: int, steps: int, algorithm: str) -> str:
     )
 
 
+ENGINES = ("interpreted", "python", "compiled")
+
+
 def measure(kind: str, n: int, steps: int, algorithm: str, repeat: int = 3):
-    """(engine wall s, wall s of the blocks' own calls alone) for one diagram."""
-    best = own = float("inf")
+    """({engine: wall s}, wall s of the blocks' own calls alone) for one diagram."""
+    from cosim.master import Master
+
+    best = dict.fromkeys(ENGINES, float("inf"))
+    own = float("inf")
     dg = api.validate(api.loads(chain(kind, n, steps, algorithm)))
     nodes = list(dg.nodes.values())
     for _ in range(repeat):
-        rr, _ = api.simulate(dg)
-        assert rr.status == "complete", rr.error
-        best = min(best, rr.sim_wall_s)
+        for engine in ENGINES:
+            dg.scenario.solver.engine = engine
+            m = Master(dg)
+            rr, _ = api.simulate(dg, master=m)
+            assert rr.status == "complete", rr.error
+            want = {"interpreted": "interpreted", "python": "python", "compiled": "c"}[engine]
+            assert m.engine_used == want, m.engine_note
+            best[engine] = min(best[engine], rr.sim_wall_s)
         own = min(own, own_calls(nodes, steps, algorithm))
     return best, own
 
@@ -80,8 +93,8 @@ def main() -> None:
         f"python {platform.python_version()} on {platform.machine()}, {args.steps} steps, best of 3"
     )
     print(
-        f"{'diagram':<12} {'blocks':>6} {'algorithm':<13} {'total us/blk-step':>18} "
-        f"{'blocks own':>11} {'master overhead':>16} {'steps/s':>10}"
+        f"{'diagram':<12} {'blocks':>6} {'algorithm':<13} {'blocks own':>11} "
+        f"{'interpreted':>12} {'overhead':>9} {'python':>8} {'c':>8} {'c steps/s':>10}"
     )
     for kind in ("static", "integrator"):
         for n in (10, 100):
@@ -90,8 +103,10 @@ def main() -> None:
                 wall, own = measure(kind, n, steps, alg)
                 per = 1e6 / (n * steps)
                 print(
-                    f"{kind:<12} {n:>6} {alg:<13} {wall * per:>18.2f} {own * per:>11.2f} "
-                    f"{(wall - own) * per:>16.2f} {steps / wall:>10.0f}"
+                    f"{kind:<12} {n:>6} {alg:<13} {own * per:>11.2f} "
+                    f"{wall['interpreted'] * per:>12.2f} {(wall['interpreted'] - own) * per:>9.2f} "
+                    f"{wall['python'] * per:>8.2f} {wall['compiled'] * per:>8.3f} "
+                    f"{steps / wall['compiled']:>10.0f}"
                 )
 
 

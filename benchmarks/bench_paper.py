@@ -2,11 +2,13 @@
 
     python benchmarks/bench_paper.py [--repeat 3] [--profile N]
 
-Wall time of the 20 s ``scenarios/paper/proposed_noise.yaml`` run at h = 1 ms through the engine
-(``rr.sim_wall_s``, the simulation loop) and through :func:`hand_written`, a monolithic loop of
-the same equations in plain Python floats, written the way one would write a fast simulation of
-this one model by hand: one function, the states in local variables, every block's equations
-inlined, everything that depends on the states only computed once per step.
+Wall time of the 20 s ``scenarios/paper/proposed_noise.yaml`` run at h = 1 ms through each of
+the engine's backends (``rr.sim_wall_s``: the simulation loop, code generation and, for C, the
+build included): the interpreter, the generated Python, C built in an empty cache and C from
+the cache; and through :func:`hand_written`, a monolithic loop of the same equations in plain
+Python floats, written the way one would write a fast simulation of this one model by hand:
+one function, the states in local variables, every block's equations inlined, everything that
+depends on the states only computed once per step.
 
 "The same equations" includes the same numerical method (cosim/master.py), so that the two runs
 agree bit for bit (the printed metrics, trajectories and loop statistics are the proof):

@@ -848,6 +848,7 @@ class Generator:
         L("_progress(t)", 3)
         P.indent = 1
         L("finally:")
+        L("pass", 2)
         for b in stateful:
             names = self.state_names(b)
             L(f"X[{b}] = {names[0]}" if self.external[b] else f"X[{b}] = [{', '.join(names)}]", 2)

@@ -336,3 +336,17 @@ def test_without_a_c_compiler_the_generated_python_runs(monkeypatch):
     res = api.run(scenario(NOISE.replace("SEED_A", "1").replace("SEED_B", "5")))
     assert res.status == "complete"
     assert res.run["engine"] == "python" and "no C compiler" in res.run["engine_note"]
+
+
+def test_a_diagram_without_states_or_loops_compiles():
+    res = api.run(
+        scenario("""\
+blocks:
+  c: {type: constant, params: {value: 2.0}}
+  g: {type: gain, params: {k: -1.5}}
+connections: [c.y -> g.u]
+solver: {step: 0.5, stop: 1.0}
+""")
+    )
+    assert res.run["engine"] == "c", res.run.get("engine_note")
+    assert list(res["g.y[0]"]) == [-3.0, -3.0, -3.0]

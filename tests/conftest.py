@@ -1,0 +1,20 @@
+"""Test-wide checks."""
+
+from __future__ import annotations
+
+import pytest
+
+from cosim.master import Master
+
+
+@pytest.fixture(autouse=True)
+def code_generation_never_fails_silently(monkeypatch):
+    """The master falls back to the interpreter if generating code fails (a user's run must
+    not be lost to a generator bug); in the tests that fallback is itself a failure."""
+    compile_ = Master._compile
+
+    def strict(self):
+        compile_(self)
+        assert "code generation failed" not in self.engine_note, self.engine_note
+
+    monkeypatch.setattr(Master, "_compile", strict)
