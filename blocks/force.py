@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from cosim.block import Param, Params, Port, StaticBlock
 from cosim.registry import register
+from cosim.symbolic import select
 
 
 @register("force_channel")
@@ -85,4 +86,8 @@ class Saturation(StaticBlock):
         return []
 
     def output(self, t, x, u, p):
-        return ([min(max(v, a), b) for v, a, b in zip(u[0], p.lo, p.hi)],)
+        out = []
+        for v, a, b in zip(u[0], p.lo, p.hi):
+            m = select(a > v, a, v)  # max(v, a): v unless a is greater (NaN stays)
+            out.append(select(b < m, b, m))  # min(m, b)
+        return (out,)

@@ -7,7 +7,7 @@ import math
 from cosim.block import Param, Params, Port, SourceBlock
 from cosim.expr import ExpressionError, cannot_fail, compile_expr
 from cosim.registry import register
-from cosim.symbolic import Sym, TracingError
+from cosim.symbolic import Sym, TracingError, select, sin
 
 
 @register("constant")
@@ -75,6 +75,9 @@ class Step(SourceBlock):
     outputs = (Port("y", "n"),)
 
     def output(self, t, x, u, p):
+        if t.__class__ is Sym:  # the same choice, traced for the compiled engine
+            on = t >= p.time
+            return ([select(on, f, i) for f, i in zip(p.final, p.initial)],)
         return (p.final if t >= p.time else p.initial,)
 
 
@@ -97,9 +100,8 @@ class Chirp(SourceBlock):
 
     def output(self, t, x, u, p):
         T = p.duration
-        if t <= T:
-            phase = p.f0 * t + 0.5 * (p.f1 - p.f0) * t * t / T
-        else:
-            phase = p.f0 * T + 0.5 * (p.f1 - p.f0) * T + p.f1 * (t - T)
-        v = p.offset + p.amplitude * math.sin(2.0 * math.pi * phase)
+        sweep = p.f0 * t + 0.5 * (p.f1 - p.f0) * t * t / T  # phase (cycles) for t <= T
+        after = p.f0 * T + 0.5 * (p.f1 - p.f0) * T + p.f1 * (t - T)  # and after T
+        phase = select(t <= T, sweep, after)
+        v = p.offset + p.amplitude * sin(2.0 * math.pi * phase)
         return ((v,) * p.n,)

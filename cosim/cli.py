@@ -60,7 +60,8 @@ def cmd_run(args) -> int:
     info = res.run
     print(
         f"status: {info['status']}  t_end: {info['t_end']:.6g} s  steps: {info['steps']}  "
-        f"sim_wall_s: {info['sim_wall_s']:.3f}  results: {out}"
+        f"sim_wall_s: {info['sim_wall_s']:.3f}  engine: {info.get('engine', '?')}  "
+        f"results: {out}"
     )
     if info["status"] != "complete":
         print(f"error: {info['error']}", file=sys.stderr)
@@ -137,7 +138,34 @@ def describe_block(name: str, cls) -> str:
         lines += ["states (initial: {name: value}):"]
         for s in blk.states:
             lines.append(f"  {s.name}[{s.size}] = {s.default!r}  {s.doc}")
+    lines += ["compiled engine (with the default parameters):", "  " + _compiled_as(blk, p)]
     return "\n".join(lines)
+
+
+def _compiled_as(blk, p) -> str:
+    """Whether the compiled engine inlines the block's methods or calls them."""
+    from cosim.block import ExternalStateBlock
+    from cosim.codegen import trace_block
+
+    if isinstance(blk, ExternalStateBlock):
+        return "called (an FMU): the diagram runs as generated Python, not C"
+    try:
+        sizes = [blk.port_size(port, p) for port in blk.inputs]
+        n_x = len(blk.initial_state(p, {})) if blk.has_state else 0
+        tb = trace_block(blk, p, sizes, n_x, 1e-3)
+    except Exception as e:  # a block whose defaults cannot be traced at all
+        return f"not checked ({type(e).__name__})"
+    parts = [
+        f"{what} {'inlined' if fn is not None else 'called'}"
+        for what, fn in (("output", tb.output), ("step", tb.step))
+        if what == "output" or blk.has_state
+    ]
+    tail = (
+        ""
+        if all("inlined" in x for x in parts)
+        else " (a called method keeps the diagram in Python)"
+    )
+    return ", ".join(parts) + tail
 
 
 def to_dot(dg) -> str:

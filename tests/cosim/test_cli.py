@@ -40,9 +40,10 @@ def test_run_writes_every_output(tmp_path, capsys):
     assert (out / "plots" / "tracking.png").stat().st_size > 1000
 
 
-def test_no_plots(tmp_path):
+def test_no_plots(tmp_path, capsys):
     assert main(["run", str(DEMO), "--out", str(tmp_path), "--no-plots"]) == 0
     assert not (tmp_path / "plots").exists()
+    assert "engine: c" in capsys.readouterr().out
 
 
 def test_validate_exit_codes(tmp_path, capsys):
@@ -72,6 +73,9 @@ def test_blocks_lists_and_describes(capsys):
     out = capsys.readouterr().out
     assert "qdd[1]  feedthrough: f" in out and "q[1]  feedthrough: none" in out
     assert "m = 1.0" in out
+    assert "compiled engine (with the default parameters):\n  output inlined, step inlined" in out
+    assert main(["blocks", "lyapunov"]) == 0
+    assert "output inlined" in capsys.readouterr().out
     assert main(["blocks", "mass_spring_dampr"]) == 1
     assert "did you mean mass_spring_damper" in capsys.readouterr().err
 

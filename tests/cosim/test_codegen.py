@@ -171,7 +171,7 @@ def test_an_untraceable_branch_is_called_not_traced():
 
 STEP_SOURCE = """\
 blocks:
-  s: {type: step, params: {time: 0.35, initial: 1.0, final: -2.0}}
+  s: {type: expression, params: {expr: "log(t + 1)"}}
   i: {type: integrator}
 connections: [s.y -> i.u]
 solver: {step: 0.1, stop: 1.0}
@@ -181,6 +181,9 @@ solver: {step: 0.1, stop: 1.0}
 # -- every block type, traced against its own methods ------------------------------------------
 
 MUST_TRACE = {
+    "chirp",
+    "saturation",
+    "step",
     "adaptive_master_controller",
     "adaptive_slave_controller",
     "conventional_slave_controller",
@@ -274,17 +277,9 @@ def test_engine_is_a_solver_choice_and_reported(tmp_path):
     res = api.run(scenario(STEP_SOURCE, overrides=["solver.engine=interpreted"]), out_dir=tmp_path)
     assert json.loads((tmp_path / "run.json").read_text())["engine"] == "interpreted"
     assert res.run["engine"] == "interpreted"
-    assert api.run(scenario(STEP_SOURCE)).run["engine"] == "python"  # a step: called
-    assert (
-        api.run(
-            scenario(
-                STEP_SOURCE.replace("type: step", "type: constant").replace(
-                    "time: 0.35, initial: 1.0, final: -2.0", "value: 2.0"
-                )
-            )
-        ).run["engine"]
-        == "c"
-    )
+    assert api.run(scenario(STEP_SOURCE)).run["engine"] == "python"  # log can fail: called
+    sin_source = scenario(STEP_SOURCE.replace("log(t + 1)", "sin(t + 1)"))
+    assert api.run(sin_source).run["engine"] == "c"
 
 
 # -- the C backend -------------------------------------------------------------------------------
