@@ -21,6 +21,10 @@ Phases (fixed, documented):
 
 Everything name-based is resolved once in :func:`compile_diagram`; the per-step loop indexes
 preallocated lists and calls bound methods.
+
+This is the reference interpreter (``solver.engine: interpreted``). By default a run uses the
+compiled engine (:mod:`cosim.codegen`, :mod:`cosim.codegen_c`): the same phases and the same
+numerical method generated as one function, which gives this interpreter's results bit for bit.
 """
 
 from __future__ import annotations
