@@ -28,6 +28,7 @@ the line of generated code that raised).
 
 from __future__ import annotations
 
+import keyword
 import linecache
 import math
 import re
@@ -47,15 +48,38 @@ MAX_UNKNOWNS = 12  # loops with more torn scalars are left to the interpreter
 class Stmt:
     """``targets = text``: one generated statement."""
 
-    __slots__ = ("depth", "owner", "pure", "region", "targets", "text")
+    __slots__ = ("depth", "fallible", "multi", "owner", "pure", "region", "targets", "text")
 
-    def __init__(self, targets, text, pure, owner, region):
+    def __init__(self, targets, text, pure, owner, region, fallible=False, multi=False):
         self.targets = targets
         self.text = text
         self.pure = pure
         self.owner = owner
         self.region = region
         self.depth = 0
+        # an operation that can raise (division by a variable, sin, a helper): kept where it
+        # is, alone in its statement, so that the same error comes first as in the interpreter
+        self.fallible = fallible
+        self.multi = multi  # a call returning a sequence: ``a, b, = f(...)``
+
+
+_CANNOT_RAISE = (abs, math.tanh, math.atan)
+TEMPLATE_NAMES = (
+    "isfinite",
+    "_LOOPS",
+    "_solve_inverse",
+    "_loop_fail",
+    "_loop_singular",
+    "_nonfinite",
+    "_check_states",
+    "max",
+    "len",
+    "list",
+    "zip",
+    "sum",
+    "all",
+    "map",
+)  # for every float argument
 
 
 def _is_one(v: Any) -> bool:
@@ -70,6 +94,8 @@ class Program(Tracer):
         self.indent = 1
         self.cse: dict[str, Any] = {}
         self.glb: dict[str, Any] = {"_inf": math.inf, "_nan": math.nan, "abs": abs}
+        for name in TEMPLATE_NAMES:  # taken by the generated code's own helpers
+            self.glb.setdefault(name, None)
         self.counter = 0
         self.owner: tuple[str, str] | None = None
         self.region = 0
@@ -96,6 +122,8 @@ class Program(Tracer):
         raise TracingError(f"cannot trace a value of type {cls.__name__}")
 
     def global_name(self, base: str, obj: Any) -> str:
+        if not base.isidentifier() or keyword.iskeyword(base):  # "<lambda>"
+            base = "f_" + re.sub(r"\W", "_", base)
         name = base
         k = 0
         while name in self.glb and self.glb[name] is not obj:
@@ -111,13 +139,13 @@ class Program(Tracer):
         else:
             self.items.append((self.indent, st))
 
-    def let(self, text: str, region: int) -> Sym:
+    def let(self, text: str, region: int, fallible: bool = False) -> Sym:
         hit = self.cse.get(text)
         if hit is not None:
             return hit
         name = f"v{self.counter}"
         self.counter += 1
-        self._add(Stmt([name], text, True, self.owner, region))
+        self._add(Stmt([name], text, True, self.owner, region, fallible))
         s = Sym(name, self, region)
         self.cse[text] = s
         self.undo.append(text)
@@ -171,7 +199,10 @@ class Program(Tracer):
                 return self.binop("-", a, neg[b.text])  # a + (-x) = a - x
             if a.__class__ is Sym and a.text in neg:
                 return self.binop("-", b, neg[a.text])  # (-x) + b = b - x
-        return self.let(f"{self.fmt(a)} {op} {self.fmt(b)}", self._region(a, b))
+        fallible = op in ("**", "%") or (
+            op == "/" and not (b.__class__ in (float, int) and b != 0 and math.isfinite(b))
+        )
+        return self.let(f"{self.fmt(a)} {op} {self.fmt(b)}", self._region(a, b), fallible)
 
     def unary(self, op: str, a: Sym) -> Sym:
         if a.text in self.negated:
@@ -184,14 +215,15 @@ class Program(Tracer):
         g = self.global_name(name, fn)
         text = f"{g}({', '.join(self.fmt(a) for a in args)})"
         region = self._region(*args)
+        fallible = fn not in _CANNOT_RAISE
         if n is None:
-            return self.let(text, region)
+            return self.let(text, region, fallible)
         hit = self.cse.get(text)
         if hit is not None:
             return hit
         names = [f"v{self.counter + i}" for i in range(n)]
         self.counter += n
-        self._add(Stmt(names, text, True, self.owner, region))
+        self._add(Stmt(names, text, True, self.owner, region, fallible, multi=True))
         out = [Sym(nm, self, region) for nm in names]
         self.cse[text] = out
         self.undo.append(text)
@@ -221,7 +253,7 @@ class Program(Tracer):
         while work:
             k = work.pop()
             it = items[k][1]
-            if not alive[k] or it.__class__ is not Stmt or not it.pure:
+            if not alive[k] or it.__class__ is not Stmt or not it.pure or it.fallible:
                 continue
             if any(uses[nm] for nm in it.targets):
                 continue
@@ -239,7 +271,7 @@ class Program(Tracer):
                 user[nm] = k if nm not in user else -1
         drop = set()
         for k, (ind, it) in enumerate(items):
-            if it.__class__ is not Stmt or not it.pure or len(it.targets) != 1:
+            if it.__class__ is not Stmt or not it.pure or it.multi or it.fallible:
                 continue
             nm = it.targets[0]
             j = user.get(nm, -1)
@@ -260,7 +292,8 @@ class Program(Tracer):
         for ind, it in self.items:
             pad = "    " * ind
             if it.__class__ is Stmt:
-                lines.append(f"{pad}{', '.join(it.targets)} = {it.text}")
+                lhs = ", ".join(it.targets) + ("," if it.multi else "")
+                lines.append(f"{pad}{lhs} = {it.text}")
                 if it.owner is not None:
                     owners[len(lines)] = it.owner
             else:
@@ -294,7 +327,7 @@ class CompiledRun:
                 loc = tb.tb_frame.f_locals
             tb = tb.tb_next
         if self.c is not None and not loc:  # the C backend: where its last chunk got to
-            loc = {"k": self.c.k}
+            loc = {"k": self.c.k, "t": self.c.t}
         return found, loc
 
 
@@ -517,7 +550,7 @@ class Generator:
         need = set(_NAME.findall(" ".join(g)))
         inside = []
         for st in reversed(body):
-            if not st.pure or any(nm in need for nm in st.targets):
+            if not st.pure or st.fallible or any(nm in need for nm in st.targets):
                 inside.append(st)
                 need.update(_NAME.findall(st.text))
         inside.reverse()
@@ -548,11 +581,12 @@ class Generator:
         L(f"{tup(Z)} = {pre}zl", base + 3)
         L("continue", base + 3)
         L(f"{pre}Ji = _solve_inverse([list(_row) for _row in zip(*{pre}cols)])")
+        L(f"{pre}njac += 1")
         L(f"if {pre}Ji is None:")
+        L(f"{pre}hasJ = False", base + 3)  # the interpreter keeps no Jacobian either
         L(f"_loop_singular({li}, t, {pre}normb, {pre}it)", base + 3)
         L(f"{', '.join('(' + tup(row) + ')' for row in J)}, = {pre}Ji")
         L(f"{pre}hasJ = True")
-        L(f"{pre}njac += 1")
         L(f"{pre}col = -1")
         L(f"{tup(Z)} = {tup(zb)}")
         L(f"{tup(R)} = {tup([f'{pre}rb{i}' for i in range(n)])}")
@@ -879,7 +913,7 @@ class Generator:
         src, owners = P.render(header)
         _counter[0] += 1
         filename = f"<cosim-generated-{_counter[0]}>"
-        glb = dict(P.glb)
+        glb = {k: v for k, v in P.glb.items() if v is not None}  # not the placeholders
         glb.update(
             isfinite=math.isfinite,
             _LOOPS=c.loops,
@@ -947,7 +981,8 @@ def _function(P: Program, name: str, args: list[str], unpack: list[str], result:
     filename = f"<cosim-traced-{_counter[0]}>"
     linecache.cache[filename] = (len(src), None, src.splitlines(True), filename)
     ns: dict[str, Any] = {}
-    exec(compile(src, filename, "exec"), {**P.glb, "isfinite": math.isfinite}, ns)
+    glb = {k: v for k, v in P.glb.items() if v is not None}
+    exec(compile(src, filename, "exec"), {**glb, "isfinite": math.isfinite}, ns)
     return ns[name], src
 
 

@@ -83,7 +83,7 @@ static double c_sample_index(double t, double ts, double k_last, long id) {
         double q = t / ts;
         if (!isfinite(q)) { err_kind = 1; err_id = id; err_args[0] = t; err_args[1] = ts;
                             err_args[2] = k_last; return 0.0; }
-        return nearbyint(q);
+        return nearbyint(q) + 0.0; /* round() gives an int: never -0 */
     }
     if (!isfinite(k_last)) { err_kind = 1; err_id = id; err_args[0] = t; err_args[1] = ts;
                              err_args[2] = k_last; return 0.0; }
@@ -95,7 +95,7 @@ static double c_only_instant(double t, double h, double ts, long id) {
     double eps = 1e-9 * (ts > h ? ts : h);
     double q = (t - eps) / ts;
     double end = t + h - eps;
-    double k0 = isfinite(q) ? ceil(q) : NAN;
+    double k0 = isfinite(q) ? ceil(q) + 0.0 : NAN; /* + 0.0: Python's int has no -0 */
     if (!(isfinite(q) && k0 * ts < end && end <= (k0 + 1) * ts)) {
         err_kind = 1; err_id = id; err_args[0] = t; err_args[1] = h; err_args[2] = ts;
         return 0.0;
@@ -170,6 +170,16 @@ static int c_inverse(int n, const double *cols, double *Ji) {
 HEADER = HEADER.replace("TWO_PI", f"(2.0 * {math.pi!r})")
 
 
+# Python functions C computes identically (the same libm), by identity: a user's own "tanh"
+# is not mistaken for math.tanh
+_C_FALLIBLE = {id(math.sin): "sin", id(math.cos): "cos", id(math.tan): "tan"}
+_C_SAFE = {id(math.tanh): "tanh", id(math.atan): "atan", id(abs): "fabs"}
+
+
+def _divide(a: float, b: float) -> float:
+    return a / b
+
+
 _FALLIBLE = ("py_div(", "py_sin(", "py_cos(", "py_tan(", "c_sample_index(", "c_only_instant(")
 
 
@@ -240,8 +250,7 @@ class _Translator:
             if isinstance(node.op, ast.Div):
                 if owned is None:
                     return f"({a} / {b})"
-                self.ops[owned] = (lambda x, y: x / y, 2)
-                return f"py_div({a}, {b}, {owned}L)"
+                return f"py_div({a}, {b}, {self.op_id(owned, _divide, 2)}L)"
             if isinstance(node.op, ast.Mod) and self._is_int_expr(node):
                 return f"({a} % {b})"
             raise NotTranslatable(f"operator {type(node.op).__name__}")
@@ -272,6 +281,12 @@ class _Translator:
             return self.call(node, owned)
         raise NotTranslatable(f"expression {ast.dump(node)[:60]}")
 
+    def op_id(self, line: int, fn, nargs: int) -> int:
+        """An id for one operation that can raise: (the Python function that repeats it, its
+        number of arguments, its line in the generated Python)."""
+        self.ops[len(self.ops) + 1] = (fn, nargs, line)
+        return len(self.ops)
+
     def _is_int_expr(self, node) -> bool:
         return all(
             (isinstance(n, ast.Name) and _is_long(n.id)) or isinstance(n, ast.Constant | ast.BinOp)
@@ -284,39 +299,25 @@ class _Translator:
         args = node.args
         if name == "isfinite":
             return f"isfinite({self.expr(args[0], owned)})"
-        if name == "abs":
+        if fn is abs:
             return f"fabs({self.expr(args[0], owned)})"
-        if name == "max" and len(args) == 2:
+        if name == "max" and fn is None and len(args) == 2:  # the template's max(1.0, |x|)
             return f"py_max2({self.expr(args[0], owned)}, {self.expr(args[1], owned)})"
-        if (
-            fn is math.sin
-            or fn is math.cos
-            or fn is math.tan
-            or getattr(fn, "__name__", "")
-            in (
-                "sin",
-                "cos",
-                "tan",
-            )
-        ):
-            base = getattr(fn, "__name__", name)
-            if base not in ("sin", "cos", "tan") or len(args) != 1:
-                raise NotTranslatable(f"call {name}")
-            pyf = getattr(math, base)
+        base = _C_FALLIBLE.get(id(fn)) if fn is not None else None
+        if base is not None and len(args) == 1:
+            x = self.expr(args[0], owned)
             if owned is None:
-                return f"{base}({self.expr(args[0], owned)})"
-            self.ops[owned] = (pyf, 1)
-            return f"py_{base}({self.expr(args[0], owned)}, {owned}L)"
-        if getattr(fn, "__name__", "") in ("tanh", "atan") and len(args) == 1:
-            return f"{fn.__name__}({self.expr(args[0], owned)})"
+                return f"{base}({x})"
+            return f"py_{base}({x}, {self.op_id(owned, fn, 1)}L)"
+        base = _C_SAFE.get(id(fn)) if fn is not None else None
+        if base is not None and len(args) == 1:
+            return f"{base}({self.expr(args[0], owned)})"
         if fn is sample_index and owned is not None:
-            self.ops[owned] = (sample_index, 3)
             a = ", ".join(self.expr(x, owned) for x in args)
-            return f"c_sample_index({a}, {owned}L)"
+            return f"c_sample_index({a}, {self.op_id(owned, sample_index, 3)}L)"
         if fn is only_instant and owned is not None:
-            self.ops[owned] = (only_instant, 3)
             a = ", ".join(self.expr(x, owned) for x in args)
-            return f"c_only_instant({a}, {owned}L)"
+            return f"c_only_instant({a}, {self.op_id(owned, only_instant, 3)}L)"
         raise NotTranslatable(f"call {name}")
 
     # -- statements ---------------------------------------------------------------------------
@@ -378,12 +379,12 @@ class _Translator:
                     s = ", ".join(self.expr(x, own) for x in sigma.elts)
                     self.tmp += 1
                     buf = f"_nv{self.tmp}"
-                    self.ops[st.lineno] = (noise_values, 4)
+                    oid = self.op_id(st.lineno, noise_values, 4)
                     E(f"{{ double {buf}[{len(outs)}];", depth)
                     E(
                         f"c_noise_values({self.expr(seed, own)}, {self.expr(kk, own)}, "
                         f"(const double[]){{{m}}}, (const double[]){{{s}}}, {len(outs)}, "
-                        f"{buf}, {st.lineno}L);",
+                        f"{buf}, {oid}L);",
                         depth + 1,
                     )
                     for i, o in enumerate(outs):
@@ -688,8 +689,9 @@ class CRunner:
         self.owners = owners
         self.rows = rows
         self.k = 0
+        self.t = 0.0
 
-    def run(self, master, X, append, flush, progress, every) -> None:
+    def run(self, master, X, append, flush, progress, every, guard) -> None:
         tr = self.tr
         ns: dict[str, Any] = {"X": X}
         exec(self.init, self.glb, ns)
@@ -704,15 +706,18 @@ class CRunner:
         EI = (ctypes.c_long * 4)()
         ki = tr.longs.index("k") + 2 if "k" in tr.longs else None
         next_progress = 0
+        self.t = master.t0
         try:
             while True:
                 nrows.value = 0
-                status = self.fn(S, SI, R, cap, ctypes.byref(nrows), E, EI)
-                if ki is not None:
-                    self.k = SI[ki]
-                if nrows.value:
-                    append(ctypes.string_at(R, nrows.value * tr.ncol * 8))
-                    flush()
+                with guard:  # a Ctrl-C waits until this chunk's rows are delivered
+                    status = self.fn(S, SI, R, cap, ctypes.byref(nrows), E, EI)
+                    if ki is not None:
+                        self.k = SI[ki]
+                        self.t = master.t0 + self.k * master.h
+                    if nrows.value:
+                        append(ctypes.string_at(R, nrows.value * tr.ncol * 8))
+                flush()
                 if progress is not None and every and self.k >= next_progress:
                     progress(master.t0 + self.k * master.h)
                     next_progress = self.k + every
@@ -734,10 +739,13 @@ class CRunner:
         kind, n = EI[0], EI[1]
         t = master.t0 + self.k * master.h
         if kind == ERR_OP:  # an operation that raises in Python: repeat it there
-            line = EI[2]
-            fn, nargs = self.tr.ops[line]
+            fn, nargs, line = self.tr.ops[EI[2]]
             args = [E[0], E[1], E[2]][:nargs]
             owner = self.owners.get(line, ("<unknown>", "output"))
+            t_eval = dict(zip(self.tr.doubles, S)).get("t1", t) if owner[1] == "step" else t
+            own = master._own_error(owner[0], t_eval)
+            if own is not None:
+                raise own
             try:
                 if fn is noise_values:
                     noise_values(0, E[0], (), ())

@@ -821,6 +821,7 @@ class Master:
         status, err, err_type = "complete", None, None
         k = 0
         t = t0
+        cur = None  # the block the interpreter's step phase is at (for an error's culprit)
         sink_time = 0.0
         op = "setup"
         started = [False] * len(blocks)
@@ -865,7 +866,7 @@ class Master:
                 op = "output"
                 every = progress_every if progress is not None else 0
                 if run.c is not None:
-                    run.c.run(self, X, chunks.append, flush, progress, every)
+                    run.c.run(self, X, chunks.append, flush, progress, every, guard)
                 else:
                     pack = struct.Struct(f"{ncol}d").pack  # native, as array("d")
                     run.fn(X, chunks.append, chunks, pack, flush, progress, every)
@@ -894,6 +895,7 @@ class Master:
                 if gs:
                     t1 = t0 + (k + 1) * h  # the next point exactly as the next pass sees it
                     for b, st, reeval, part in gs_order:
+                        cur = b
                         if st:
                             X[b] = step_fns[b](t, h, X[b], U[b], params[b])
                         if reeval:
@@ -916,7 +918,9 @@ class Master:
                                     tgt[i] = fn()
                 else:
                     for b in stepping:
+                        cur = b
                         X[b] = step_fns[b](t, h, X[b], U[b], params[b])
+                cur = None
                 for b in check_states:
                     xb = X[b]
                     if not math.isfinite(sum(xb)) and not all(map(math.isfinite, xb)):
@@ -944,17 +948,25 @@ class Master:
                 where = " (generated code)"
             else:
                 where = f" ({frame.filename}:{frame.lineno})"
+            own = None
             if run is not None:
                 owner, loc = run.locate(e.__traceback__)
                 k = loc.get("k", k)
                 culprit, op = owner if owner is not None else ("<unknown>", op)
                 t = loc.get("t", t)
                 where = "" if owner is None else where
+                own = self._own_error(culprit, loc.get("t1", t) if op == "step" else t)
+            elif op == "step" and cur is not None:
+                culprit = c.names[cur]
             else:
                 culprit = self._culprit(op, t, X)
-            be = BlockRuntimeError(culprit, op, t, f"{type(e).__name__}: {e}{where}")
-            status, err, err_type = "failed", str(be), "BlockRuntimeError"
-            self.error = be
+            if own is not None:  # a source's own error (an expression names itself)
+                status, err, err_type = "failed", str(own), type(own).__name__
+                self.error = own
+            else:
+                be = BlockRuntimeError(culprit, op, t, f"{type(e).__name__}: {e}{where}")
+                status, err, err_type = "failed", str(be), "BlockRuntimeError"
+                self.error = be
         finally:
             wall = time.perf_counter() - wall0
             guard.closing = True
@@ -1005,6 +1017,23 @@ class Master:
             c.DV[wi] = v
         for tgt, i, build in c.delayed_rebuild:
             tgt[i] = build()
+
+    def _own_error(self, name: str, t: float) -> CosimError | None:
+        """The error a source block raises itself at ``t`` (an ExpressionError naming its
+        expression), where generated code raised a bare arithmetic error for it."""
+        c = self.c
+        if name not in c.names:
+            return None
+        b = c.names.index(name)
+        if c.blocks[b].kind != "source":
+            return None
+        try:
+            c.blocks[b].output(t, c.x0[b], [], c.params[b])
+        except CosimError as e:
+            return e
+        except Exception:
+            return None
+        return None
 
     def _culprit(self, op: str, t: float, X: list) -> str:
         """Find which block raises, re-running the phase block by block (slow path)."""

@@ -12,10 +12,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cosim import api
+from cosim.block import Port, StaticBlock
 from cosim.codegen import Program, trace_block
 from cosim.master import Master
-from cosim.registry import block_types
-from cosim.symbolic import Sym
+from cosim.registry import block_types, register
+from cosim.symbolic import Sym, apply
 from cosim.testing import make_params, traced_block
 from tests.cosim.conftest import scenario
 
@@ -145,7 +146,7 @@ def test_traced_arithmetic_gives_the_same_bits_as_floats(node, vals):
     P.optimize()
     src, _ = P.render("def f(args):")
     ns: dict = {}
-    exec(compile(src, "<test>", "exec"), dict(P.glb), ns)
+    exec(compile(src, "<test>", "exec"), {k: v for k, v in P.glb.items() if v is not None}, ns)
     fenv = dict(zip("xyz", vals))
     try:
         want = evaluate(node, fenv, math.sin)
@@ -216,7 +217,12 @@ def _values(rng, n):
     return [float(e) for e in v]
 
 
-@pytest.mark.parametrize("name", sorted(set(block_types()) - {"fmu"}))
+LIBRARY = sorted(
+    n for n, cls in block_types().items() if cls.__module__.startswith("blocks.")
+)  # the block library (not the test blocks registered by other test modules)
+
+
+@pytest.mark.parametrize("name", LIBRARY)
 def test_each_block_type_traces_to_its_own_floats(name):
     cls = block_types()[name]
     blk = cls()
@@ -345,3 +351,51 @@ solver: {step: 0.5, stop: 1.0}
     )
     assert res.run["engine"] == "c", res.run.get("engine_note")
     assert list(res["g.y[0]"]) == [-3.0, -3.0, -3.0]
+
+
+def test_noise_of_one_element_compiles():
+    text = """\
+blocks:
+  c: {type: constant, params: {value: 1.0}}
+  nz: {type: noise, params: {n: 1, seed: 4}}
+connections: [c.y -> nz.u]
+solver: {step: 0.1, stop: 0.5}
+"""
+    runs = run_both(scenario(text), ("interpreted", "python", "compiled"))
+    ref = np.frombuffer(runs["interpreted"][1].data)
+    for engine in ("python", "compiled"):
+        m, rr = runs[engine]
+        assert rr.status == "complete" and m.engine_used == {"python": "python"}.get(engine, "c")
+        assert same_bits(ref, np.frombuffer(rr.data))
+
+
+def _my_tanh(x):
+    return x / (1.0 + abs(x))
+
+
+@register("test_own_tanh")
+class OwnTanh(StaticBlock):
+    """Calls a helper named like a math function: C must not take it for math.tanh."""
+
+    inputs = (Port("u", 1),)
+    outputs = (Port("y", 1),)
+
+    def output(self, t, x, u, p):
+        return ((apply(_my_tanh, u[0][0]),),)
+
+
+_my_tanh.__name__ = "tanh"
+
+
+def test_a_helper_named_like_a_math_function_is_not_taken_for_it():
+    text = """\
+blocks:
+  s: {type: expression, params: {expr: "3*sin(t)"}}
+  b: {type: test_own_tanh}
+connections: [s.y -> b.u]
+solver: {step: 0.1, stop: 1.0}
+"""
+    runs = run_both(scenario(text), ("interpreted", "compiled"))
+    assert same_bits(
+        np.frombuffer(runs["interpreted"][1].data), np.frombuffer(runs["compiled"][1].data)
+    )

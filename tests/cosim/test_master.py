@@ -154,6 +154,42 @@ solver: {step: 0.1, stop: 0.5, loops: {mode: iterate}}
     )
     assert res.status == "failed"
     assert "Jacobian is singular" in res.run["error"] and "at t=0" in res.run["error"]
+    assert res.run["algebraic_loops"][0]["jacobians"] == 1  # the failed one counts
+
+
+@register("test_unused_division")
+class UnusedDivision(StaticBlock):
+    inputs = (Port("u", 1),)
+    outputs = (Port("y", 1), Port("inv", 1))
+
+    def output(self, t, x, u, p):
+        return (u[0], (1.0 / u[0][0],))  # inv raises for u = 0 even if nothing reads it
+
+
+@pytest.mark.parametrize(
+    ("text", "pattern"),
+    [
+        (  # two operations that can fail in one expression: the first one is reported
+            "blocks: {c: {type: chirp, params: {f0: 1.0e308, f1: 1.0e308, duration: 10.0}}}\n"
+            "solver: {step: 1.0, stop: 3.0}\n",
+            "block 'c' failed in output at t=1 s: ValueError: math domain error",
+        ),
+        (  # an expression that fails names itself, also when compiled
+            "blocks: {c: {type: expression, params: {expr: 'sin(1e309 + t)'}}}\n"
+            "solver: {step: 1.0, stop: 3.0}\n",
+            "expression(s) ['sin(1e309 + t)'] failed at t=0 s: math domain error",
+        ),
+        (  # an unused value's error is raised as the interpreter raises it
+            "blocks: {c: {type: constant, params: {value: 0.0}}, b: {type: test_unused_division}}\n"
+            "connections: [c.y -> b.u]\nrecord: [c.y]\nsolver: {step: 1.0, stop: 3.0}\n",
+            "block 'b' failed in output at t=0 s: ZeroDivisionError: float division by zero",
+        ),
+    ],
+)
+def test_arithmetic_errors_are_the_interpreters(text, pattern):
+    res = api.run(scenario(text))
+    assert res.status == "failed"
+    assert pattern in res.run["error"], res.run["error"]
 
 
 def test_delayed_connection_is_exactly_one_step_late():
