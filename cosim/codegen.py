@@ -418,6 +418,31 @@ class Generator:
         return True
 
     # -- one block's output and step ------------------------------------------------------------
+    def _traced(self, name: str, what: str, fn, valid) -> Any:
+        """``fn()`` (the block's method on symbols), or None where it cannot be traced (its
+        statements are taken back; the method is then called instead)."""
+        P = self.P
+        mark = P.mark()
+        try:
+            vals = fn()
+            if not valid(vals):
+                raise TracingError(f"{what} of the wrong shape")
+        except Exception:
+            P.rollback(mark)
+            return None
+        self.traced.add(f"{name}.{what}")
+        return vals
+
+    def _method_call(self, b: int, what: str, t: Sym, x: Any, h: float | None = None) -> Sym:
+        """The generated code calls ``block.<what>(...)``: the result, as one value."""
+        c, P = self.c, self.P
+        self.called.add(f"{c.names[b]}.{what}")
+        xt, ut = self._args_text(b, x)
+        bn = P.global_name(f"B{b}", c.blocks[b])
+        pn = P.global_name(f"P{b}", c.params[b])
+        th = t.text if h is None else f"{t.text}, {h!r}"
+        return P.effect(f"{bn}.{what}({th}, {xt}, {ut}, {pn})")
+
     def emit_output(self, b: int, t: Sym, phase: str, outs: list[int] | None = None) -> None:
         c, P = self.c, self.P
         blk, p, name = c.blocks[b], c.params[b], c.names[b]
@@ -426,21 +451,14 @@ class Generator:
         sizes = self.out_sizes[b]
         ys = None
         if not self.external[b]:
-            mark = P.mark()
-            try:
-                ys = blk.output(t, x, self.inputs_of(b), p)
-                if not self._valid(ys, sizes):
-                    raise TracingError("outputs of the wrong shape")
-                self.traced.add(f"{name}.output")
-            except Exception:
-                P.rollback(mark)
-                ys = None
+            ys = self._traced(
+                name,
+                "output",
+                lambda: blk.output(t, x, self.inputs_of(b), p),
+                lambda v: self._valid(v, sizes),
+            )
         if ys is None:
-            self.called.add(f"{name}.output")
-            xt, ut = self._args_text(b, x)
-            bn = P.global_name(f"B{b}", blk)
-            pn = P.global_name(f"P{b}", p)
-            r = P.effect(f"{bn}.output({t.text}, {xt}, {ut}, {pn})")
+            r = self._method_call(b, "output", t, x)
             ys = [
                 [P.let(f"{r.text}[{o}][{k}]", r.region) for k in range(n)]
                 for o, n in enumerate(sizes)
@@ -456,31 +474,19 @@ class Generator:
         blk, p, name = c.blocks[b], c.params[b], c.names[b]
         P.owner = (name, "step")
         x = self.state_of(b)
-        if self.external[b]:
-            self.called.add(f"{name}.step")
-            xt, ut = self._args_text(b, x)
-            bn = P.global_name(f"B{b}", blk)
-            pn = P.global_name(f"P{b}", p)
-            self.X[(b, "h")] = P.effect(f"{bn}.step({t.text}, {h!r}, {xt}, {ut}, {pn})")
+        if self.external[b]:  # an FMU: its state is a handle the method returns
+            self.X[(b, "h")] = self._method_call(b, "step", t, x, h)
             P.owner = None
             return
         n = len(x)
-        xn = None
-        mark = P.mark()
-        try:
-            xn = blk.step(t, h, x, self.inputs_of(b), p)
-            if not self._valid([xn], [n]):
-                raise TracingError("state of the wrong shape")
-            self.traced.add(f"{name}.step")
-        except Exception:
-            P.rollback(mark)
-            xn = None
+        xn = self._traced(
+            name,
+            "step",
+            lambda: blk.step(t, h, x, self.inputs_of(b), p),
+            lambda v: self._valid([v], [n]),
+        )
         if xn is None:
-            self.called.add(f"{name}.step")
-            xt, ut = self._args_text(b, x)
-            bn = P.global_name(f"B{b}", blk)
-            pn = P.global_name(f"P{b}", p)
-            r = P.effect(f"{bn}.step({t.text}, {h!r}, {xt}, {ut}, {pn})")
+            r = self._method_call(b, "step", t, x, h)
             xn = [P.let(f"{r.text}[{j}]", r.region) for j in range(n)]
         for j in range(n):
             self.X[(b, j)] = xn[j]
@@ -497,6 +503,10 @@ class Generator:
         R = [f"{pre}r{i}" for i in range(n)]
         rs = ", ".join(R)
         J = [[f"{pre}j{i}_{j}" for j in range(n)] for i in range(n)]
+
+        def dot(a: list[str], b: list[str]) -> str:
+            """cosim.symbolic.dot as text: ``0.0 + a0 * b0 + a1 * b1 ...``."""
+            return " + ".join(["0.0", *(f"{x} * {y}" for x, y in zip(a, b))])
 
         def tup(names):
             return ", ".join(names) + ","
@@ -625,12 +635,11 @@ class Generator:
             for i in range(n):
                 L(f"{pre}e{i} = {R[i]} - {pre}pr{i}")
             for i in range(n):
-                terms = " + ".join(f"{J[i][j]} * {pre}e{j}" for j in range(n))
-                L(f"{pre}u{i} = 0.0 + {terms}")
+                L(f"{pre}u{i} = {dot(J[i], [f'{pre}e{j}' for j in range(n)])}")
             for j in range(n):
-                terms = " + ".join(f"{pre}pd{i} * {J[i][j]}" for i in range(n))
-                L(f"{pre}w{j} = 0.0 + {terms}")
-            L(f"{pre}den = 0.0 + {' + '.join(f'{pre}pd{i} * {pre}u{i}' for i in range(n))}")
+                L(f"{pre}w{j} = {dot([f'{pre}pd{i}' for i in range(n)], [r[j] for r in J])}")
+            pd = [f"{pre}pd{i}" for i in range(n)]
+            L(f"{pre}den = {dot(pd, [f'{pre}u{i}' for i in range(n)])}")
             L(f"if not ({pre}den == 0.0 or not isfinite({pre}den)):")
             for i in range(n):
                 L(f"{pre}q = ({pre}pd{i} - {pre}u{i}) / {pre}den", base + 4)
@@ -640,8 +649,7 @@ class Generator:
         L(f"{pre}last = {pre}norm")
         L(f"{', '.join(f'{pre}pr{i}' for i in range(n))}, = {rs},")
         for i in range(n):
-            terms = " + ".join(f"{J[i][j]} * {R[j]}" for j in range(n))
-            L(f"{pre}pd{i} = -(0.0 + {terms})")
+            L(f"{pre}pd{i} = -({dot(J[i], R)})")
         L(f"{pre}prev = True")
         L(f"{tup(Z)} = {tup([f'{Z[i]} + {pre}pd{i}' for i in range(n)])}")
         L(f"if {pre}it >= {maxit}:")

@@ -683,28 +683,18 @@ def _parse_solver(raw: YMap, problems: list[Problem]) -> SolverSpec:
                     node.where("stop"),
                 )
             )
-    alg = node.get("algorithm", s.algorithm)
-    if alg not in ALGORITHMS:
-        problems.append(
-            Problem(
-                "solver",
-                f"solver.algorithm must be one of {', '.join(ALGORITHMS)}, got {alg!r}",
-                node.where("algorithm"),
+    for key, allowed in (("algorithm", ALGORITHMS), ("engine", ENGINES)):
+        value = node.get(key, getattr(s, key))
+        if value not in allowed:
+            problems.append(
+                Problem(
+                    "solver",
+                    f"solver.{key} must be one of {', '.join(allowed)}, got {value!r}",
+                    node.where(key),
+                )
             )
-        )
-    else:
-        s.algorithm = alg
-    eng = node.get("engine", s.engine)
-    if eng not in ENGINES:
-        problems.append(
-            Problem(
-                "solver",
-                f"solver.engine must be one of {', '.join(ENGINES)}, got {eng!r}",
-                node.where("engine"),
-            )
-        )
-    else:
-        s.engine = eng
+        else:
+            setattr(s, key, value)
     re_ = node.get("record_every", 1)
     if isinstance(re_, bool) or not isinstance(re_, int) or re_ < 1:
         problems.append(

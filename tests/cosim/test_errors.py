@@ -253,6 +253,31 @@ solver: {step: 0.1, stop: 1}
         3,
     ),
     (
+        "unknown solver engine",
+        """\
+blocks:
+  c: {type: constant}
+solver:
+  step: 0.1
+  stop: 1
+  engine: fast
+""",
+        "solver",
+        r"solver.engine must be one of compiled, python, interpreted, got 'fast'",
+        6,
+    ),
+    (
+        "unknown solver algorithm",
+        """\
+blocks:
+  c: {type: constant}
+solver: {step: 0.1, stop: 1, algorithm: rk45}
+""",
+        "solver",
+        r"solver.algorithm must be one of gauss-seidel, jacobi, got 'rk45'",
+        3,
+    ),
+    (
         "python tag",
         """\
 blocks: !!python/object/apply:os.system ["echo hi"]
