@@ -298,7 +298,34 @@ def build_parser() -> argparse.ArgumentParser:
     i = fsub.add_parser("inspect", help="variables, FMI version and capabilities of an FMU")
     i.add_argument("fmu")
     i.set_defaults(fn=cmd_fmu_inspect)
+    p = sub.add_parser("cache", help="the build caches (FMUs, compiled runs): size, or clear")
+    p.add_argument("--clear", action="store_true", help="delete the compiled runs' libraries")
+    p.set_defaults(fn=cmd_cache)
     return ap
+
+
+def cmd_cache(args) -> int:
+    """Where the caches are and what they hold; ``--clear`` empties the compiled-run cache
+    (every distinct diagram adds a library; the FMU cache is left alone)."""
+    from cosim.codegen_c import cache_dir
+    from fmus.build import default_cache_dir
+
+    runs = cache_dir()
+    for label, d in (("FMUs", default_cache_dir()), ("compiled runs", runs)):
+        files = [f for f in d.rglob("*") if f.is_file()] if d.is_dir() else []
+        if d != runs:  # $TELEOP_COSIM_CACHE holds both: count each once
+            files = [f for f in files if runs not in f.parents]
+        size = sum(f.stat().st_size for f in files)
+        print(f"{label:<14} {d}  {len(files)} files, {size / 1e6:.1f} MB")
+    if args.clear:
+        d = runs
+        removed = 0
+        if d.is_dir():
+            for f in d.glob("run_*"):
+                f.unlink(missing_ok=True)
+                removed += 1
+        print(f"cleared {removed} files from {d}")
+    return 0
 
 
 def cmd_report(args) -> int:

@@ -157,3 +157,16 @@ def test_unwritable_output_is_a_clear_error(tmp_path, capsys):
     assert "error: cannot write" in err and "Traceback" not in err
     assert main(["graph", str(DEMO), "-o", str(tmp_path / "no" / "such" / "g.dot")]) == 1
     assert "error: cannot write" in capsys.readouterr().err
+
+
+def test_cache_reports_and_clears_the_compiled_runs(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("TELEOP_COSIM_CACHE", str(tmp_path / "cache"))
+    assert main(["run", str(DEMO), "--out", str(tmp_path / "o"), "--no-plots"]) == 0
+    capsys.readouterr()
+    assert main(["cache"]) == 0
+    out = capsys.readouterr().out
+    assert "compiled runs" in out and "2 files" in out  # the C source and its library
+    assert "FMUs" in out and "0 files" in out
+    assert main(["cache", "--clear"]) == 0
+    assert "cleared 2 files" in capsys.readouterr().out
+    assert not list((tmp_path / "cache" / "codegen").glob("run_*"))
