@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Protocol
 
 
 class TracingError(Exception):
@@ -113,20 +113,16 @@ class Sym:
     __eq__ = __ne__ = _untraceable  # type: ignore[assignment]
 
 
-class Tracer:
+class Tracer(Protocol):
     """Where traced operations go; :class:`cosim.codegen.Program` implements it."""
 
-    def binop(self, op: str, a: Any, b: Any) -> Sym:  # pragma: no cover - interface
-        raise NotImplementedError
+    def binop(self, op: str, a: Any, b: Any) -> Sym: ...
 
-    def unary(self, op: str, a: Sym) -> Sym:  # pragma: no cover - interface
-        raise NotImplementedError
+    def unary(self, op: str, a: Sym) -> Sym: ...
 
-    def call(self, name: str, fn: Callable, args: tuple, n: int | None = None):  # pragma: no cover
-        raise NotImplementedError
+    def call(self, name: str, fn: Callable, args: tuple, n: int | None = None) -> Any: ...
 
-    def select(self, c: Sym, a: Any, b: Any) -> Sym:  # pragma: no cover - interface
-        raise NotImplementedError
+    def select(self, c: Sym, a: Any, b: Any) -> Sym: ...
 
 
 def _first_sym(args: tuple) -> Sym | None:
