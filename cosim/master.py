@@ -14,7 +14,9 @@ Phases (fixed, documented):
       ``jacobi`` all blocks use the inputs of ``t_k``. With ``gauss-seidel`` (default) blocks
       step one after another, in the order in which the output pass first evaluates them, and a
       block stepping later sees the outputs at ``t_k + h`` of blocks that stepped before it
-      (their outputs re-evaluated right after their step);
+      (their outputs re-evaluated right after their step). Sampled (discrete) blocks take
+      their sample at ``t_k`` under both: with ``gauss-seidel`` they step first, on the inputs
+      of ``t_k``, and pass on their outputs at ``t_k + h`` at their place in the sweep;
    d. delayed connections take the values of ``t_k``, to be seen at ``t_{k+1}``.
 
 4. **terminate**: every block's ``terminate``, also when the run failed.
@@ -236,16 +238,22 @@ def compile_diagram(dg: Diagram) -> Compiled:
         done.add(pick)
         remaining.discard(pick)
     stateful = [blocks[b].has_state for b in range(len(names))]
+    # a sampled (discrete) block takes its sample with the inputs of t_k, whatever steps
+    # before it: every discrete block steps first, before any output of t_k + h exists, and
+    # passes on its outputs at t_k + h at its place in the sweep (a unit delay stays one
+    # sample late under both algorithms)
+    discrete = [b for b in seen if blocks[b].kind == "discrete" and stateful[b]]
+    sweeps = [stateful[b] and b not in discrete for b in range(len(names))]
     pos = {b: k for k, b in enumerate(seen)}
     needed: dict[int, bool] = {}
     for b in reversed(seen):
         needed[b] = any(
-            pos[c] > pos[b] and (stateful[c] or needed.get(c, False)) for c in consumers[b]
+            pos[c] > pos[b] and (sweeps[c] or needed.get(c, False)) for c in consumers[b]
         )
     # in the sweep a block inside an algebraic loop passes on only its outputs that depend on
     # its state alone: its feedthrough outputs keep the loop's solution at t_k
     in_loop = {b for lp in loops for b in lp.members}
-    gs_order = []
+    gs_order = [(b, True, False, None) for b in discrete]
     for b in seen:
         part = None
         if needed[b] and b in in_loop:
@@ -253,7 +261,7 @@ def compile_diagram(dg: Diagram) -> Compiled:
             part = [o for o, out in enumerate(blk.outputs) if not blk.feedthrough_of(out)]
             if not part:
                 needed[b] = False
-        if stateful[b] or needed[b]:
+        if sweeps[b] or needed[b]:
             routes = None
             if part is not None and needed[b]:
                 rs = [routes_of(b, o) for o in part]
@@ -262,7 +270,7 @@ def compile_diagram(dg: Diagram) -> Compiled:
                     [(o, tgt, i) for o, (sl, _) in zip(part, rs) for tgt, i in sl],
                     [g for _, gl in rs for g in gl],
                 )
-            gs_order.append((b, stateful[b], needed[b], routes))
+            gs_order.append((b, sweeps[b], needed[b], routes))
     stepping = [b for b in range(len(names)) if stateful[b]]
 
     rec_names, rec_get = [], []

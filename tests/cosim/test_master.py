@@ -210,6 +210,38 @@ solver: {step: 0.01, stop: 1.0}
     assert np.array_equal(d[1:], y[:-1])
 
 
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+@pytest.mark.parametrize(
+    "source",
+    [
+        "s: {type: expression, params: {expr: 'sin(3*t) + t*t'}}",  # a source swept at t + h
+        "s: {type: integrator, initial: {x: 0.25}}",  # a continuous block stepping first
+    ],
+)
+def test_unit_delay_is_one_sample_late_under_both_algorithms(algorithm, source):
+    """A discrete block samples its input at t_k: y[k] = u[k-1] whatever steps before it (a
+    Gauss-Seidel sweep used to hand it the fresh u[k+1] of a block that stepped first), and a
+    chain of two delays is two samples late."""
+    feed = "one.y -> s.u, " if "integrator" in source else ""
+    res = api.run(
+        scenario(f"""\
+blocks:
+  {source}
+  one: {{type: constant, params: {{value: 1.5}}}}
+  d1: {{type: unit_delay, params: {{initial: [7.5]}}}}
+  d2: {{type: unit_delay, params: {{initial: [-2.0]}}}}
+  mon: {{type: gain, params: {{k: 1.0}}}}
+  plant: {{type: integrator}}
+connections: [{feed}s.y -> d1.u, d1.y -> d2.u, s.y -> mon.u, d2.y -> plant.u]
+solver: {{step: 0.01, stop: 0.5, algorithm: {algorithm}}}
+""")
+    )
+    u, y1, y2 = res["mon.y[0]"], res["d1.y[0]"], res["d2.y[0]"]
+    assert y1[0] == 7.5 and y2[0] == -2.0 and y2[1] == 7.5
+    assert np.array_equal(y1[1:], u[:-1])
+    assert np.array_equal(y2[2:], u[:-2])
+
+
 def test_delayed_connection_breaks_a_loop():
     res = api.run(
         scenario("""\
