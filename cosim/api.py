@@ -6,6 +6,7 @@ runner call them directly.
 
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
 import time
 from collections.abc import Callable
@@ -14,15 +15,19 @@ from pathlib import Path
 import numpy as np
 
 from cosim.diagram import Diagram, build_diagram
+from cosim.errors import CosimError, RunInterrupted
+from cosim.interrupts import InterruptGuard, describe_interrupt, ending_signals_raise
 from cosim.master import Master, RunResult
 from cosim.results import (
     CsvSink,
     Results,
     compute_metrics,
+    json_text,
     make_plots,
     versions,
     write_json,
 )
+from cosim.rundir import OutputWriteError, RunFolder, overwrite_in_place, write_atomic
 from cosim.scenario import Scenario, load_scenario, load_scenario_text
 
 
@@ -101,48 +106,112 @@ def run(
 ) -> Results:
     """Validate and run a scenario. With ``out_dir``: ``signals.csv`` (streamed during the run),
     ``metrics.json``, ``run.json`` (provenance, status), ``scenario.resolved.yaml`` and
-    ``plots/*.png``. Returns :class:`Results` also when the run failed (check ``.status``)."""
+    ``plots/*.png``. Returns :class:`Results` also when the run failed (check ``.status``).
+
+    The folder is the run's alone (:class:`~cosim.rundir.RunFolder`): locked while it runs
+    (a second run on it raises :class:`~cosim.rundir.OutputFolderError`), emptied of an
+    earlier run's files first, and refused if it holds anything else. SIGTERM and SIGHUP end
+    the run as Ctrl-C does, with a ``run.json`` that says so. If even ``run.json`` cannot be
+    written, :class:`~cosim.rundir.OutputWriteError` is raised."""
     sc = scenario if isinstance(scenario, Scenario) else load(scenario, overrides)
     dg = validate(sc)
     if out_dir is None:
         return simulate(dg, progress=progress)[1]
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    write_resolved(sc, out / "scenario.resolved.yaml")
+    with ending_signals_raise(), RunFolder(out_dir) as folder:
+        return _run_in_folder(folder.path, sc, dg, plots=plots, progress=progress)
+
+
+def _run_in_folder(
+    out: Path,
+    sc: Scenario,
+    dg: Diagram,
+    *,
+    plots: bool,
+    progress: Callable[[float], None] | None,
+) -> Results:
     started = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
-    sink_holder: dict = {}
+    info_path = out / "run.json"
+    sink: CsvSink | None = None
     last = [0.0]
 
     def on_rows(flat: list[float]) -> None:
-        sink = sink_holder["sink"]
+        assert sink is not None
         sink(flat)
         now = time.monotonic()
         if now - last[0] > 1.0:  # say how far it got, at most once a second
             last[0] = now
-            write_json(
-                out / "run.json", run_info(sc, None, started=started, t_end=flat[-sink.ncol])
-            )
+            write_json(info_path, run_info(sc, None, started=started, t_end=flat[-sink.ncol]))
 
-    master = Master(dg)  # compiled once: its columns open the CSV before the run
-    m_cols = ["time", *master.c.rec_names]
-    sink_holder["sink"] = CsvSink(out / "signals.csv", m_cols)
-    write_json(out / "run.json", run_info(sc, None, started=started))
     try:
+        write_resolved(sc, out / "scenario.resolved.yaml")
+        master = Master(dg)  # compiled once: its columns open the CSV before the run
+        sink = CsvSink(out / "signals.csv", ["time", *master.c.rec_names])
+        write_json(info_path, run_info(sc, None, started=started))
         _, res = simulate(dg, on_rows=on_rows, progress=progress, master=master)
+    except (CosimError, KeyboardInterrupt) as e:  # before the run proper: nothing computed
+        error = e if isinstance(e, CosimError) else RunInterrupted(describe_interrupt(e, 0.0))
+        info = run_info(sc, None, started=started, status="failed")
+        info.update(error=str(error), error_type=type(error).__name__, t_end=sc.solver.start)
+        with contextlib.suppress(OutputWriteError):
+            _write_run_json(info_path, info)
+        raise
     finally:
-        sink_holder["sink"].close()
+        if sink is not None:
+            sink.close()
     res.run["started"] = started
-    write_json(out / "metrics.json", res.metrics)
-    write_json(out / "run.json", res.run)  # the run's outcome, whatever the plots do
+    res.run["rows"] = len(res.time)
     if plots and len(res.time):
         try:
             made = make_plots(sc.plots, res, out / "plots")
         except (ValueError, OverflowError, MemoryError) as e:  # matplotlib on extreme data
             res.run["plot_error"] = f"{type(e).__name__}: {e}"
+        except OutputWriteError as e:
+            _fail(res, e)
+        except KeyboardInterrupt as e:
+            msg = describe_interrupt(e, res.run["t_end"]) + " (while writing the plots)"
+            _fail(res, RunInterrupted(msg))
         else:
             res.run["plots"] = [str(p.relative_to(out)) for p in made]
-        write_json(out / "run.json", res.run)
+    guard = InterruptGuard()  # the last files are short: a signal now waits for them
+    guard.closing = True
+    try:
+        with guard:
+            try:
+                write_json(out / "metrics.json", res.metrics)
+            except OutputWriteError as e:
+                _fail(res, e)
+            _write_run_json(info_path, res.run)
+    finally:
+        guard.close()
     return res
+
+
+def _fail(res: Results, e: CosimError) -> None:
+    """Mark a run failed by ``e`` after its simulation (a result file that could not be
+    written): the first error is the run's, later ones are listed."""
+    if res.run.get("status") == "complete":
+        res.run.update(status="failed", error=str(e), error_type=type(e).__name__)
+        res.error = e
+    else:
+        res.run.setdefault("write_errors", []).append(str(e))
+
+
+def _write_run_json(path: Path, info: dict) -> None:
+    """``run.json``, atomically; on a full disk, in place (truncating the old one frees the
+    room). If neither works, :class:`OutputWriteError` says so and what the run's outcome
+    was."""
+    try:
+        write_json(path, info)
+    except OutputWriteError as first:
+        try:
+            overwrite_in_place(path, json_text(info))
+        except OutputWriteError:
+            outcome = info.get("status", "?")
+            if info.get("error"):
+                outcome += f" ({info['error']})"
+            raise OutputWriteError(
+                path, first.args[0].split(": ", 1)[-1], f"; the run's outcome: {outcome}"
+            ) from None
 
 
 def write_resolved(sc: Scenario, path: Path) -> None:
@@ -156,4 +225,4 @@ def write_resolved(sc: Scenario, path: Path) -> None:
             return [plain(x) for x in v]
         return v
 
-    path.write_text(yaml.safe_dump(plain(sc.raw), sort_keys=False), encoding="utf-8")
+    write_atomic(path, yaml.safe_dump(plain(sc.raw), sort_keys=False))

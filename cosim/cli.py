@@ -8,13 +8,16 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import re
 import shutil
+import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
 
 from cosim.errors import CosimError
+from cosim.interrupts import RunSignal, ending_signals_raise
 
 
 def _progress_bar(stop: float, start: float):
@@ -27,10 +30,11 @@ def _progress_bar(stop: float, start: float):
         frac = (t - start) / (stop - start) if stop > start else 1.0
         n = int(30 * frac)
         el = time.monotonic() - t_wall
-        sys.stderr.write(
-            f"\r[{'#' * n}{'.' * (30 - n)}] {100 * frac:5.1f}%  t={t:8.3f} s  {el:6.1f} s wall"
-        )
-        sys.stderr.flush()
+        with contextlib.suppress(OSError):  # the terminal went away (SIGHUP follows)
+            sys.stderr.write(
+                f"\r[{'#' * n}{'.' * (30 - n)}] {100 * frac:5.1f}%  t={t:8.3f} s  {el:6.1f} s wall"
+            )
+            sys.stderr.flush()
 
     return show
 
@@ -42,7 +46,7 @@ def _print_metrics(metrics: dict[str, float]) -> None:
     print(f"{'metric':<{w}}  value")
     print(f"{'-' * w}  {'-' * 12}")
     for k, v in metrics.items():
-        print(f"{k:<{w}}  {v:.6g}")
+        print(terminal_safe(f"{k:<{w}}  {v:.6g}"))
 
 
 def cmd_run(args) -> int:
@@ -59,12 +63,14 @@ def cmd_run(args) -> int:
     _print_metrics(res.metrics)
     info = res.run
     print(
-        f"status: {info['status']}  t_end: {info['t_end']:.6g} s  steps: {info['steps']}  "
-        f"sim_wall_s: {info['sim_wall_s']:.3f}  engine: {info.get('engine', '?')}  "
-        f"results: {out}"
+        terminal_safe(
+            f"status: {info['status']}  t_end: {info['t_end']:.6g} s  steps: {info['steps']}  "
+            f"sim_wall_s: {info['sim_wall_s']:.3f}  engine: {info.get('engine', '?')}  "
+            f"results: {out}"
+        )
     )
     if info["status"] != "complete":
-        print(f"error: {info['error']}", file=sys.stderr)
+        _err(f"error: {info['error']}")
         return 1
     return 0
 
@@ -75,9 +81,11 @@ def cmd_validate(args) -> int:
     dg = api.validate(api.load(args.scenario, args.set))
     n_loops = len(dg.loops)
     print(
-        f"{args.scenario}: valid ({len(dg.nodes)} blocks, {len(dg.wires)} connections"
-        + (f", {n_loops} algebraic loop(s) solved by iteration" if n_loops else "")
-        + ")"
+        terminal_safe(
+            f"{args.scenario}: valid ({len(dg.nodes)} blocks, {len(dg.wires)} connections"
+            + (f", {n_loops} algebraic loop(s) solved by iteration" if n_loops else "")
+            + ")"
+        )
     )
     return 0
 
@@ -96,7 +104,7 @@ def cmd_blocks(args) -> int:
     if cls is None:
         close = close_matches(args.type)
         hint = f"; did you mean {', '.join(close)}?" if close else ""
-        print(f"unknown block type '{args.type}'{hint}", file=sys.stderr)
+        _err(f"unknown block type '{args.type}'{hint}")
         return 1
     print(describe_block(args.type, cls))
     return 0
@@ -331,7 +339,8 @@ def cmd_cache(args) -> int:
 def cmd_report(args) -> int:
     from cosim.report import report
 
-    print(report([Path(d) for d in args.runs], paper=not args.no_paper, markdown=args.markdown))
+    text = report([Path(d) for d in args.runs], paper=not args.no_paper, markdown=args.markdown)
+    print(terminal_safe(text))
     return 0
 
 
@@ -344,10 +353,7 @@ def cmd_fmu_build(args) -> int:
     except ImportError as e:  # pragma: no cover
         raise FMUError(f"built-in FMU sources missing: {e}") from None
     params = {}
-    for s in args.set:
-        if "=" not in s:
-            print(f"error: --set {s}: expected PARAM=VALUE", file=sys.stderr)
-            return 2
+    for s in args.set:  # each has an "=" (checked in main)
         k, v = s.split("=", 1)
         params[k.strip()] = load_yaml_text(v)
     if args.plant not in fb.list_plants():
@@ -370,27 +376,48 @@ def cmd_fmu_build(args) -> int:
 def cmd_fmu_inspect(args) -> int:
     from cosim.fmu_block import inspect_fmu
 
-    print(inspect_fmu(Path(args.fmu)))
+    print(terminal_safe(inspect_fmu(Path(args.fmu))))
     return 0
+
+
+_CONTROL = re.compile(r"[\x00-\x08\x0b-\x1f\x7f-\x9f]")
+
+
+def terminal_safe(text: str) -> str:
+    """``text`` with every control character but newline and tab escaped (``\\x1b``), so that
+    nothing from a scenario file can drive the terminal."""
+    return _CONTROL.sub(lambda m: repr(m.group())[1:-1], text)
+
+
+def _err(text: str) -> None:
+    print(terminal_safe(text), file=sys.stderr)
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = build_parser()
     args = ap.parse_args(argv)
+    for s in getattr(args, "set", None) or []:
+        if "=" not in s:  # a usage error in every subcommand
+            _err(f"error: --set {s}: expected NAME=VALUE (e.g. --set plant.k=4)")
+            return 2
     try:
-        return args.fn(args)
+        with ending_signals_raise():
+            return args.fn(args)
     except CosimError as e:
-        print(f"error: {e}", file=sys.stderr)
+        _err(f"error: {e}")
         return 1
     except OSError as e:  # an output folder or file that cannot be written
         name = f" {e.filename}" if getattr(e, "filename", None) else ""
-        print(f"error: cannot write{name}: {e.strerror or e}", file=sys.stderr)
+        _err(f"error: cannot write{name}: {e.strerror or e}")
         return 1
     except subprocess.CalledProcessError as e:
-        print(f"error: {e.cmd[0]} failed with exit code {e.returncode}", file=sys.stderr)
+        _err(f"error: {e.cmd[0]} failed with exit code {e.returncode}")
+        return 1
+    except RunSignal as e:
+        _err(f"terminated by {e.name}" if e.signum != signal.SIGINT else "interrupted")
         return 1
     except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
+        _err("interrupted")
         return 1
 
 

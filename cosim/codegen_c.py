@@ -25,6 +25,7 @@ import hashlib
 import math
 import os
 import subprocess
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -642,8 +643,12 @@ def build(source: str, opt: str = "-O0") -> tuple[ctypes.CDLL, float]:
         if not lib.exists():
             d.mkdir(parents=True, exist_ok=True)
             src = d / f"run_{key}.c"
-            src.write_text(source, encoding="utf-8")
-            tmp = d / f"run_{key}.{os.getpid()}.so"
+            # unique temporary names: runs in other processes or threads may build it too
+            uniq = f"{os.getpid()}.{threading.get_ident()}"
+            src_tmp = d / f"run_{key}.{uniq}.c"
+            src_tmp.write_text(source, encoding="utf-8")
+            os.replace(src_tmp, src)
+            tmp = d / f"run_{key}.{uniq}.so"
             r = subprocess.run(
                 [*cc, *flags, "-o", str(tmp), str(src), "-lm"],
                 capture_output=True,

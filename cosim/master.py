@@ -32,9 +32,7 @@ numerical method generated as one function, which gives this interpreter's resul
 from __future__ import annotations
 
 import math
-import signal
 import struct
-import threading
 import time
 from array import array
 from collections.abc import Callable
@@ -51,6 +49,7 @@ from cosim.errors import (
     NonFiniteError,
     RunInterrupted,
 )
+from cosim.interrupts import InterruptGuard, describe_interrupt
 from cosim.symbolic import dot, total
 
 
@@ -511,42 +510,6 @@ def _broyden(Ji: list[list[float]], dz: list[float], dr: list[float]) -> list[li
     return [[Ji[i][j] + u[i] * dzJ[j] for j in range(n)] for i in range(n)]
 
 
-class _InterruptGuard:
-    """Defers Ctrl-C (SIGINT) while its ``with`` block runs, so that rows are never half
-    delivered; installed only in the main thread (signals are delivered there alone)."""
-
-    def __init__(self):
-        self.inside = False
-        self.deferred = False
-        self.closing = False  # the run is ending: a deferred Ctrl-C is not raised any more
-        self.previous = None
-        if threading.current_thread() is threading.main_thread():
-            try:
-                self.previous = signal.signal(signal.SIGINT, self._handler)
-            except ValueError:  # pragma: no cover - not the main interpreter
-                self.previous = None
-
-    def _handler(self, signum, frame) -> None:
-        if self.inside:
-            self.deferred = True
-            return
-        raise KeyboardInterrupt
-
-    def __enter__(self) -> None:
-        self.inside = True
-
-    def __exit__(self, *exc) -> None:
-        self.inside = False
-        if self.deferred and exc[0] is None and not self.closing:
-            self.deferred = False
-            raise KeyboardInterrupt
-
-    def close(self) -> None:
-        if self.previous is not None:
-            signal.signal(signal.SIGINT, self.previous)
-            self.previous = None
-
-
 @dataclass
 class RunResult:
     """What a run produced. ``data`` is row-major: ``len(columns)`` floats per recorded row."""
@@ -554,8 +517,8 @@ class RunResult:
     status: str
     error: str | None
     error_type: str | None
-    t_end: float
-    steps: int
+    t_end: float  # s: start + steps * h, the last communication point the run reached
+    steps: int  # steps completed (the states at t_end are valid)
     sim_wall_s: float
     columns: list[str]
     data: array
@@ -854,7 +817,7 @@ class Master:
                     on_rows(rows if rows is not None else array("d", buf).tolist())
                     sink_time += time.perf_counter() - ts
 
-        guard = _InterruptGuard()
+        guard = InterruptGuard()
         wall0 = time.perf_counter()
         self._compile()
         run: Any = self.compiled
@@ -945,7 +908,7 @@ class Master:
             if run is not None:
                 loc = run.locate(e.__traceback__)[1]
                 k, t = loc.get("k", k), loc.get("t", t)
-            e = RunInterrupted(f"interrupted at t={t:.6g} s")
+            e = RunInterrupted(describe_interrupt(e, t))
             status, err, err_type = "failed", str(e), "RunInterrupted"
             self.error = e
         except Exception as e:  # a bug in a block: name it, keep the results
@@ -991,9 +954,11 @@ class Master:
                         if status == "complete":
                             status, err, err_type = "failed", str(e), type(e).__name__
         self.X = X  # final states (handles of FMUs are closed by now)
-        rows = len(data) // ncol
-        t_end = data[(rows - 1) * ncol] if rows else t0
+        # every engine and outcome: ``steps`` steps completed, their states valid, and the run
+        # reached t_end = t0 + steps h (computed as the engines compute t); the last row is
+        # at t_end, or one step earlier where the output pass of t_end failed or was cut short
         steps_done = k
+        t_end = t0 + steps_done * h
         result = RunResult(
             status,
             err,

@@ -3,15 +3,16 @@
 
 from __future__ import annotations
 
+import io
 import json
 import math
-import os
 import platform
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any
 
 import numpy as np
 
+from cosim.rundir import CsvWriter, write_atomic
 from cosim.scenario import MetricSpec, PlotSpec, SignalRef
 
 
@@ -68,24 +69,26 @@ def _fmt(v: float) -> str:
 
 
 class CsvSink:
-    """Streams rows to ``signals.csv`` as they arrive; the file is valid after every flush."""
+    """Streams rows to ``signals.csv`` as they arrive, in whole rows (see
+    :class:`cosim.rundir.CsvWriter`); the file is valid after every block of rows."""
 
     def __init__(self, path: Path, columns: list[str]):
         self.path = path
         self.ncol = len(columns)
-        self.f: TextIO = open(path, "w", encoding="utf-8", newline="")  # noqa: SIM115
-        self.f.write(",".join(columns) + "\n")
-        self.f.flush()
+        self.writer = CsvWriter(path, ",".join(columns) + "\n")
 
     def __call__(self, flat: list[float]) -> None:
         n = self.ncol
         lines = [",".join(map(_fmt, flat[i : i + n])) for i in range(0, len(flat), n)]
-        self.f.write("\n".join(lines) + "\n")
-        self.f.flush()
+        self.writer.write("\n".join(lines) + "\n", len(lines))
+
+    @property
+    def rows(self) -> int:
+        """Rows in the file."""
+        return self.writer.rows
 
     def close(self) -> None:
-        if not self.f.closed:
-            self.f.close()
+        self.writer.close()
 
 
 def compute_metrics(specs: list[MetricSpec], res: Results) -> dict[str, float]:
@@ -136,11 +139,15 @@ def _strict(obj: Any) -> Any:
     return obj
 
 
+def json_text(obj: Any) -> str:
+    """Strict JSON (non-finite floats as null), indented."""
+    return json.dumps(_strict(obj), indent=2, allow_nan=False) + "\n"
+
+
 def write_json(path: Path, obj: Any) -> None:
-    """Write strict JSON atomically (a reader never sees half a file)."""
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(_strict(obj), indent=2, allow_nan=False) + "\n", encoding="utf-8")
-    os.replace(tmp, path)
+    """Write strict JSON atomically (a reader never sees half a file); a write error is an
+    :class:`~cosim.rundir.OutputWriteError` naming the file, with no temporary file left."""
+    write_atomic(path, json_text(obj))
 
 
 def make_plots(specs: list[PlotSpec], res: Results, out_dir: Path) -> list[Path]:
@@ -189,7 +196,11 @@ def make_plots(specs: list[PlotSpec], res: Results, out_dir: Path) -> list[Path]
             ax.set_xlabel("time (s)")
         fig.tight_layout()
         p = out_dir / f"{pl.name}.png"
-        fig.savefig(p, dpi=110)
-        plt.close(fig)
+        buf = io.BytesIO()
+        try:
+            fig.savefig(buf, dpi=110, format="png")
+        finally:
+            plt.close(fig)
+        write_atomic(p, buf.getvalue())
         paths.append(p)
     return paths

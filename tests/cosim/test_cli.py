@@ -135,7 +135,12 @@ def test_ctrl_c_leaves_valid_csv_and_run_json(tmp_path):
         rows = list(csv.reader(f))
     n = len(rows[0])
     assert len(rows) > 10 and all(len(r) == n for r in rows)
-    assert float(rows[-1][0]) == pytest.approx(run["t_end"])
+    # t_end = start + steps h, the point the run reached; the last row is there, or one step
+    # before it where the signal came before that point's outputs (C stops between steps)
+    h = 0.001
+    assert run["t_end"] == pytest.approx(run["steps"] * h)
+    assert run["t_end"] - h - 1e-9 <= float(rows[-1][0]) <= run["t_end"] + 1e-9
+    assert run["rows"] == len(rows) - 1
     assert 0 < run["t_end"] < 2000
 
 
@@ -170,3 +175,29 @@ def test_cache_reports_and_clears_the_compiled_runs(tmp_path, monkeypatch, capsy
     assert main(["cache", "--clear"]) == 0
     assert "cleared 2 files" in capsys.readouterr().out
     assert not list((tmp_path / "cache" / "codegen").glob("run_*"))
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["run", str(DEMO), "--set", "plant.k"],
+        ["validate", str(DEMO), "--set", "plant.k"],
+        ["graph", str(DEMO), "--set", "plant.k"],
+        ["fmu", "build", "--set", "alpha1"],
+    ],
+)
+def test_set_without_equals_is_a_usage_error_in_every_subcommand(argv, capsys):
+    assert main(argv) == 2
+    assert "expected NAME=VALUE" in capsys.readouterr().err
+
+
+def test_nothing_from_a_scenario_reaches_the_terminal_raw(tmp_path, capsys):
+    sc = tmp_path / "esc.yaml"
+    sc.write_text(
+        'blocks:\n  "b\\e[31m": {type: "gain\\e]0;owned\\a", params: {k: 1}}\n'
+        "solver: {step: 0.1, stop: 1.0}\n"
+    )
+    assert main(["validate", str(sc)]) == 1
+    err = capsys.readouterr().err
+    assert "\x1b" not in err and "\x07" not in err
+    assert r"\x1b" in err

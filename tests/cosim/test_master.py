@@ -298,7 +298,10 @@ solver: {step: 0.01, stop: 10.0}
     import json
 
     run = json.loads((tmp_path / "run.json").read_text())
-    assert run["status"] == "failed" and run["t_end"] == pytest.approx(res.time[-1])
+    assert run["status"] == "failed" and run["t_end"] == pytest.approx(run["steps"] * 0.01)
+    # g's output overflows in the output pass at t_end: its row is not recorded
+    assert res.time[-1] == pytest.approx(run["t_end"] - 0.01)
+    assert f"at t={run['t_end']:.6g} s" in err
     assert 0 < run["t_end"] < 10
 
 

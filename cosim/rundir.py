@@ -1,0 +1,255 @@
+"""Run folders you can trust: one run at a time, only the new run's files, no half-written file.
+
+- **One run at a time.** A run holds an exclusive ``flock`` on ``.cosim-run.lock`` in its
+  folder for as long as it lasts; the file names the run's pid. A second run on the same
+  folder refuses at once, naming that pid. The kernel drops the lock when its process ends,
+  however it ends, so a lock file left by a killed run is stale by construction and is simply
+  taken over.
+- **Only the new run's files.** A folder that held an earlier run has that run's files
+  removed before the new run writes anything (``signals.csv``, ``metrics.json``, ``run.json``,
+  ``scenario.resolved.yaml``, ``plots/*.png`` and temporary files of ours). A folder holding
+  anything else is refused with the names: nothing that a run did not write is ever deleted.
+- **No half-written file.** JSON, YAML and plots are written to a uniquely named temporary
+  file in the same folder and renamed over the target (a reader sees the old or the new
+  file); on a write error the temporary file is removed and :class:`OutputWriteError` names
+  the file. ``signals.csv`` is streamed and kept whole-row: a failed write is cut back to the
+  last whole row.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import fcntl
+import os
+import tempfile
+from pathlib import Path
+
+from cosim.errors import CosimError
+
+LOCK_NAME = ".cosim-run.lock"
+#: what a run writes at the top of its folder
+RUN_FILES = ("signals.csv", "metrics.json", "run.json", "scenario.resolved.yaml")
+PLOTS_DIR = "plots"
+
+
+class OutputFolderError(CosimError):
+    """The output folder cannot be used (in use by another run, holds other files)."""
+
+
+class OutputWriteError(CosimError):
+    """A result file could not be written (full disk, file size limit, permissions)."""
+
+    def __init__(self, path: Path | str, err: OSError | str, detail: str = ""):
+        why = err if isinstance(err, str) else (err.strerror or str(err))
+        super().__init__(f"cannot write {path}: {why}{detail}")
+        self.path = Path(path)
+        self.errno = getattr(err, "errno", None)
+
+
+def _ours(name: str, plots: bool = False) -> bool:
+    """A temporary file of :func:`write_atomic` (``.NAME.XXXX.tmp``) for a run's file, or of
+    earlier versions (``NAME.tmp``)."""
+    if not name.endswith(".tmp"):
+        return False
+    if name.startswith("."):
+        name = name[1:].rsplit(".", 2)[0]
+    else:
+        name = name[: -len(".tmp")]
+    return name.endswith(".png") if plots else name in RUN_FILES
+
+
+class RunFolder:
+    """The output folder of one run: ``with RunFolder(path) as folder:`` creates it, takes its
+    lock (or raises :class:`OutputFolderError`), removes an earlier run's files, and releases
+    the lock at the end."""
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        self._fd: int | None = None
+
+    def __enter__(self) -> RunFolder:
+        self.acquire()
+        try:
+            self.clear_previous()
+        except BaseException:
+            self.release()
+            raise
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
+
+    def acquire(self) -> None:
+        """Create the folder and take its lock."""
+        try:
+            self.path.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise OutputWriteError(self.path, e) from None
+        lock = self.path / LOCK_NAME
+        for _ in range(10):  # retried only when the lock file was replaced meanwhile
+            try:
+                fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+            except OSError as e:
+                raise OutputWriteError(lock, e) from None
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError as e:
+                holder = _read_pid(fd)
+                os.close(fd)
+                if e.errno not in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+                    raise OutputWriteError(lock, e) from None
+                who = f"pid {holder}" if holder else "another process"
+                raise OutputFolderError(
+                    f"output folder {self.path} is in use by another run ({who}); wait for "
+                    "it to end or choose another --out folder"
+                ) from None
+            # the holder before us may have removed the file after we opened it: the lock
+            # must be on the file that is at the path now
+            try:
+                same = os.stat(lock).st_ino == os.fstat(fd).st_ino
+            except FileNotFoundError:
+                same = False
+            if not same:
+                os.close(fd)
+                continue
+            try:
+                os.ftruncate(fd, 0)
+                os.write(fd, f"{os.getpid()}\n".encode())
+            except OSError as e:  # a full disk: the lock holds all the same
+                del e
+            self._fd = fd
+            return
+        raise OutputFolderError(f"cannot lock output folder {self.path}: it keeps changing")
+
+    def release(self) -> None:
+        if self._fd is None:
+            return
+        with contextlib.suppress(OSError):
+            os.unlink(self.path / LOCK_NAME)
+        os.close(self._fd)  # closing drops the lock
+        self._fd = None
+
+    def clear_previous(self) -> None:
+        """Remove an earlier run's files; refuse a folder that holds anything else."""
+        stale: list[Path] = []
+        foreign: list[str] = []
+        for entry in sorted(self.path.iterdir()):
+            name = entry.name
+            if name == LOCK_NAME:
+                continue
+            if name in RUN_FILES or _ours(name):
+                if entry.is_file() or entry.is_symlink():
+                    stale.append(entry)
+                    continue
+            elif name == PLOTS_DIR and entry.is_dir() and not entry.is_symlink():
+                inside = sorted(entry.iterdir())
+                others = [
+                    f.name
+                    for f in inside
+                    if not (f.is_file() and (f.suffix == ".png" or _ours(f.name, plots=True)))
+                ]
+                if not others:
+                    stale.extend(inside)
+                    stale.append(entry)
+                    continue
+                foreign += [f"{PLOTS_DIR}/{n}" for n in others]
+                continue
+            foreign.append(name + ("/" if entry.is_dir() else ""))
+        if foreign:
+            more = f" and {len(foreign) - 6} more" if foreign[6:] else ""
+            shown = ", ".join(foreign[:6]) + more
+            raise OutputFolderError(
+                f"output folder {self.path} holds files that no run wrote ({shown}); a run "
+                "folder holds only one run's files: choose an empty or new --out folder, or "
+                "remove them"
+            )
+        for f in stale:
+            try:
+                f.rmdir() if f.is_dir() and not f.is_symlink() else f.unlink()
+            except FileNotFoundError:
+                pass
+            except OSError as e:
+                raise OutputWriteError(f, f"cannot remove the earlier run's file: {e}") from None
+
+
+def _read_pid(fd: int) -> int | None:
+    try:
+        text = os.pread(fd, 32, 0).decode("ascii", "replace").strip()
+    except OSError:
+        return None
+    return int(text) if text.isdigit() else None
+
+
+def write_atomic(path: Path, data: bytes | str) -> None:
+    """Write ``data`` to ``path`` through a uniquely named temporary file in the same folder,
+    renamed over it; on any error the temporary file is removed and :class:`OutputWriteError`
+    names ``path``."""
+    raw = data.encode("utf-8") if isinstance(data, str) else data
+    tmp = None
+    try:
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+        with os.fdopen(fd, "wb") as f:
+            f.write(raw)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+        tmp = None
+    except OSError as e:
+        raise OutputWriteError(path, e) from None
+    finally:
+        if tmp is not None:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+
+
+def overwrite_in_place(path: Path, data: bytes | str) -> None:
+    """The last resort for a small file when :func:`write_atomic` failed (a full disk has no
+    room for a second copy): truncate ``path`` and write ``data`` into the space it freed."""
+    raw = data.encode("utf-8") if isinstance(data, str) else data
+    try:
+        with open(path, "wb") as f:
+            f.write(raw)
+    except OSError as e:
+        raise OutputWriteError(path, e) from None
+
+
+class CsvWriter:
+    """Streams CSV text to ``path`` in whole rows: each block of rows goes out in one
+    unbuffered write; if the write fails the file is cut back to its last whole row and
+    :class:`OutputWriteError` names the file (later blocks are then dropped: the run has
+    already failed on it)."""
+
+    def __init__(self, path: Path, header: str):
+        self.path = path
+        self.size = 0
+        self.rows = 0
+        self.error: OutputWriteError | None = None
+        try:
+            self.fd: int | None = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+        except OSError as e:
+            raise OutputWriteError(path, e) from None
+        self.write(header, 0)
+
+    def write(self, text: str, rows: int) -> None:
+        if self.error is not None or self.fd is None:
+            return
+        data = memoryview(text.encode("utf-8"))
+        done = 0
+        try:
+            while done < len(data):
+                done += os.write(self.fd, data[done:])
+        except OSError as e:
+            with contextlib.suppress(OSError):
+                os.ftruncate(self.fd, self.size)
+            self.error = OutputWriteError(
+                self.path, e, f" (it holds the first {self.rows} rows, each whole)"
+            )
+            raise self.error from None
+        self.size += len(data)
+        self.rows += rows
+
+    def close(self) -> None:
+        if self.fd is not None:
+            with contextlib.suppress(OSError):
+                os.close(self.fd)
+            self.fd = None
