@@ -27,10 +27,12 @@ so clearly when the FMU cannot.
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import ctypes
 import hashlib
 import re
+import shutil
 import tempfile
 import zipfile
 from dataclasses import dataclass, field
@@ -203,20 +205,45 @@ def read_fmu(path: Path, port_map: dict[str, list[str]] | None = None) -> FMUInf
     return FMUInfo(path, md, version, in_ports, out_ports, feed, can_state, by_name)
 
 
-_EXTRACTED: dict[str, str] = {}
+_EXTRACTED: dict[str, list[Any]] = {}  # content hash -> [folder, instances using it]
 
 
-def _extract(path: Path) -> str:
-    """Unzip once per file content (cached for the process)."""
+def _extract(path: Path) -> tuple[str, str]:
+    """Unzip ``path`` once per file content for all its running instances; returns (key,
+    folder). Every call is paired with :func:`_release`, which removes the folder when its
+    last instance is gone (and at exit, whatever is left)."""
     from fmpy import extract
 
     key = hashlib.sha256(path.read_bytes()).hexdigest()
-    d = _EXTRACTED.get(key)
-    if d is None or not Path(d).is_dir():
+    entry = _EXTRACTED.get(key)
+    if entry is None or not Path(entry[0]).is_dir():
         d = tempfile.mkdtemp(prefix="teleop-cosim-fmu-")
-        extract(str(path), d)
-        _EXTRACTED[key] = d
-    return d
+        try:
+            extract(str(path), d)
+        except BaseException:
+            shutil.rmtree(d, ignore_errors=True)
+            raise
+        entry = _EXTRACTED[key] = [d, 0]
+    entry[1] += 1
+    return key, entry[0]
+
+
+def _release(key: str) -> None:
+    """One instance less on the extracted folder ``key``; the last one removes it."""
+    entry = _EXTRACTED.get(key)
+    if entry is None:
+        return
+    entry[1] -= 1
+    if entry[1] <= 0:
+        del _EXTRACTED[key]
+        shutil.rmtree(entry[0], ignore_errors=True)
+
+
+@atexit.register
+def _remove_extracted() -> None:
+    for d, _ in _EXTRACTED.values():
+        shutil.rmtree(d, ignore_errors=True)
+    _EXTRACTED.clear()
 
 
 _STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
@@ -252,16 +279,20 @@ class FMUHandle:
         self.instantiated = False
         self.t_last = None
         md = info.md
-        unzip = _extract(info.path)
+        self._unzip_key, unzip = _extract(info.path)
         ident = md.coSimulation.modelIdentifier
         v3 = info.fmi_version == 3
         cls = FMU3Slave if v3 else FMU2Slave
-        self.fmu = cls(
-            guid=md.guid if not v3 else md.instantiationToken,
-            unzipDirectory=unzip,
-            modelIdentifier=ident,
-            instanceName=name,
-        )
+        try:
+            self.fmu = cls(
+                guid=md.guid if not v3 else md.instantiationToken,
+                unzipDirectory=unzip,
+                modelIdentifier=ident,
+                instanceName=name,
+            )
+        except BaseException:
+            self._release_folder()
+            raise
         f = self.fmu
         if v3:
 
@@ -425,6 +456,7 @@ class FMUHandle:
     def close(self) -> None:
         f = self.fmu
         if f is None:
+            self._release_folder()
             return
         self.fmu = None
         # cleanup must not mask the run's own outcome: a failing terminate still frees
@@ -435,6 +467,13 @@ class FMUHandle:
                 f.freeInstance()
             else:
                 f.freeLibrary()
+        self._release_folder()
+
+    def _release_folder(self) -> None:
+        """The extracted folder is this instance's no more (removed with its last user)."""
+        key, self._unzip_key = getattr(self, "_unzip_key", None), None
+        if key is not None:
+            _release(key)
 
 
 def _fmu_error(handle: FMUHandle | None, what: str, e: Exception) -> FMUError:

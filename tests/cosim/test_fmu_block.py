@@ -291,3 +291,24 @@ solver: {{step: 0.01, stop: 0.1}}
 """
     with pytest.raises(ScenarioError, match=pattern):
         api.validate(api.loads(text, base_dir=str(tmp_path)))
+
+
+@pytest.mark.parametrize("outcome", ["complete", "failed"])
+def test_the_extracted_fmu_folder_is_removed_when_the_run_ends(tmp_path, monkeypatch, outcome):
+    import tempfile
+
+    scratch = tmp_path / "scratch"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
+    expr = "0.01" if outcome == "complete" else "0.01 if t < 0.05 else 1e308*10"
+    text = f"""\
+blocks:
+  tau: {{type: expression, params: {{expr: ["{expr}", "0"]}}}}
+  a: {{type: fmu, params: {{plant: robot2dof}}}}
+  b: {{type: fmu, params: {{plant: robot2dof}}}}
+connections: [tau.y -> a.tau, tau.y -> b.tau]
+solver: {{step: 0.01, stop: 0.2}}
+"""
+    res = run_text(text, tmp_path)
+    assert res.status == outcome
+    assert not list(scratch.glob("teleop-cosim-fmu-*"))
