@@ -34,6 +34,7 @@ import shlex
 import shutil
 import subprocess
 import tempfile
+import threading
 import tomllib
 import uuid
 import zipfile
@@ -858,9 +859,12 @@ def build(
         out.mkdir(parents=True, exist_ok=True)
         path = out / fmu_name
         if rebuilt or not path.is_file() or path.stat().st_size != cached.stat().st_size:
-            tmp = path.with_name(path.name + f".tmp{os.getpid()}")
-            shutil.copyfile(cached, tmp)
-            os.replace(tmp, path)
+            tmp = path.with_name(f".{path.name}.{os.getpid()}.{threading.get_ident()}.tmp")
+            try:
+                shutil.copyfile(cached, tmp)
+                os.replace(tmp, path)
+            finally:
+                tmp.unlink(missing_ok=True)  # a failed copy leaves nothing behind
     return BuildResult(path=path, rebuilt=rebuilt, **result_kw)
 
 
@@ -947,7 +951,7 @@ def _compile_and_package(
         if proc.stderr.strip():
             log.warning("compiler warnings for %s:\n%s", plant.name, proc.stderr)
 
-        part = target.with_name(target.name + f".part{os.getpid()}")
+        part = target.with_name(f"{target.name}.part{os.getpid()}.{threading.get_ident()}")
         try:
             with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as zf:
                 _zip_write(zf, "modelDescription.xml", md)
