@@ -3,6 +3,12 @@
 Every error a user can cause (a bad scenario file, bad wiring, a run that blows up) is a
 :class:`CosimError`. The CLI catches exactly this type and prints its message; anything else
 escaping is a bug in teleop-cosim.
+
+Messages quote strings from scenario files and FMUs (names, types, keys, values); none of
+them may drive a terminal. :func:`printable` escapes what is not printable, and every error
+here applies it when it is turned into text: a problem's message and file name whole, any
+other error's message line by line (the line breaks the message itself puts between its
+parts are kept).
 """
 
 from __future__ import annotations
@@ -10,8 +16,24 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 
+def printable(text: object) -> str:
+    r"""``str(text)`` with every character that is not printable written as :func:`repr`
+    writes it: control characters (ESC ``\x1b``, BEL ``\x07``, CR ``\r``, newline ``\n``,
+    tab ``\t``, DEL, C1) and invisible format characters (U+202E ``\u202e``). Letters of any
+    script stay readable; an already escaped text is returned unchanged.
+    """
+    s = str(text)
+    if s.isprintable():
+        return s
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in s)
+
+
 class CosimError(Exception):
-    """Base class of every error teleop-cosim raises on purpose."""
+    """Base class of every error teleop-cosim raises on purpose. Its text is escaped line by
+    line (:func:`printable`): nothing it carries can drive a terminal."""
+
+    def __str__(self) -> str:
+        return "\n".join(printable(line) for line in super().__str__().split("\n"))
 
 
 @dataclass(frozen=True)
@@ -34,7 +56,9 @@ class Problem:
     where: Location = field(default_factory=Location)
 
     def __str__(self) -> str:
-        return f"{self.where}: {self.kind}: {self.message}"
+        """``file:line: kind: message``, escaped (:func:`printable`): one line whatever the
+        message quotes."""
+        return printable(f"{self.where}: {self.kind}: {self.message}")
 
 
 class ScenarioError(CosimError):
@@ -81,11 +105,11 @@ class BlockRuntimeError(CosimError):
     ):
         self.block, self.operation, self.t = block, operation, t
         self.inputs, self.state = inputs, state
-        text = f"block '{block}' failed in {operation} at t={t:.6g} s: {message}"
+        text = printable(f"block '{block}' failed in {operation} at t={t:.6g} s: {message}")
         if inputs is not None:
-            text += f"\n  inputs: {inputs}"
+            text += f"\n  inputs: {printable(inputs)}"
         if state is not None:
-            text += f"\n  state: {state}"
+            text += f"\n  state: {printable(state)}"
         super().__init__(text)
 
 
