@@ -23,6 +23,11 @@ A scenario is a YAML mapping::
 block given another ``type`` is replaced whole, its parameters starting afresh), and
 merges ``connections`` by destination: a connection to the same ``to`` replaces the base's,
 ``{to: x.u, from: null}`` removes it. Everything keeps its file and line for error messages.
+
+``extends`` reads only files under the folder of the scenario that was loaded (its subfolders
+included), under the project's shipped ``scenarios/`` folder, and under the folders given as
+``allow_extends``: every path is resolved (symlinks followed, ``..`` applied) before it is
+checked, and a file outside them is refused unread.
 """
 
 from __future__ import annotations
@@ -30,6 +35,7 @@ from __future__ import annotations
 import copy
 import difflib
 import math
+import os
 import re
 import reprlib
 from dataclasses import dataclass, field
@@ -51,13 +57,25 @@ TOP_KEYS = (
 )
 BLOCK_KEYS = ("type", "params", "initial", "description")
 CONNECTION_KEYS = ("from", "to", "delayed", "initial")
-SOLVER_KEYS = ("step", "stop", "start", "algorithm", "engine", "record_every", "loops")
+SOLVER_KEYS = (
+    "step",
+    "stop",
+    "start",
+    "algorithm",
+    "engine",
+    "record_every",
+    "loops",
+    "max_output_bytes",
+)
 LOOP_KEYS = ("mode", "method", "tolerance", "max_iterations", "relaxation")
 PLOT_KEYS = ("signals", "error", "title", "ylabel")
 METRIC_KINDS = ("rmse", "max_abs")
 ALGORITHMS = ("gauss-seidel", "jacobi")
 ENGINES = ("compiled", "python", "interpreted")
 MAX_EXTENDS_DEPTH = 10
+MAX_OUTPUT_BYTES = 2e9  # default solver.max_output_bytes: the recorded CSV a run may write
+# the project's shipped scenarios (and their fragments), which any scenario may extend
+SHIPPED_SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
 _REF = re.compile(
     r"^\s*([A-Za-z_][A-Za-z0-9_]*)\.([A-Za-z_][A-Za-z0-9_]*)\s*"
@@ -143,6 +161,12 @@ class SolverSpec:
     record_every: int = 1
     loops: LoopSettings = field(default_factory=LoopSettings)
     loc: Location = field(default_factory=Location)
+    max_output_bytes: float = MAX_OUTPUT_BYTES  # of recorded CSV; checked by build_diagram
+    key_loc: dict[str, Location] = field(default_factory=dict)  # where each key was given
+
+    def where(self, key: str) -> Location:
+        """Location of ``solver.<key>``, or of the solver section where not given."""
+        return self.key_loc.get(key, self.loc)
 
 
 @dataclass
@@ -190,14 +214,59 @@ class Scenario:
 # loading and merging
 
 
-def load_raw(path: str | Path, _depth: int = 0, _seen: tuple[str, ...] = ()) -> YMap:
-    """Load ``path`` and everything it ``extends``, merged (no parsing beyond that)."""
+def extends_roots(
+    top_dir: str | Path, allow_extends: list[str | Path] | None = None
+) -> tuple[Path, ...]:
+    """The folders ``extends`` may read from, resolved: ``top_dir`` (the folder of the scenario
+    that was loaded), the shipped :data:`SHIPPED_SCENARIOS` and each of ``allow_extends``
+    (one folder given alone, not in a list, is one folder: never split into characters)."""
+    extra = [allow_extends] if isinstance(allow_extends, str | Path) else list(allow_extends or ())
+    roots = [Path(top_dir), SHIPPED_SCENARIOS, *(Path(a) for a in extra)]
+    return tuple(dict.fromkeys(Path(_real(r, "a folder extends may read from")) for r in roots))
+
+
+def _real(path: str | Path, what: str) -> str:
+    """``path`` resolved (symlinks followed, ``..`` applied); a :class:`ScenarioError` for a
+    name no file can have (a NUL in it)."""
+    try:
+        return os.path.realpath(path)
+    except (OSError, ValueError) as e:
+        raise ScenarioError(
+            [
+                Problem(
+                    "file", f"{what}: {str(path)!r} is not a usable path ({e})", Location(str(path))
+                )
+            ]
+        ) from None
+
+
+def load_raw(path: str | Path, *, allow_extends: list[str | Path] | None = None) -> YMap:
+    """Load ``path`` and everything it ``extends``, merged (no parsing beyond that). Bases are
+    read only from :func:`extends_roots` of ``path``'s folder and ``allow_extends``."""
     path = Path(path)
-    key = str(path.resolve())
-    if key in _seen:
-        chain = " -> ".join([*_seen, key])
+    return _load_raw(path, extends_roots(path.parent, allow_extends), 0, ())
+
+
+def load_raw_text(
+    text: str,
+    filename: str = "<scenario>",
+    base_dir: str = ".",
+    *,
+    allow_extends: list[str | Path] | None = None,
+) -> YMap:
+    """Like :func:`load_raw` for a YAML string; ``extends`` is relative to, and rooted at,
+    ``base_dir``."""
+    doc = load_yaml_text(text, filename)
+    roots = extends_roots(base_dir, allow_extends)
+    return _resolve_extends(doc, Path(base_dir), filename, roots, 0, ())
+
+
+def _load_raw(path: Path, roots: tuple[Path, ...], depth: int, seen: tuple[str, ...]) -> YMap:
+    key = _real(path, "scenario file")
+    if key in seen:
+        chain = " -> ".join([*seen, key])
         raise ScenarioError([Problem("extends", f"circular extends: {chain}", Location(str(path)))])
-    if _depth > MAX_EXTENDS_DEPTH:
+    if depth > MAX_EXTENDS_DEPTH:
         raise ScenarioError(
             [
                 Problem(
@@ -208,15 +277,30 @@ def load_raw(path: str | Path, _depth: int = 0, _seen: tuple[str, ...] = ()) -> 
             ]
         )
     doc = load_yaml_file(path)
-    return _resolve_extends(doc, path.parent, str(path), _depth, (*_seen, key))
+    return _resolve_extends(doc, path.parent, str(path), roots, depth, (*seen, key))
 
 
-def load_raw_text(text: str, filename: str = "<scenario>", base_dir: str = ".") -> YMap:
-    doc = load_yaml_text(text, filename)
-    return _resolve_extends(doc, Path(base_dir), filename, 0, ())
+def _extends_problem(b: str, bp: Path, roots: tuple[Path, ...], loc: Location) -> Problem | None:
+    """Why base ``b`` (at ``bp``) may not be read, or ``None``; it is resolved, not opened."""
+    try:
+        real = Path(os.path.realpath(bp))
+    except (OSError, ValueError) as e:  # a NUL in the name, a name too long
+        return Problem("extends", f"base scenario {b!r}: not a usable path ({e})", loc)
+    if any(real == r or r in real.parents for r in roots):
+        return None
+    return Problem(
+        "extends",
+        f"base scenario {b!r} resolves to {real}, outside the folders a scenario may extend "
+        f"from ({', '.join(map(str, roots))}); it was not read. Move it under the scenario's "
+        "folder, or allow its folder with --allow-extends DIR (allow_extends=[DIR] in the "
+        "Python API)",
+        loc,
+    )
 
 
-def _resolve_extends(doc: Any, base_dir: Path, filename: str, depth: int, seen) -> YMap:
+def _resolve_extends(
+    doc: Any, base_dir: Path, filename: str, roots: tuple[Path, ...], depth: int, seen
+) -> YMap:
     if doc is None:
         doc = ymap({}, Location(filename, 1))
     if not isinstance(doc, YMap):
@@ -246,7 +330,14 @@ def _resolve_extends(doc: Any, base_dir: Path, filename: str, depth: int, seen) 
                 ]
             )
         bp = base_dir / b
-        if not bp.is_file():
+        refused = _extends_problem(b, bp, roots, doc.where("extends"))
+        if refused is not None:
+            raise ScenarioError([refused])
+        try:
+            exists = bp.exists()
+        except (OSError, ValueError):  # a name too long for the file system
+            exists = False
+        if not exists:
             raise ScenarioError(
                 [
                     Problem(
@@ -256,7 +347,7 @@ def _resolve_extends(doc: Any, base_dir: Path, filename: str, depth: int, seen) 
                     )
                 ]
             )
-        base = load_raw(bp, depth + 1, seen)
+        base = _load_raw(bp, roots, depth + 1, seen)
         merged = base if merged is None else merge(merged, base)
     child = YMap({k: v for k, v in doc.items() if k != "extends"})
     child.loc, child.key_loc = doc.loc, dict(doc.key_loc)
@@ -608,9 +699,15 @@ def _parse_connections(raw: YMap, problems: list[Problem]) -> list[ConnectionSpe
             problems.append(Problem("connection", "'delayed' must be true or false", loc))
             delayed = False
         init = c.get("initial", 0.0)
-        if not (_is_num(init) or (isinstance(init, list) and all(_is_num(v) for v in init))):
+        values = init if isinstance(init, list) else [init]
+        if not all(_is_num(v) and math.isfinite(v) for v in values):
             problems.append(
-                Problem("connection", "'initial' must be a number or a list of numbers", loc)
+                Problem(
+                    "connection",
+                    f"'initial' must be a finite number or a list of finite numbers, got "
+                    f"{reprlib.repr(init)}",
+                    loc,
+                )
             )
             init = 0.0
         if "initial" in c and not delayed:
@@ -643,6 +740,7 @@ def _parse_solver(raw: YMap, problems: list[Problem]) -> SolverSpec:
         problems.append(Problem("solver", "'solver' must be a mapping", s.loc))
         return s
     _unknown_keys(node, SOLVER_KEYS, "solver", problems)
+    s.key_loc = dict(node.key_loc)
     for key in ("step", "stop", "start"):
         if key in node:
             v = node[key]
@@ -669,10 +767,21 @@ def _parse_solver(raw: YMap, problems: list[Problem]) -> SolverSpec:
             )
         )
     else:
-        n = (s.stop - s.start) / s.step
+        span = s.stop - s.start
+        n = span / s.step
         if not math.isfinite(n) or n > 1e9:
             problems.append(
                 Problem("solver", f"{n:.3g} steps is too many (limit 1e9)", node.where("stop"))
+            )
+        elif round(n) < 1:
+            problems.append(
+                Problem(
+                    "solver",
+                    f"solver.step ({s.step:g} s) is longer than the run (solver.stop - "
+                    f"solver.start = {span:g} s): no step would run; make solver.step at most "
+                    f"{span:g} s (e.g. {span / 1000:g}) or solver.stop later",
+                    node.where("step"),
+                )
             )
         elif abs(n - round(n)) > 1e-6 * max(1.0, n):
             problems.append(
@@ -706,6 +815,18 @@ def _parse_solver(raw: YMap, problems: list[Problem]) -> SolverSpec:
         )
     else:
         s.record_every = re_
+    mob = node.get("max_output_bytes", s.max_output_bytes)
+    if not _is_num(mob) or not mob > 0:  # NaN is not > 0; .inf means no limit
+        problems.append(
+            Problem(
+                "solver",
+                "solver.max_output_bytes must be a positive number of bytes of recorded CSV "
+                f"(default {MAX_OUTPUT_BYTES:g}; .inf for no limit), got {mob!r}",
+                node.where("max_output_bytes"),
+            )
+        )
+    else:
+        s.max_output_bytes = float(mob)
     loops = node.get("loops")
     if loops is not None:
         if not isinstance(loops, YMap):
@@ -806,6 +927,16 @@ def _parse_metrics(raw: YMap, problems: list[Problem]) -> list[MetricSpec]:
     out = []
     for name, spec in node.items():
         loc = node.where(name)
+        if not str(name) or not str(name).isprintable():
+            problems.append(
+                Problem(
+                    "metric",
+                    f"metric name {str(name)!r}: use printable characters (it names a value "
+                    "in metrics.json and a line of `cosim run`'s output)",
+                    loc,
+                )
+            )
+            continue
         if not isinstance(spec, dict) or len(spec) != 1 or next(iter(spec)) not in METRIC_KINDS:
             problems.append(
                 Problem(
@@ -867,20 +998,34 @@ def _parse_plots(raw: YMap, problems: list[Problem]) -> list[PlotSpec]:
     return out
 
 
-def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:
-    """Load, merge ``extends``, apply ``--set`` overrides and parse a scenario file."""
+def load_scenario(
+    path: str | Path,
+    overrides: list[str] | None = None,
+    *,
+    allow_extends: list[str | Path] | None = None,
+) -> Scenario:
+    """Load, merge ``extends``, apply ``--set`` overrides and parse a scenario file.
+
+    ``extends`` reads only under ``path``'s folder, the shipped ``scenarios/`` and the
+    folders in ``allow_extends`` (off by default); see :func:`extends_roots`."""
     path = Path(path)
-    raw = load_raw(path)
+    raw = load_raw(path, allow_extends=allow_extends)
     if overrides:
         raw = apply_overrides(raw, overrides)
     return parse(raw, path)
 
 
 def load_scenario_text(
-    text: str, filename: str = "<scenario>", base_dir: str = ".", overrides: list[str] | None = None
+    text: str,
+    filename: str = "<scenario>",
+    base_dir: str = ".",
+    overrides: list[str] | None = None,
+    *,
+    allow_extends: list[str | Path] | None = None,
 ) -> Scenario:
-    """Like :func:`load_scenario` for a YAML string (tests, notebooks)."""
-    raw = load_raw_text(text, filename, base_dir)
+    """Like :func:`load_scenario` for a YAML string (tests, notebooks); ``extends`` is relative
+    to, and may read only under, ``base_dir`` (and the shipped scenarios, ``allow_extends``)."""
+    raw = load_raw_text(text, filename, base_dir, allow_extends=allow_extends)
     if overrides:
         raw = apply_overrides(raw, overrides)
     path = Path(base_dir) / filename if filename != "<scenario>" else None

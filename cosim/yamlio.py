@@ -3,12 +3,27 @@
 Mappings load as :class:`YMap` and sequences as :class:`YList`; both carry the
 :class:`~cosim.errors.Location` of themselves and of each key/item, so that every validation
 message can name the file and line. Loading is safe (no Python tags: PyYAML's SafeLoader) and
-bounded: file size, number of aliases, nesting depth. Duplicate keys are errors.
+bounded: file size (never more than ``MAX_FILE_BYTES + 1`` bytes are read), number of aliases,
+nesting depth. Duplicate keys are errors. A file is text: control characters other than tab,
+newline and carriage return are refused with their line, and so is anything that is not a
+regular file (a FIFO, a device, a directory) or is made up by the kernel (``/proc``, ``/sys``).
+
+One schema, YAML 1.2's core schema, serves scenario files and ``--set`` values alike, with no
+YAML 1.1 surprises: only ``true``/``false`` (also ``True``, ``TRUE``, ...) are booleans,
+``null``/``~``/nothing is null, decimal integers and floats (``1e-3``, ``.5``, ``.inf``,
+``.nan``) are numbers; ``0x10``, ``0o17``, ``1:00``, ``1_000``, ``yes``, ``on``, ``y`` and
+dates stay strings, so where a number is expected the usual "expected a number" error names
+them. Tags beyond null, bool, int, float, str, seq and map (``!!timestamp``, ``!!binary``,
+``!!set``, Python's) are errors.
 """
 
 from __future__ import annotations
 
+import math
+import os
 import re
+import stat
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -116,17 +131,68 @@ def _make_loader(filename: str):
         seq.extend(self.construct_object(n, deep=True) for n in node.value)
 
     Loader.compose_node = compose_node
-    # YAML 1.2 floats: PyYAML (YAML 1.1) reads 1e-3 and 1.0e5 as strings
-    Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_12, list("-+0123456789."))
-    Loader.add_constructor("tag:yaml.org,2002:map", construct_yaml_map)
-    Loader.add_constructor("tag:yaml.org,2002:seq", construct_yaml_seq)
+    # the schema (module docstring): these resolvers replace PyYAML's YAML 1.1 ones, and
+    # only these tags have a constructor (any other is "could not determine a constructor")
+    Loader.yaml_implicit_resolvers = {}
+    for tag, pattern, first in _SCHEMA:
+        Loader.add_implicit_resolver(tag, pattern, first)
+    Loader.yaml_constructors = {
+        "tag:yaml.org,2002:null": _scalar(_NULL, lambda v: None, "null"),
+        "tag:yaml.org,2002:bool": _scalar(_BOOL, lambda v: v.lower() == "true", "true or false"),
+        "tag:yaml.org,2002:int": _scalar(_INT, lambda v: int(v, 10), "a decimal integer"),
+        "tag:yaml.org,2002:float": _scalar(_FLOAT, _float, "a decimal number"),
+        "tag:yaml.org,2002:str": yaml.SafeLoader.construct_yaml_str,
+        "tag:yaml.org,2002:seq": construct_yaml_seq,
+        "tag:yaml.org,2002:map": construct_yaml_map,
+        None: yaml.SafeLoader.construct_undefined,
+    }
     return Loader
 
 
-_FLOAT_12 = re.compile(
-    r"^[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?$|^[-+]?\.(?:inf|Inf|INF)$"
+# YAML 1.2 core schema (patterns in ASCII digits: Python's int() and float() also take other
+# scripts' digits and underscores)
+_NULL = re.compile(r"^(?:~|null|Null|NULL|)$")
+_BOOL = re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$")
+_INT = re.compile(r"^[-+]?[0-9]+$")
+_FLOAT = re.compile(
+    r"^[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?$|^[-+]?\.(?:inf|Inf|INF)$"
     r"|^\.(?:nan|NaN|NAN)$"
 )
+_DIGITS = list("-+0123456789")
+_SCHEMA = (  # (tag, pattern, first characters); an int before a float: both match "12"
+    ("tag:yaml.org,2002:null", _NULL, ["~", "n", "N", ""]),
+    ("tag:yaml.org,2002:bool", _BOOL, list("tTfF")),
+    ("tag:yaml.org,2002:int", _INT, _DIGITS),
+    ("tag:yaml.org,2002:float", _FLOAT, [*_DIGITS, "."]),
+    ("tag:yaml.org,2002:merge", re.compile(r"^(?:<<)$"), ["<"]),
+)
+
+
+def _float(v: str) -> float:
+    low = v.lower()
+    if low.endswith(".inf"):
+        return -math.inf if low.startswith("-") else math.inf
+    if low == ".nan":
+        return math.nan
+    return float(v)
+
+
+def _scalar(pattern: re.Pattern, convert: Callable[[str], Any], expected: str) -> Callable:
+    """The constructor of a scalar tag: ``convert(value)`` where ``pattern`` matches it, else
+    an error (an explicit ``!!int 0x10`` as much as an implicit one)."""
+
+    def construct(loader, node):
+        value = loader.construct_scalar(node)
+        if pattern.match(value):
+            try:
+                return convert(value)
+            except ValueError:  # an integer of more digits than Python converts
+                pass
+        raise yaml.constructor.ConstructorError(
+            None, None, f"{node.tag}: expected {expected}, got {value!r}", node.start_mark
+        )
+
+    return construct
 
 
 class _Bounded(Exception):
@@ -139,14 +205,48 @@ class _Duplicate(Exception):
         self.key, self.loc, self.first = key, loc, first
 
 
+# C0 controls but tab, newline and carriage return; DEL; C1 controls (NEL too); lone
+# surrogates and the two non-characters PyYAML refuses (a str made in Python may hold them)
+_FORBIDDEN = re.compile(r"[\x00-\x08\x0b\x0c\x0e-\x1f\x7f-\x9f\ud800-\udfff\ufffe\uffff]")
+_LINE_BREAK = re.compile(r"\r\n|[\n\r\u2028\u2029]")  # as the YAML reader counts lines
+
+
+def _line_at(text: str, pos: int) -> int:
+    """1-based line of character ``pos`` of ``text``."""
+    return 1 + len(_LINE_BREAK.findall(text, 0, pos))
+
+
+def _forbidden_character(text: str, filename: str) -> Problem | None:
+    m = _FORBIDDEN.search(text)
+    if m is None:
+        return None
+    ch = m.group()
+    line = _line_at(text, m.start())
+    start = max(text.rfind("\n", 0, m.start()), text.rfind("\r", 0, m.start())) + 1
+    what = "control character" if ord(ch) < 0xA0 else "character"
+    return Problem(
+        "yaml",
+        f"{what} '{repr(ch)[1:-1]}' (U+{ord(ch):04X}) at column {m.start() - start + 1}: a "
+        "scenario file is text, and tab, newline and carriage return are the only control "
+        "characters it may hold; remove it (write it as an escape such as \\t inside a "
+        "double-quoted string if it is meant)",
+        Location(filename, line),
+    )
+
+
 def load_yaml_text(text: str, filename: str = "<scenario>") -> Any:
-    """Parse YAML ``text``; raise :class:`ScenarioError` with file and line on any problem."""
-    if len(text.encode("utf-8", "surrogatepass")) > MAX_FILE_BYTES:
+    """Parse YAML ``text`` (the schema of the module docstring); raise :class:`ScenarioError`
+    with file and line on any problem, never another exception."""
+    if len(text) > MAX_FILE_BYTES or len(text.encode("utf-8", "surrogatepass")) > MAX_FILE_BYTES:
         raise ScenarioError(
             [Problem("yaml", f"file larger than {MAX_FILE_BYTES} bytes", Location(filename))]
         )
-    loader = _make_loader(filename)(text)
+    bad = _forbidden_character(text, filename)
+    if bad is not None:
+        raise ScenarioError([bad])
+    loader = None
     try:
+        loader = _make_loader(filename)(text)
         return loader.get_single_data()
     except _Duplicate as e:
         raise ScenarioError(
@@ -178,30 +278,104 @@ def load_yaml_text(text: str, filename: str = "<scenario>") -> Any:
         raise ScenarioError(
             [Problem("yaml", f"invalid YAML: {msg}", Location(filename, line))]
         ) from None
+    except yaml.reader.ReaderError as e:  # a character the reader refuses (all are above)
+        raise ScenarioError(
+            [
+                Problem(
+                    "yaml",
+                    f"a character at position {e.position} is not allowed in a scenario file: "
+                    "remove it",
+                    Location(filename, _line_at(text, e.position)),
+                )
+            ]
+        ) from None
     except yaml.YAMLError as e:
         raise ScenarioError([Problem("yaml", f"invalid YAML: {e}", Location(filename))]) from None
     except RecursionError:
         raise ScenarioError([Problem("yaml", "nesting too deep", Location(filename))]) from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
+
+
+PSEUDO_FILESYSTEMS = ("/proc", "/sys")  # files the kernel makes up as they are read
+_SPECIAL = (
+    (stat.S_ISDIR, "a directory"),
+    (stat.S_ISFIFO, "a FIFO"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISSOCK, "a socket"),
+)
+
+
+def read_bounded(path: str | Path) -> bytes:
+    """The bytes of the regular file ``path``, at most ``MAX_FILE_BYTES`` of them (never more
+    than ``MAX_FILE_BYTES + 1`` are read: a size reported 0, as in ``/proc``, proves nothing).
+    Anything but a regular file, and files under ``/proc`` and ``/sys``, are refused unread;
+    a FIFO is opened without waiting for a writer. Raises :class:`ScenarioError`."""
+    p = Path(path)
+    loc = Location(str(p))
+
+    def refuse(kind: str, message: str) -> ScenarioError:
+        return ScenarioError([Problem(kind, message, loc)])
+
+    try:
+        real = os.path.realpath(p)
+    except (OSError, ValueError) as e:  # a NUL in the name
+        raise refuse("file", f"not a usable file name ({e})") from None
+    for root in PSEUDO_FILESYSTEMS:
+        if real == root or real.startswith(root + os.sep):
+            raise refuse(
+                "file",
+                f"a file under {root} is not a scenario file (the kernel makes it up as it is "
+                "read): give the path of a YAML file",
+            )
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0)
+    try:
+        fd = os.open(p, flags | getattr(os, "O_BINARY", 0))
+    except FileNotFoundError:
+        raise refuse("file", "scenario file not found") from None
+    except (OSError, ValueError) as e:
+        raise refuse(
+            "file", f"cannot read scenario file: {getattr(e, 'strerror', None) or e}"
+        ) from None
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            what = next((w for test, w in _SPECIAL if test(mode)), "a special file")
+            raise refuse("file", f"not a regular file ({what}): give the path of a YAML file")
+        chunks: list[bytes] = []
+        left = MAX_FILE_BYTES + 1
+        while left > 0:
+            chunk = os.read(fd, min(left, 1 << 16))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            left -= len(chunk)
+    except OSError as e:
+        raise refuse("file", f"cannot read scenario file: {e.strerror or e}") from None
+    finally:
+        os.close(fd)
+    if left <= 0:
+        raise refuse("yaml", f"file larger than {MAX_FILE_BYTES} bytes")
+    return b"".join(chunks)
 
 
 def load_yaml_file(path: str | Path) -> Any:
-    """Load a YAML file (bounded, safe, with locations)."""
+    """Load a YAML file (bounded, safe, with locations; see :func:`read_bounded`)."""
     p = Path(path)
+    data = read_bounded(p)
     try:
-        size = p.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise ScenarioError(
-                [Problem("yaml", f"file larger than {MAX_FILE_BYTES} bytes", Location(str(p)))]
-            )
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
         raise ScenarioError(
-            [Problem("file", "scenario file not found", Location(str(p)))]
-        ) from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise ScenarioError(
-            [Problem("file", f"cannot read scenario file: {e}", Location(str(p)))]
+            [
+                Problem(
+                    "file",
+                    f"not UTF-8 text: byte 0x{data[e.start]:02x} cannot be decoded ({e.reason}); "
+                    "save the file as UTF-8",
+                    Location(str(p), data.count(b"\n", 0, e.start) + 1),
+                )
+            ]
         ) from None
     return load_yaml_text(text, str(p))

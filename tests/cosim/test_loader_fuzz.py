@@ -1,16 +1,71 @@
 """Property-based fuzzing of the loader: a mutated scenario gives a valid diagram or a
-:class:`CosimError`, never another exception, and never hangs."""
+:class:`CosimError`, never another exception, and never hangs; control characters, escape
+sequences and odd ``extends`` paths included, and no message carries a raw control character
+to the terminal."""
 
 from __future__ import annotations
 
+import contextlib
 import copy
+import os
+import re
+from pathlib import Path
 
+import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from cosim import api
-from cosim.errors import CosimError
+from cosim.errors import CosimError, ScenarioError
+
+# what no message may carry: C0 but newline (it separates a ScenarioError's problems), DEL, C1,
+# and the bidirectional overrides that reorder what a terminal shows
+RAW_CONTROL = re.compile(r"[\x00-\x09\x0b-\x1f\x7f-\x9f\u202a-\u202e\u2066-\u2069]")
+CONTROL_TEXT = [
+    "\x00",
+    "\x07",
+    "\x1b[2J",
+    "\x1b]0;title\x07",
+    "\r",
+    "\x0b",
+    "\x7f",
+    "\x85",
+    "\x9b31m",
+    "\u202e",
+    "\u2028",
+    "\ufeff",
+]
+ODD_PATHS = [
+    "/etc/passwd",
+    "/etc/shadow",
+    "/proc/self/environ",
+    "/proc/self/status",
+    "/dev/zero",
+    "/dev/stdin",
+    "/dev/null",
+    "/",
+    "//",
+    ".",
+    "..",
+    "",
+    "~",
+    "~/x.yaml",
+    "../" * 30 + "etc/passwd",
+    "sub/../../outside.yaml",
+    "a\x00b.yaml",
+    "\x1b[2J.yaml",
+    "x" * 5000,
+    "C:\\x.yaml",
+    "\\\\server\\share\\x.yaml",
+    "zero.yaml",
+    "pipe.yaml",
+    "loop.yaml",
+    "outside_link.yaml",
+    "sub",
+    "sub/base.yaml",
+    str(Path(__file__).resolve().parents[2] / "scenarios" / "demo" / "msd_pd.yaml"),
+]
 
 BASE = {
     "description": "fuzz base",
@@ -61,6 +116,7 @@ scalars = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True),
     st.sampled_from([0, -1, 10**7, 10**20, -(10**20), 1e300, -1e300, 1e-300]),
     st.text(max_size=12),
+    st.sampled_from(CONTROL_TEXT),
     st.sampled_from(
         [
             "plant.q",
@@ -121,13 +177,19 @@ def mutate(tree, path, value, delete):
     return tree
 
 
+def no_raw_control(text: str) -> None:
+    assert not RAW_CONTROL.search(text), f"raw control character in {text!r}"
+
+
 def check(text: str) -> None:
     try:
         sc = api.loads(text, filename="fuzz.yaml")
         dg = api.validate(sc)
-        api.simulate(dg)
-    except CosimError:
-        pass
+        rr, _ = api.simulate(dg)
+    except CosimError as e:
+        no_raw_control(str(e))
+    else:
+        no_raw_control(str(rr.error or ""))
 
 
 @settings(max_examples=150, deadline=2000, suppress_health_check=[HealthCheck.too_slow])
@@ -173,6 +235,13 @@ BASE_TEXT = yaml.safe_dump(BASE, sort_keys=False)
                     "x",
                     ".",
                     "->",
+                    *CONTROL_TEXT,
+                    '"\\e[2J"',
+                    '"\\a\\x1b\\u009b"',
+                    "!!timestamp 2001-01-01",
+                    "0x10",
+                    "1:00",
+                    "yes",
                 ]
             ),
         ),
@@ -193,3 +262,59 @@ def test_base_is_valid():
     rr, res = api.simulate(dg)
     assert rr.status == "complete"
     assert len(res.time) == 6
+
+
+@pytest.fixture(scope="module")
+def odd_tree(tmp_path_factory):
+    """A scenario folder holding a good base, a FIFO, links to /dev/zero, outside and itself."""
+    root = tmp_path_factory.mktemp("odd")
+    (root / "outside.yaml").write_text("secret_key_do_not_print: 1\n", encoding="utf-8")
+    sc = root / "sc"
+    (sc / "sub").mkdir(parents=True)
+    (sc / "sub" / "base.yaml").write_text(BASE_TEXT, encoding="utf-8")
+    if hasattr(os, "mkfifo"):
+        os.mkfifo(sc / "pipe.yaml")
+    for name, target in (
+        ("zero.yaml", Path("/dev/zero")),
+        ("outside_link.yaml", root / "outside.yaml"),
+        ("loop.yaml", sc / "loop.yaml"),
+    ):
+        with contextlib.suppress(OSError):  # no symlinks here
+            (sc / name).symlink_to(target)
+    return sc
+
+
+@settings(
+    max_examples=150,
+    deadline=2000,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
+@given(
+    st.lists(st.one_of(st.sampled_from(ODD_PATHS), st.text(max_size=20)), min_size=1, max_size=3),
+    st.booleans(),
+    st.sampled_from([None, ["/dev"], ["/proc"], [".."]]),
+)
+def test_odd_extends_paths(odd_tree, bases, as_list, allow):
+    """Whatever ``extends`` names, loading gives a scenario or a ScenarioError (never another
+    exception, never a hang on a FIFO or a device), and nothing from outside the allowed
+    folders is read or shown."""
+    ext = yaml.safe_dump({"extends": bases if as_list else bases[0]}, width=10_000)
+    allow = [odd_tree / a for a in allow] if allow == [".."] else allow
+    for load in (
+        lambda: api.loads(ext + BASE_TEXT, base_dir=str(odd_tree), filename="fuzz.yaml"),
+        lambda: _load_file(odd_tree, ext + BASE_TEXT, allow),
+    ):
+        try:
+            load()
+        except ScenarioError as e:
+            no_raw_control(str(e))
+            if allow is None:
+                assert "secret_key" not in str(e)
+
+
+def _load_file(folder: Path, text: str, allow):
+    p = folder / "fuzz.yaml"
+    p.write_text(text, encoding="utf-8")
+    from cosim.scenario import load_scenario
+
+    return load_scenario(p, allow_extends=allow)
