@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 from cosim.block import Param, Params, Port, SourceBlock
-from cosim.expr import ExpressionError, cannot_fail, compile_expr
+from cosim.expr import ExpressionError, cannot_fail, checked, compile_expr, depends_on_t
 from cosim.registry import register
 from cosim.symbolic import Sym, TracingError, select, sin
 
@@ -28,17 +28,44 @@ class Constant(SourceBlock):
 class Expression(SourceBlock):
     """``y[i] = expr[i](t)``, e.g. ``sin(0.1*t)``; see :mod:`cosim.expr` for what is allowed.
 
-    ``expr`` is one string or a list; the output size is the length of the list.
+    ``expr`` is one string or a list; the output size is the length of the list. An
+    expression that does not depend on ``t`` is evaluated once at validation: one that fails
+    (``(-8)**0.5``, ``log(-1)``) is refused there rather than at the first step.
     """
 
     params = (Param("expr", "0", "expression(s) in t (s)", "expr"),)
     outputs = (Port("y", "n", "expression values"),)
+    block_name = ""  # set by configure: run-time errors name the block
 
     def check_params(self, p: Params) -> list[str]:
-        try:
-            [compile_expr(e) for e in p.expr]
-        except ExpressionError as e:
-            return [str(e)]
+        """Each expression compiles; a constant one also evaluates, to a finite number."""
+        problems = []
+        for e in p.expr:
+            try:
+                fn = compile_expr(e)
+            except ExpressionError as err:
+                problems.append(f"parameter 'expr': {err}")
+                continue
+            if depends_on_t(e):
+                continue
+            try:
+                v = checked(fn, e)(0.0)
+            except ExpressionError as err:
+                problems.append(
+                    f"parameter 'expr': {err}; it does not depend on t, so every step would "
+                    "fail: fix the expression"
+                )
+                continue
+            if not math.isfinite(v):
+                problems.append(
+                    f"parameter 'expr': expression {e!r} is {v} at every t, and a run stops at a "
+                    "non-finite value: fix the expression"
+                )
+        return problems
+
+    def configure(self, name: str, p: Params, base_dir: str) -> list[str]:
+        """Remember the block's name, for the errors of :meth:`output`."""
+        self.block_name = name
         return []
 
     def resolve_params(self, given):
@@ -57,8 +84,9 @@ class Expression(SourceBlock):
         try:
             return ([f(t) for f in p.fns],)
         except (ArithmeticError, ValueError, TypeError) as e:
+            who = f"block '{self.block_name}' (expression): " if self.block_name else ""
             raise ExpressionError(
-                f"expression(s) {list(p.expr)} failed at t={t:.6g} s: {e}"
+                f"{who}expression(s) {list(p.expr)} failed at t={t:.6g} s: {e}"
             ) from None
 
 

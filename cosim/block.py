@@ -105,7 +105,12 @@ MAX_INT_PARAM = 1_000_000  # sizes, substeps, seeds beyond this are mistakes, no
 
 
 class ParamValueError(ValueError):
-    """A parameter value of the wrong kind; the message says what was expected."""
+    """A parameter (or initial state) value of the wrong kind; the message says what was
+    expected, ``name`` which parameter or state it is (``None`` if not known)."""
+
+    def __init__(self, message: str, *, name: str | None = None):
+        super().__init__(message)
+        self.name = name
 
 
 def _short(v: Any) -> str:
@@ -120,6 +125,22 @@ def _as_float(v: Any, what: str) -> float:
     if not math.isfinite(f):
         raise ParamValueError(f"{what}: expected a finite number, got {_short(v)}")
     return f
+
+
+def as_vector(value: Any, n: int | None, what: str) -> tuple[float, ...]:
+    """``value`` as ``n`` finite floats (``n=None``: any length): a number is broadcast, a list
+    must hold numbers only. A string is never split into characters nor a nested list
+    flattened; the error names ``what`` (``parameter 'k'``, ``initial 'q'``) and the element."""
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return (_as_float(value, what),) * (1 if n is None else n)
+    if not isinstance(value, list | tuple):
+        raise ParamValueError(
+            f"{what}: expected a number or a list of numbers, got {_short(value)}"
+        )
+    out = tuple(_as_float(v, f"{what}[{i}]") for i, v in enumerate(value))
+    if n is not None and len(out) != n:
+        raise ParamValueError(f"{what}: expected {n} numbers, got {len(out)}")
+    return out
 
 
 def coerce_param(spec: Param, value: Any, sizes: Mapping[str, int]) -> Any:
@@ -152,19 +173,7 @@ def coerce_param(spec: Param, value: Any, sizes: Mapping[str, int]) -> Any:
             )
         out = value
     elif kind == "vector":
-        n = _size_of(spec.size, sizes)
-        if isinstance(value, int | float) and not isinstance(value, bool):
-            if n is None:
-                n = 1
-            out = (_as_float(value, what),) * n
-        elif isinstance(value, list | tuple):
-            out = tuple(_as_float(v, f"{what}[{i}]") for i, v in enumerate(value))
-            if n is not None and len(out) != n:
-                raise ParamValueError(f"{what}: expected {n} numbers, got {len(out)}")
-        else:
-            raise ParamValueError(
-                f"{what}: expected a number or a list of numbers, got {_short(value)}"
-            )
+        out = as_vector(value, _size_of(spec.size, sizes), what)
     elif kind == "matrix":
         if not isinstance(value, list | tuple) or not all(
             isinstance(r, list | tuple) for r in value
@@ -283,16 +292,16 @@ class Block:
         return out
 
     def initial_state(self, p: Params, given: Mapping[str, Any]) -> list[float]:
-        """Initial state from the declared defaults overlaid with ``given`` (by state name)."""
+        """Initial state from the declared defaults overlaid with ``given`` (by state name):
+        per state a number (broadcast) or a list of ``size`` finite numbers; raises
+        :class:`ParamValueError` naming the state otherwise."""
         x: list[float] = []
         for s, _, n in self.state_layout(p):
             v = given.get(s.name, self.default_initial(s, p))
-            if isinstance(v, int | float) and not isinstance(v, bool):
-                v = (float(v),) * n
-            vals = [float(e) for e in v]
-            if len(vals) != n:
-                raise ParamValueError(f"initial '{s.name}': expected {n} numbers, got {len(vals)}")
-            x.extend(vals)
+            try:
+                x.extend(as_vector(v, n, f"initial '{s.name}'"))
+            except ParamValueError as e:
+                raise ParamValueError(str(e), name=s.name) from None
         return x
 
     def default_initial(self, s: State, p: Params) -> Any:

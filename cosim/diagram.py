@@ -4,11 +4,13 @@
 validating everything before the first step and raising one
 :class:`~cosim.errors.ScenarioError` with every problem found (file and line each): unknown block
 type, unknown port, unknown or ill-typed parameter, size mismatch, input driven twice,
-unconnected input, algebraic loop.
+unconnected input, algebraic loop, and a run whose recorded output would exceed
+``solver.max_output_bytes``.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -73,6 +75,24 @@ class Diagram:
     def signal_names(self, ref: SignalRef) -> list[str]:
         n = self.nodes[ref.block]
         return [f"{ref.block}.{ref.port}[{i}]" for i in ref.indices(n.out_sizes[ref.port])]
+
+
+# bytes a recorded value takes in signals.csv, for the output estimate: a float as repr writes
+# it (up to 17 significant digits, a sign, a point, an exponent such as e-308: 24 at most,
+# ~20 typical) and its separator
+CSV_BYTES_PER_VALUE = 24
+
+
+def _non_finite(value: Any) -> float | None:
+    """The first NaN or infinity in ``value`` (a number or nested lists), else ``None``."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return value
+    if isinstance(value, list | tuple):
+        for v in value:
+            bad = _non_finite(v)
+            if bad is not None:
+                return bad
+    return None
 
 
 def _ports_list(ports: tuple[Port, ...], sizes: dict[str, int]) -> str:
@@ -141,10 +161,22 @@ def build_diagram(sc: Scenario) -> Diagram:
                 x0 = dict(bs.initial)  # the handle is made at setup, from these start values
                 for m in block.check_initial(x0):
                     problems.append(Problem("initial", f"block '{name}' ({bs.type}): {m}", bs.loc))
+                for k, v in x0.items():
+                    bad = _non_finite(v)
+                    if bad is not None:
+                        problems.append(
+                            Problem(
+                                "initial",
+                                f"block '{name}' ({bs.type}): initial '{k}': expected a finite "
+                                f"number, got {bad}",
+                                bs.initial_loc.get(k, bs.loc),
+                            )
+                        )
             else:
                 x0 = None if bad_init else block.initial_state(p, bs.initial)
         except (ParamValueError, TypeError, ValueError) as e:
-            loc = next(iter(bs.initial_loc.values()), bs.loc)
+            name_of = getattr(e, "name", None)
+            loc = bs.initial_loc.get(name_of) or next(iter(bs.initial_loc.values()), bs.loc)
             problems.append(Problem("initial", f"block '{name}' ({bs.type}): {e}", loc))
             x0 = None
         nodes[name] = Node(name, block, p, x0, in_sizes, out_sizes, bs.loc)
@@ -152,6 +184,7 @@ def build_diagram(sc: Scenario) -> Diagram:
     wires = _check_wires(sc, nodes, problems)
     _check_unconnected(sc, nodes, wires, problems)
     _check_refs(sc, nodes, problems)
+    _check_output_size(sc, nodes, problems)
     if problems:
         raise ScenarioError(problems)
     dg = Diagram(sc, nodes, wires)
@@ -362,6 +395,62 @@ def _check_refs(sc: Scenario, nodes, problems):
                     m.loc,
                 )
             )
+
+
+def recorded_columns(sc: Scenario, nodes: dict[str, Node]) -> int:
+    """Signal columns a run records besides time, selected as ``cosim.master.compile_diagram``
+    does: every output element with ``record: all``, else the recorded signals and those of
+    the metrics and plots, each element once. Signals with their own problems do not count."""
+    if sc.record is None:
+        return sum(sum(n.out_sizes.values()) for n in nodes.values())
+    refs = [r for r, _ in sc.record]
+    refs += [r for m in sc.metrics for r in m.signals] + [r for pl in sc.plots for r in pl.signals]
+    seen: set[tuple[str, str, int]] = set()
+    for r in refs:
+        n = nodes.get(r.block)
+        size = n.out_sizes.get(r.port) if n is not None else None
+        if size is None or (r.stop is not None and r.stop > size):
+            continue
+        seen.update((r.block, r.port, k) for k in r.indices(size))
+    return len(seen)
+
+
+def _size_text(nbytes: float) -> str:
+    for unit, scale in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if nbytes >= scale:
+            return f"{nbytes / scale:.3g} {unit}"
+    return f"{nbytes:.0f} bytes"
+
+
+def _check_output_size(sc: Scenario, nodes: dict[str, Node], problems: list[Problem]) -> None:
+    """Refuse a run whose signals.csv would exceed ``solver.max_output_bytes``: recorded rows
+    (``n_steps // record_every + 1``) x (1 + recorded columns) x :data:`CSV_BYTES_PER_VALUE`."""
+    s = sc.solver
+    n = (s.stop - s.start) / s.step if s.step > 0 else math.inf
+    if not math.isfinite(n) or n > 1e9:
+        return  # the solver's own problem, already reported
+    n_steps = round(n)
+    rows = n_steps // s.record_every + 1
+    cols = 1 + recorded_columns(sc, nodes)
+    estimate = rows * cols * CSV_BYTES_PER_VALUE
+    if estimate <= s.max_output_bytes:
+        return
+    fit = math.floor(s.max_output_bytes / (cols * CSV_BYTES_PER_VALUE))  # rows that fit
+    fewer_rows = (
+        f"record fewer rows (solver.record_every: {n_steps // fit + 1} or more)"
+        if fit >= 1
+        else "record fewer rows"
+    )
+    problems.append(
+        Problem(
+            "solver",
+            f"the run would write about {_size_text(estimate)} of CSV ({rows} rows x {cols} "
+            f"columns x ~{CSV_BYTES_PER_VALUE} bytes), more than solver.max_output_bytes = "
+            f"{s.max_output_bytes:g}: {fewer_rows}, fewer signals (record: [block.port, ...]) "
+            "or raise solver.max_output_bytes",
+            s.where("max_output_bytes"),
+        )
+    )
 
 
 # --------------------------------------------------------------------------------------------

@@ -4,6 +4,9 @@ The expression is parsed with :mod:`ast`, every node checked against a whitelist
 turned into nested closures. Allowed: numbers, the variable ``t`` (s), the constants ``pi`` and
 ``e``, ``+ - * / ** %``, unary minus, comparisons (giving 1.0 or 0.0), ``a if c else b``, and
 the functions in :data:`FUNCTIONS`.
+
+Values are real: a power whose result would be complex (a negative base to a non-integer
+power, ``(-8)**0.5``) raises :class:`NoRealValueError`, never returns a complex number.
 """
 
 from __future__ import annotations
@@ -85,7 +88,23 @@ def cannot_fail(text: str) -> bool:
 
 
 class ExpressionError(CosimError):
-    """An expression outside the allowed set; the message says what is allowed."""
+    """An expression outside the allowed set, or one that failed; the message says what is
+    allowed or what failed."""
+
+
+class NoRealValueError(ExpressionError, ArithmeticError):
+    """A power with no real value (a negative base to a non-integer power). It is also an
+    :class:`ArithmeticError`, as the other evaluation errors (``log(-1)``) are, so that
+    :func:`checked` and the expression block name the expression and the time."""
+
+
+def depends_on_t(text: str) -> bool:
+    """Whether the (valid) expression ``text`` uses the variable ``t``; one that does not is a
+    constant, evaluated once at validation."""
+    return any(
+        isinstance(n, ast.Name) and n.id == "t"
+        for n in ast.walk(ast.parse(text.strip(), mode="eval"))
+    )
 
 
 def compile_expr(text: str) -> Callable[[float], float]:
@@ -143,12 +162,20 @@ def _build(node: ast.AST, text: str) -> Callable[[float], float]:
     if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
         op, a, b = _BINOPS[type(node.op)], _build(node.left, text), _build(node.right, text)
         if op is operator.pow:
+            shown = ast.unparse(node)
 
             def power(t: float) -> float:
                 base, ex = a(t), b(t)
                 if abs(ex) > 1e3:
                     raise ValueError("exponent too large")
-                return base**ex
+                r = base**ex
+                if r.__class__ is complex:
+                    raise NoRealValueError(
+                        f"'{shown}' is ({base!r})**{ex!r}: a negative base to a non-integer "
+                        "power has no real value; keep the base non-negative (abs(), max(0, ...)) "
+                        "or the exponent an integer"
+                    )
+                return r
 
             return power
         if isinstance(node.left, ast.Constant):
