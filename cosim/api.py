@@ -31,9 +31,16 @@ from cosim.rundir import OutputWriteError, RunFolder, overwrite_in_place, write_
 from cosim.scenario import Scenario, load_scenario, load_scenario_text
 
 
-def load(path: str | Path, overrides: list[str] | None = None) -> Scenario:
-    """Load a scenario file (``extends`` merged, ``overrides`` like ``"plant.k=4"`` applied)."""
-    return load_scenario(path, overrides)
+def load(
+    path: str | Path,
+    overrides: list[str] | None = None,
+    *,
+    allow_extends: list[str | Path] | None = None,
+) -> Scenario:
+    """Load a scenario file (``extends`` merged, ``overrides`` like ``"plant.k=4"`` applied).
+    ``extends`` reads only under the file's folder and the shipped ``scenarios/``, and under
+    the folders in ``allow_extends``."""
+    return load_scenario(path, overrides, allow_extends=allow_extends)
 
 
 def loads(
@@ -42,9 +49,10 @@ def loads(
     base_dir: str = ".",
     filename: str = "<scenario>",
     overrides: list[str] | None = None,
+    allow_extends: list[str | Path] | None = None,
 ) -> Scenario:
-    """Load a scenario from a YAML string."""
-    return load_scenario_text(text, filename, base_dir, overrides)
+    """Load a scenario from a YAML string (``extends`` rooted at ``base_dir``)."""
+    return load_scenario_text(text, filename, base_dir, overrides, allow_extends=allow_extends)
 
 
 def validate(sc: Scenario) -> Diagram:
@@ -103,8 +111,10 @@ def run(
     overrides: list[str] | None = None,
     plots: bool = True,
     progress: Callable[[float], None] | None = None,
+    allow_extends: list[str | Path] | None = None,
 ) -> Results:
-    """Validate and run a scenario. With ``out_dir``: ``signals.csv`` (streamed during the run),
+    """Validate and run a scenario (a path is loaded with ``overrides`` and
+    ``allow_extends``). With ``out_dir``: ``signals.csv`` (streamed during the run),
     ``metrics.json``, ``run.json`` (provenance, status), ``scenario.resolved.yaml`` and
     ``plots/*.png``. Returns :class:`Results` also when the run failed (check ``.status``).
 
@@ -113,7 +123,10 @@ def run(
     earlier run's files first, and refused if it holds anything else. SIGTERM and SIGHUP end
     the run as Ctrl-C does, with a ``run.json`` that says so. If even ``run.json`` cannot be
     written, :class:`~cosim.rundir.OutputWriteError` is raised."""
-    sc = scenario if isinstance(scenario, Scenario) else load(scenario, overrides)
+    if isinstance(scenario, Scenario):
+        sc = scenario
+    else:
+        sc = load(scenario, overrides, allow_extends=allow_extends)
     dg = validate(sc)
     if out_dir is None:
         return simulate(dg, progress=progress)[1]

@@ -8,7 +8,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
-import re
 import shutil
 import signal
 import subprocess
@@ -16,7 +15,7 @@ import sys
 import time
 from pathlib import Path
 
-from cosim.errors import CosimError
+from cosim.errors import CosimError, printable
 from cosim.interrupts import RunSignal, ending_signals_raise
 
 
@@ -52,7 +51,7 @@ def _print_metrics(metrics: dict[str, float]) -> None:
 def cmd_run(args) -> int:
     from cosim import api
 
-    sc = api.load(args.scenario, args.set)
+    sc = api.load(args.scenario, args.set, allow_extends=args.allow_extends)
     out = Path(args.out) if args.out else Path("runs") / Path(args.scenario).stem
     bar = _progress_bar(sc.solver.stop, sc.solver.start)
     try:
@@ -78,7 +77,7 @@ def cmd_run(args) -> int:
 def cmd_validate(args) -> int:
     from cosim import api
 
-    dg = api.validate(api.load(args.scenario, args.set))
+    dg = api.validate(api.load(args.scenario, args.set, allow_extends=args.allow_extends))
     n_loops = len(dg.loops)
     print(
         terminal_safe(
@@ -212,7 +211,7 @@ def to_dot(dg) -> str:
 def cmd_graph(args) -> int:
     from cosim import api
 
-    sc = api.load(args.scenario, args.set)
+    sc = api.load(args.scenario, args.set, allow_extends=args.allow_extends)
     from cosim.diagram import build_diagram
 
     try:
@@ -259,6 +258,14 @@ def build_parser() -> argparse.ArgumentParser:
             default=[],
             metavar="BLOCK.PARAM=VALUE",
             help="override a parameter (repeatable); also solver.step=..., BLOCK.initial.STATE=...",
+        )
+        p.add_argument(
+            "--allow-extends",
+            action="append",
+            default=None,
+            metavar="DIR",
+            help="let extends: read files under DIR too (repeatable); by default only the "
+            "scenario's own folder tree and the shipped scenarios/",
         )
 
     p = sub.add_parser("run", help="run a scenario and write results")
@@ -380,13 +387,11 @@ def cmd_fmu_inspect(args) -> int:
     return 0
 
 
-_CONTROL = re.compile(r"[\x00-\x08\x0b-\x1f\x7f-\x9f]")
-
-
 def terminal_safe(text: str) -> str:
-    """``text`` with every control character but newline and tab escaped (``\\x1b``), so that
-    nothing from a scenario file can drive the terminal."""
-    return _CONTROL.sub(lambda m: repr(m.group())[1:-1], text)
+    """``text`` with every character that could drive a terminal escaped (``\\x1b``), line
+    by line (:func:`cosim.errors.printable`): nothing from a scenario file or an FMU reaches
+    the terminal raw."""
+    return "\n".join(printable(line) for line in text.split("\n"))
 
 
 def _err(text: str) -> None:

@@ -201,3 +201,20 @@ def test_nothing_from_a_scenario_reaches_the_terminal_raw(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "\x1b" not in err and "\x07" not in err
     assert r"\x1b" in err
+
+
+def test_allow_extends_opens_another_folder_to_extends(tmp_path, capsys):
+    shared = tmp_path / "shared"
+    shared.mkdir()
+    (shared / "base.yaml").write_text(DEMO.read_text())
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    sc = mine / "variant.yaml"
+    sc.write_text("extends: ../shared/base.yaml\nsolver: {stop: 0.5}\n")
+    assert main(["validate", str(sc)]) == 1
+    assert "--allow-extends" in capsys.readouterr().err
+    assert main(["validate", str(sc), "--allow-extends", str(shared)]) == 0
+    out = tmp_path / "o"
+    argv = ["run", str(sc), "--allow-extends", str(shared), "--out", str(out), "--no-plots"]
+    assert main(argv) == 0
+    assert json.loads((out / "run.json").read_text())["steps"] == 500
