@@ -931,9 +931,17 @@ class Master:
                 culprit = c.names[cur]
             else:
                 culprit = self._culprit(op, t, X)
+            not_real = self._not_real(t, X) if culprit == "<unknown>" else None
             if own is not None:  # a source's own error (an expression names itself)
                 status, err, err_type = "failed", str(own), type(own).__name__
                 self.error = own
+            elif not_real is not None:  # a value no block raised for: not a real number
+                name, port, j, v = not_real
+                be = BlockRuntimeError(
+                    name, "output", t, f"output {port}[{j}] is {v!r}, not a real number"
+                )
+                status, err, err_type = "failed", str(be), "BlockRuntimeError"
+                self.error = be
             else:
                 be = BlockRuntimeError(culprit, op, t, f"{type(e).__name__}: {e}{where}")
                 status, err, err_type = "failed", str(be), "BlockRuntimeError"
@@ -1006,6 +1014,24 @@ class Master:
             return e
         except Exception:
             return None
+        return None
+
+    def _not_real(self, t: float, X: list) -> tuple[str, str, int, Any] | None:
+        """(block, port, element, value) of the first output that is not a real number (a
+        block returning a complex number or None), found by the interpreter's output pass at
+        ``t`` on the states ``X`` (slow path, after a failure no block raised)."""
+        import contextlib
+
+        c = self.c
+        with contextlib.suppress(Exception):
+            self.output_pass(t, X)
+        for b, name in enumerate(c.names):
+            for o, port in enumerate(c.blocks[b].outputs):
+                for j, v in enumerate(c.Y[b][o]):
+                    if v.__class__ is not float and not (
+                        isinstance(v, int | float) and not isinstance(v, bool)
+                    ):
+                        return name, port.name, j, v
         return None
 
     def _culprit(self, op: str, t: float, X: list) -> str:

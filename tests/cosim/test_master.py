@@ -421,3 +421,30 @@ solver: {step: 0.1, stop: 0.5, loops: {mode: iterate}}
     )
     assert np.allclose(res["s.y[0]"], 2 * res["i1.y[0]"], rtol=1e-9, atol=1e-12)
     assert np.allclose(res["i2.y[0]"], [0.0, 0.0, 0.02, 0.06, 0.12, 0.20], atol=1e-12)
+
+
+@register("test_complex")
+class ComplexOutput(StaticBlock):
+    """Returns a complex number from t > 0.2 s: a value no block raises for."""
+
+    inputs = (Port("u", 1),)
+    outputs = (Port("y", 1),)
+
+    def output(self, t, x, u, p):
+        return ((u[0][0] * (1 + 1j) if t > 0.2 else u[0][0],),)
+
+
+def test_a_value_that_is_not_a_real_number_names_its_block_and_port():
+    res = api.run(
+        scenario("""\
+blocks:
+  s: {type: expression, params: {expr: "t"}}
+  odd: {type: test_complex}
+  p: {type: integrator}
+connections: [s.y -> odd.u, odd.y -> p.u]
+solver: {step: 0.05, stop: 1.0, algorithm: jacobi}
+""")
+    )
+    assert res.status == "failed"
+    err = res.run["error"]
+    assert re.search(r"block 'odd'.* output y\[0\] is \(0\.25\+0\.25j\), not a real", err), err
