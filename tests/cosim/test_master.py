@@ -448,3 +448,26 @@ solver: {step: 0.05, stop: 1.0, algorithm: jacobi}
     assert res.status == "failed"
     err = res.run["error"]
     assert re.search(r"block 'odd'.* output y\[0\] is \(0\.25\+0\.25j\), not a real", err), err
+
+
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+def test_noise_adds_the_sample_of_the_previous_instant_under_both_algorithms(algorithm):
+    """y[k] = u[k] + w(k - 1): the noise seen at t_k was drawn at t_(k-1), whatever steps
+    before the noise block (here a plant that advances first in the sweep)."""
+    from blocks.discrete import noise_values, splitmix64
+
+    res = api.run(
+        scenario(f"""\
+blocks:
+  c: {{type: constant, params: {{value: 2.0}}}}
+  plant: {{type: integrator}}
+  n: {{type: noise, params: {{n: 1, sigma: [0.5], seed: 7}}}}
+  mon: {{type: gain, params: {{k: 1.0}}}}
+connections: [c.y -> plant.u, plant.y -> n.u, plant.y -> mon.u]
+solver: {{step: 0.01, stop: 0.3, algorithm: {algorithm}}}
+""")
+    )
+    w = res["n.y[0]"] - res["mon.y[0]"]
+    expect = [noise_values(splitmix64(7), k - 1, [0.0], [0.5])[0] for k in range(len(w))]
+    assert np.allclose(w, expect, rtol=0, atol=1e-12)
+    assert np.allclose(res["mon.y[0]"], 2.0 * res.time, rtol=0, atol=1e-12)
