@@ -45,7 +45,7 @@ ENGINES = ("interpreted", "python", "compiled")
 
 def measure(kind: str, n: int, steps: int, algorithm: str, repeat: int = 3):
     """({engine: wall s}, wall s of the blocks' own calls alone) for one diagram."""
-    from cosim.master import Master
+    from cosim.engine.master import Master
 
     best = dict.fromkeys(ENGINES, float("inf"))
     own = float("inf")

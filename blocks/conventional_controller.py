@@ -38,8 +38,8 @@ from blocks.slave_controller import (
     s_eps_of,
     slave_signals,
 )
-from cosim.block import SUBSTEPS, ContinuousBlock, Param, Params, Port, State
-from cosim.registry import register
+from cosim.engine.block import SUBSTEPS, ContinuousBlock, Param, Params, Port, State
+from cosim.engine.registry import register
 
 VARIANTS = ("slotine_li", "proposed_frozen")
 

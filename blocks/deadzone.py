@@ -13,9 +13,9 @@ Section 5 uses ``m = 1``, ``b_r = 15``, ``b_l = -15`` (N m).
 
 from __future__ import annotations
 
-from cosim.block import Param, Params, Port, StaticBlock
-from cosim.registry import register
-from cosim.symbolic import Sym, select
+from cosim.engine.block import Param, Params, Port, StaticBlock
+from cosim.engine.registry import register
+from cosim.engine.symbolic import Sym, select
 
 
 def deadzone(v: float, m_r: float, m_l: float, b_r: float, b_l: float) -> float:

@@ -14,9 +14,9 @@ from __future__ import annotations
 
 import math
 
-from cosim.block import DiscreteBlock, Param, Params, Port, State
-from cosim.registry import register
-from cosim.symbolic import apply
+from cosim.engine.block import DiscreteBlock, Param, Params, Port, State
+from cosim.engine.registry import register
+from cosim.engine.symbolic import apply
 
 _MASK64 = (1 << 64) - 1
 _TWO_POW_M53 = 2.0**-53

@@ -12,9 +12,9 @@ All static, elementwise over ``n`` joints, torques in N m.
 
 from __future__ import annotations
 
-from cosim.block import Param, Params, Port, StaticBlock
-from cosim.registry import register
-from cosim.symbolic import select
+from cosim.engine.block import Param, Params, Port, StaticBlock
+from cosim.engine.registry import register
+from cosim.engine.symbolic import select
 
 
 @register("force_channel")

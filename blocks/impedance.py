@@ -18,8 +18,8 @@ gives ``Z(s)`` as a python-control transfer function for frequency-domain checks
 
 from __future__ import annotations
 
-from cosim.block import Param, Params, Port, StaticBlock
-from cosim.registry import register
+from cosim.engine.block import Param, Params, Port, StaticBlock
+from cosim.engine.registry import register
 
 TABLE1_OPERATOR = {"m": 0.2, "b": 50.0, "k": 1000.0}  # m_h, b_h, k_h (Table 1)
 TABLE1_ENVIRONMENT = {"m": 0.1, "b": 20.0, "k": 1000.0}  # m_e, b_e, k_e (Table 1)

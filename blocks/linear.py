@@ -3,9 +3,9 @@ and a mass-spring-damper plant."""
 
 from __future__ import annotations
 
-from cosim.block import SUBSTEPS, ContinuousBlock, Param, Params, Port, State, StaticBlock
-from cosim.registry import register
-from cosim.symbolic import total
+from cosim.engine.block import SUBSTEPS, ContinuousBlock, Param, Params, Port, State, StaticBlock
+from cosim.engine.registry import register
+from cosim.engine.symbolic import total
 
 
 @register("gain")

@@ -16,9 +16,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from blocks.robot import ALPHA_PAPER, mass_matrix
-from cosim.block import Param, Port, StaticBlock
-from cosim.registry import register
-from cosim.symbolic import total
+from cosim.engine.block import Param, Port, StaticBlock
+from cosim.engine.registry import register
+from cosim.engine.symbolic import total
 
 
 def _quad(M, s) -> float:

@@ -21,8 +21,8 @@ Gamma_m = 0.1 I, Lambda_m = I, C2 = 1; Section 5: theta_hat_m(0) = [0.03128, 0.0
 from __future__ import annotations
 
 from blocks.robot import CORIOLIS_PARAM, Y, Y_mr, regressor_times, regressor_transpose_times
-from cosim.block import SUBSTEPS, ContinuousBlock, Param, Port, State
-from cosim.registry import register
+from cosim.engine.block import SUBSTEPS, ContinuousBlock, Param, Port, State
+from cosim.engine.registry import register
 
 THETA_HAT0 = (0.03128, 0.001445, 0.02097)  # Section 5: theta_hat_m(0) = theta_hat_s*(0)
 ADAPTATION_REGRESSORS = ("Y_mr", "Y_m")

@@ -29,9 +29,9 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from cosim.block import SUBSTEPS, ContinuousBlock, Param, Params, Port, State
-from cosim.registry import register
-from cosim.symbolic import cos, sin  # math's, and traceable (cosim.codegen)
+from cosim.engine.block import SUBSTEPS, ContinuousBlock, Param, Params, Port, State
+from cosim.engine.registry import register
+from cosim.engine.symbolic import cos, sin  # math's, and traceable (cosim.compiled.generator)
 
 ALPHA_PAPER = (0.06256, 0.00289, 0.04194)  # Section 5: alpha1, alpha2, alpha3 (kg m^2)
 CORIOLIS_VARIANTS = ("derived", "printed")

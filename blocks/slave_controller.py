@@ -33,9 +33,9 @@ from dataclasses import dataclass
 
 from blocks.master_controller import THETA_HAT0
 from blocks.robot import CORIOLIS_PARAM, Y, Y_s, regressor_times, regressor_transpose_times
-from cosim.block import SUBSTEPS, ContinuousBlock, Param, Params, Port, State
-from cosim.registry import register
-from cosim.symbolic import Sym, dot, select
+from cosim.engine.block import SUBSTEPS, ContinuousBlock, Param, Params, Port, State
+from cosim.engine.registry import register
+from cosim.engine.symbolic import Sym, dot, select
 
 LAMBDA_TS_PAPER = ((1.0, 1.0, 1.0, 0.0), (1.0, 1.0, 0.0, 1.0))  # Section 5
 LAMBDA_S_PAPER = ((0.0, 0.0, 1.0, 1.0), (0.0, 0.0, 1.0, 1.0))  # Section 5

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import math
 
-from cosim.block import Param, Params, Port, SourceBlock
-from cosim.expr import ExpressionError, cannot_fail, checked, compile_expr, depends_on_t
-from cosim.registry import register
-from cosim.symbolic import Sym, TracingError, select, sin
+from cosim.engine.block import Param, Params, Port, SourceBlock
+from cosim.engine.registry import register
+from cosim.engine.symbolic import Sym, TracingError, select, sin
+from cosim.scenario.expr import ExpressionError, cannot_fail, checked, compile_expr, depends_on_t
 
 
 @register("constant")
@@ -26,7 +26,8 @@ class Constant(SourceBlock):
 
 @register("expression")
 class Expression(SourceBlock):
-    """``y[i] = expr[i](t)``, e.g. ``sin(0.1*t)``; see :mod:`cosim.expr` for what is allowed.
+    """``y[i] = expr[i](t)``, e.g. ``sin(0.1*t)``; :mod:`cosim.scenario.expr` says what is
+    allowed.
 
     ``expr`` is one string or a list; the output size is the length of the list. An
     expression that does not depend on ``t`` is evaluated once at validation: one that fails

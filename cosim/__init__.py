@@ -8,8 +8,7 @@ The Python API (what the CLI is a thin layer over)::
     res = run(sc, out_dir="out")   # Results: res["plant.q[0]"], res.time, res.metrics
 """
 
-__version__ = "0.1.0"
-
+from cosim._version import __version__
 from cosim.api import load, run, simulate, validate
 
 __all__ = ["__version__", "load", "run", "simulate", "validate"]

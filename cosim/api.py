@@ -14,11 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim.diagram import Diagram, build_diagram
+from cosim.engine.diagram import Diagram, build_diagram
+from cosim.engine.interrupts import InterruptGuard, describe_interrupt, ending_signals_raise
+from cosim.engine.master import Master, RunResult
 from cosim.errors import CosimError, RunInterrupted
-from cosim.interrupts import InterruptGuard, describe_interrupt, ending_signals_raise
-from cosim.master import Master, RunResult
-from cosim.results import (
+from cosim.results.records import (
     CsvSink,
     Results,
     compute_metrics,
@@ -27,8 +27,8 @@ from cosim.results import (
     versions,
     write_json,
 )
-from cosim.rundir import OutputWriteError, RunFolder, overwrite_in_place, write_atomic
-from cosim.scenario import Scenario, load_scenario, load_scenario_text
+from cosim.results.rundir import OutputWriteError, RunFolder, overwrite_in_place, write_atomic
+from cosim.scenario.loader import Scenario, load_scenario, load_scenario_text
 
 
 def load(
@@ -118,11 +118,11 @@ def run(
     ``metrics.json``, ``run.json`` (provenance, status), ``scenario.resolved.yaml`` and
     ``plots/*.png``. Returns :class:`Results` also when the run failed (check ``.status``).
 
-    The folder is the run's alone (:class:`~cosim.rundir.RunFolder`): locked while it runs
-    (a second run on it raises :class:`~cosim.rundir.OutputFolderError`), emptied of an
+    The folder is the run's alone (:class:`~cosim.results.rundir.RunFolder`): locked while it runs
+    (a second run on it raises :class:`~cosim.results.rundir.OutputFolderError`), emptied of an
     earlier run's files first, and refused if it holds anything else. SIGTERM and SIGHUP end
     the run as Ctrl-C does, with a ``run.json`` that says so. If even ``run.json`` cannot be
-    written, :class:`~cosim.rundir.OutputWriteError` is raised."""
+    written, :class:`~cosim.results.rundir.OutputWriteError` is raised."""
     if isinstance(scenario, Scenario):
         sc = scenario
     else:

@@ -15,8 +15,8 @@ import sys
 import time
 from pathlib import Path
 
+from cosim.engine.interrupts import RunSignal, ending_signals_raise
 from cosim.errors import CosimError, printable
-from cosim.interrupts import RunSignal, ending_signals_raise
 
 
 def _progress_bar(stop: float, start: float):
@@ -90,7 +90,7 @@ def cmd_validate(args) -> int:
 
 
 def cmd_blocks(args) -> int:
-    from cosim.registry import block_types, close_matches
+    from cosim.engine.registry import block_types, close_matches
 
     types = block_types()
     if args.type is None:
@@ -151,8 +151,8 @@ def describe_block(name: str, cls) -> str:
 
 def _compiled_as(blk, p) -> str:
     """Whether the compiled engine inlines the block's methods or calls them."""
-    from cosim.block import ExternalStateBlock
-    from cosim.codegen import trace_block
+    from cosim.compiled.generator import trace_block
+    from cosim.engine.block import ExternalStateBlock
 
     if isinstance(blk, ExternalStateBlock):
         return "called (an FMU): the diagram runs as generated Python, not C"
@@ -212,7 +212,7 @@ def cmd_graph(args) -> int:
     from cosim import api
 
     sc = api.load(args.scenario, args.set, allow_extends=args.allow_extends)
-    from cosim.diagram import build_diagram
+    from cosim.engine.diagram import build_diagram
 
     try:
         dg = build_diagram(sc)
@@ -322,7 +322,7 @@ def build_parser() -> argparse.ArgumentParser:
 def cmd_cache(args) -> int:
     """Where the caches are and what they hold; ``--clear`` empties the compiled-run cache
     (every distinct diagram adds a library; the FMU cache is left alone)."""
-    from cosim.codegen_c import cache_dir
+    from cosim.compiled.c_backend import cache_dir
     from fmus.build import default_cache_dir
 
     runs = cache_dir()
@@ -344,7 +344,7 @@ def cmd_cache(args) -> int:
 
 
 def cmd_report(args) -> int:
-    from cosim.report import report
+    from cosim.results.report import report
 
     text = report([Path(d) for d in args.runs], paper=not args.no_paper, markdown=args.markdown)
     print(terminal_safe(text))
@@ -353,7 +353,7 @@ def cmd_report(args) -> int:
 
 def cmd_fmu_build(args) -> int:
     from cosim.errors import FMUError
-    from cosim.yamlio import load_yaml_text
+    from cosim.scenario.yamlio import load_yaml_text
 
     try:
         from fmus import build as fb
@@ -381,7 +381,7 @@ def cmd_fmu_build(args) -> int:
 
 
 def cmd_fmu_inspect(args) -> int:
-    from cosim.fmu_block import inspect_fmu
+    from cosim.fmi.block import inspect_fmu
 
     print(terminal_safe(inspect_fmu(Path(args.fmu))))
     return 0

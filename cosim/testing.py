@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from cosim.block import Block, Params
+from cosim.engine.block import Block, Params
 from cosim.errors import CosimError
 
 
@@ -74,11 +74,12 @@ def simulate_block(
 
 
 def traced_block(block: Block, *, h: float = 1e-3, **params: Any):
-    """``block``'s maths as the compiled engine runs them (:func:`cosim.codegen.trace_block`):
+    """``block``'s maths as the compiled engine runs them
+    (:func:`cosim.compiled.generator.trace_block`):
     ``.output(t, x, u)`` and ``.step(t, h, x, u)``, ``None`` where the block is called, not
     traced. Compare them with ``block.output``/``block.step`` to check a block compiles to the
     same floats."""
-    from cosim.codegen import trace_block
+    from cosim.compiled.generator import trace_block
 
     p = make_params(block, **params)
     block.configure("test", p, ".")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from cosim.master import Master
+from cosim.engine.master import Master
 
 
 @pytest.fixture(autouse=True)

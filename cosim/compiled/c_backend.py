@@ -1,6 +1,7 @@
 """The compiled engine's C backend: the generated run function translated to C, built by gcc.
 
-:mod:`cosim.codegen` generates the run loop as Python source. Where every statement of it is
+:mod:`cosim.compiled.generator` generates the run loop as Python source. Where every statement
+of it is
 arithmetic on floats that C computes identically, this module translates that same source, via
 its syntax tree, into one C function, compiles it to a shared library (cached by a hash of the
 source and the compiler) and runs it through :mod:`ctypes`, in chunks of rows between which
@@ -32,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from blocks.discrete import noise_values, sample_index
-from cosim.block import only_instant
+from cosim.engine.block import only_instant
 
 # -O0 compiles the paper's run in 0.15 s (-O2: 1 s) and runs it in 0.03 s (-O2: 0.02 s): for
 # runs of a few million steps or more, -O2 pays (see optimization_flag)
@@ -91,7 +92,7 @@ static double c_sample_index(double t, double ts, double k_last, long id) {
     return (double)((int64_t)k_last + 1);
 }
 
-/* cosim.block.only_instant */
+/* cosim.engine.block.only_instant */
 static double c_only_instant(double t, double h, double ts, long id) {
     double eps = 1e-9 * (ts > h ? ts : h);
     double q = (t - eps) / ts;
@@ -127,7 +128,7 @@ static void c_noise_values(uint64_t seed_hash, double k, const double *mean,
     }
 }
 
-/* cosim.master._solve_inverse: Gauss-Jordan with partial pivoting, the same operations;
+/* cosim.engine.master._solve_inverse: Gauss-Jordan with partial pivoting, the same operations;
    cols[j][i] is J[i][j]. Returns 1 if singular. */
 static int c_inverse(int n, const double *cols, double *Ji) {
     double A[16][32];

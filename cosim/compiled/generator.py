@@ -1,16 +1,17 @@
 """The compiled engine: a diagram's whole run loop generated as one Python function.
 
-:class:`cosim.master.Master` interprets a compiled diagram: per step it calls every block's
+:class:`cosim.engine.master.Master` interprets a compiled diagram: per step it calls every block's
 methods and routes tuples between them. That costs far more than the blocks' arithmetic for
 the small models of teleoperation (2-vectors). This module instead generates, once per run,
 the source of one function that does exactly what the interpreter does, in the same order,
 with every block's maths inlined as statements on local variables:
 
-1. **Tracing.** Each block's own ``output``/``step`` is called with :class:`cosim.symbolic.Sym`
-   values; every operation it performs becomes a statement (:class:`Program`). The block's code
-   is written once, for floats; the generated code performs the same operations on the same
-   operands in the same order, so the results are the interpreter's bit for bit. A block that
-   cannot be traced (it branches on a value, it is an FMU) is called instead, as a method.
+1. **Tracing.** Each block's own ``output``/``step`` is called with
+   :class:`cosim.engine.symbolic.Sym` values; every operation it performs becomes a statement
+   (:class:`Program`). The block's code is written once, for floats; the generated code
+   performs the same operations on the same operands in the same order, so the results are
+   the interpreter's bit for bit. A block that cannot be traced (it branches on a value, it is
+   an FMU) is called instead, as a method.
 2. **Routing** is resolved at generation time: a block's input is the variable that holds its
    source's output at that point of the schedule (an environment of names), so a wire costs
    nothing at run time.
@@ -36,8 +37,8 @@ from collections import Counter
 from dataclasses import dataclass, field
 from typing import Any
 
-from cosim.block import ExternalStateBlock
-from cosim.symbolic import Sym, Tracer, TracingError
+from cosim.engine.block import ExternalStateBlock
+from cosim.engine.symbolic import Sym, Tracer, TracingError
 
 _NAME = re.compile(r"\bv\d+\b")
 _IDENT = re.compile(r"\b[A-Za-z_][A-Za-z0-9_]*\b")
@@ -314,7 +315,7 @@ class CompiledRun:
     owners: dict[int, tuple[str, str]]
     traced: list[str] = field(default_factory=list)  # "block.output" / "block.step" inlined
     called: list[str] = field(default_factory=list)  # ... called as methods
-    c: Any = None  # the C backend's runner (cosim.codegen_c), where the code translates
+    c: Any = None  # the C backend's runner (cosim.compiled.c_backend), where the code translates
     c_note: str = ""  # why not
 
     def locate(self, tb) -> tuple[tuple[str, str] | None, dict]:
@@ -339,7 +340,7 @@ _counter = [0]
 
 
 class Generator:
-    """Generates the run function of a :class:`cosim.master.Master`."""
+    """Generates the run function of a :class:`cosim.engine.master.Master`."""
 
     def __init__(self, master):
         self.m = master
@@ -505,7 +506,7 @@ class Generator:
         J = [[f"{pre}j{i}_{j}" for j in range(n)] for i in range(n)]
 
         def dot(a: list[str], b: list[str]) -> str:
-            """cosim.symbolic.dot as text: ``0.0 + a0 * b0 + a1 * b1 ...``."""
+            """cosim.engine.symbolic.dot as text: ``0.0 + a0 * b0 + a1 * b1 ...``."""
             return " + ".join(["0.0", *(f"{x} * {y}" for x, y in zip(a, b))])
 
         def tup(names):
@@ -631,7 +632,7 @@ class Generator:
             P.indent = base + 2
             L(f"if {pre}prev:")
             P.indent = base + 3
-            # Broyden's good update, the interpreter's arithmetic (cosim.master._broyden)
+            # Broyden's good update, the interpreter's arithmetic (cosim.engine.master._broyden)
             for i in range(n):
                 L(f"{pre}e{i} = {R[i]} - {pre}pr{i}")
             for i in range(n):
@@ -666,7 +667,7 @@ class Generator:
 
     # -- a pass over the schedule -----------------------------------------------------------------
     def output_pass(self, t: Sym, schedule: list) -> None:
-        from cosim.master import Loop
+        from cosim.engine.master import Loop
 
         for item in schedule:
             if isinstance(item, Loop):
@@ -939,7 +940,7 @@ class Generator:
             ns["_run"], src, filename, owners, sorted(self.traced), sorted(self.called)
         )
         if m.engine == "compiled":  # the same code in C, where it translates
-            from cosim.codegen_c import NotTranslatable, make_runner
+            from cosim.compiled.c_backend import NotTranslatable, make_runner
             from fmus.build import CompilerNotFoundError
 
             sizes = {f"L{li}_": sum(s for _, _, s in lp.torn) for li, lp in enumerate(c.loops)}
@@ -953,7 +954,7 @@ class Generator:
 
 
 def _solve_inverse():
-    from cosim.master import _solve_inverse as f
+    from cosim.engine.master import _solve_inverse as f
 
     return f
 

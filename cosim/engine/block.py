@@ -33,7 +33,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
-from cosim.symbolic import Sym, TracingError, apply
+from cosim.engine.symbolic import Sym, TracingError, apply
 
 ALL_INPUTS = None  # feedthrough marker: depends on every input
 
@@ -422,7 +422,7 @@ class DiscreteBlock(Block):
     def step(
         self, t: float, h: float, x: list[float], u: Sequence[Sequence[float]], p: Params
     ) -> list[float]:
-        if t.__class__ is Sym:  # traced (cosim.codegen): one sample per step, or not traced
+        if t.__class__ is Sym:  # traced (cosim.compiled): one sample per step, or not traced
             if p.sample_time <= 0.0:
                 return self.update(t, x, u, p)
             if p.sample_time != h:

@@ -1,6 +1,7 @@
 """The diagram: blocks, resolved parameters and sizes, and checked wiring.
 
-:func:`build_diagram` turns a parsed :class:`~cosim.scenario.Scenario` into a :class:`Diagram`,
+:func:`build_diagram` turns a parsed :class:`~cosim.scenario.loader.Scenario` into a
+:class:`Diagram`,
 validating everything before the first step and raising one
 :class:`~cosim.errors.ScenarioError` with every problem found (file and line each): unknown block
 type, unknown port, unknown or ill-typed parameter, size mismatch, input driven twice,
@@ -14,10 +15,10 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from cosim.block import Block, ExternalStateBlock, Params, ParamValueError, Port
+from cosim.engine.block import Block, ExternalStateBlock, Params, ParamValueError, Port
+from cosim.engine.registry import close_matches, lookup
 from cosim.errors import AlgebraicLoopError, Location, Problem, ScenarioError
-from cosim.registry import close_matches, lookup
-from cosim.scenario import ConnectionSpec, Scenario, SignalRef
+from cosim.scenario.loader import ConnectionSpec, Scenario, SignalRef
 
 
 @dataclass
@@ -398,9 +399,10 @@ def _check_refs(sc: Scenario, nodes, problems):
 
 
 def recorded_columns(sc: Scenario, nodes: dict[str, Node]) -> int:
-    """Signal columns a run records besides time, selected as ``cosim.master.compile_diagram``
-    does: every output element with ``record: all``, else the recorded signals and those of
-    the metrics and plots, each element once. Signals with their own problems do not count."""
+    """Signal columns a run records besides time, selected as
+    ``cosim.engine.master.compile_diagram`` does: every output element with ``record: all``,
+    else the recorded signals and those of the metrics and plots, each element once. Signals
+    with their own problems do not count."""
     if sc.record is None:
         return sum(sum(n.out_sizes.values()) for n in nodes.values())
     refs = [r for r, _ in sc.record]

@@ -25,7 +25,8 @@ Everything name-based is resolved once in :func:`compile_diagram`; the per-step 
 preallocated lists and calls bound methods.
 
 This is the reference interpreter (``solver.engine: interpreted``). By default a run uses the
-compiled engine (:mod:`cosim.codegen`, :mod:`cosim.codegen_c`): the same phases and the same
+compiled engine (:mod:`cosim.compiled.generator`, :mod:`cosim.compiled.c_backend`): the same
+phases and the same
 numerical method generated as one function, which gives this interpreter's results bit for bit.
 """
 
@@ -40,8 +41,10 @@ from dataclasses import dataclass, field
 from operator import itemgetter
 from typing import Any
 
-from cosim.block import ExternalStateBlock
-from cosim.diagram import Diagram, feedthrough_graph, strongly_connected
+from cosim.engine.block import ExternalStateBlock
+from cosim.engine.diagram import Diagram, feedthrough_graph, strongly_connected
+from cosim.engine.interrupts import InterruptGuard, describe_interrupt
+from cosim.engine.symbolic import dot, total
 from cosim.errors import (
     BlockRuntimeError,
     CosimError,
@@ -49,8 +52,6 @@ from cosim.errors import (
     NonFiniteError,
     RunInterrupted,
 )
-from cosim.interrupts import InterruptGuard, describe_interrupt
-from cosim.symbolic import dot, total
 
 
 @dataclass
@@ -545,7 +546,7 @@ class Master:
         self.algorithm = s.algorithm
         self.loop_cfg = s.loops
         self.engine = getattr(s, "engine", "compiled")
-        self.compiled = None  # the generated run function (cosim.codegen), made on first run
+        self.compiled = None  # the generated run function (cosim.compiled), made on first run
         self.engine_used = "interpreted"
         self.engine_note = ""
         c = self.c
@@ -683,7 +684,7 @@ class Master:
         J = [[cols[j][i] for j in range(n)] for i in range(n)]
         return _solve_inverse(J)
 
-    # -- what the generated code (cosim.codegen) calls on its failure paths ---------------------
+    # -- what the generated code (cosim.compiled) calls on its failure paths -----------------------
     def _loop_fail(self, li: int, t: float, norm: float) -> None:
         raise LoopConvergenceError(
             t,
@@ -726,7 +727,7 @@ class Master:
         """Generate the run function once (``solver.engine: compiled``); note why not."""
         if self.engine == "interpreted" or self.compiled is not None:
             return
-        from cosim.codegen import NotCompilable, generate
+        from cosim.compiled.generator import NotCompilable, generate
 
         try:
             self.compiled = generate(self)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import difflib
 import importlib
 
-from cosim.block import Block
+from cosim.engine.block import Block
 
 _REGISTRY: dict[str, type[Block]] = {}
 _LOADED = False
@@ -29,7 +29,7 @@ def _load() -> None:
     if not _LOADED:
         _LOADED = True
         importlib.import_module("blocks")
-        importlib.import_module("cosim.fmu_block")
+        importlib.import_module("cosim.fmi.block")
 
 
 def block_types() -> dict[str, type[Block]]:

@@ -1,4 +1,4 @@
-"""Symbolic tracing of block maths, for the compiled engine (:mod:`cosim.codegen`).
+"""Symbolic tracing of block maths, for the compiled engine (:mod:`cosim.compiled.generator`).
 
 A block's ``output``/``step`` are written for plain floats. Called with :class:`Sym` values
 instead, the same code records every arithmetic operation, in the order Python evaluates it,
@@ -114,7 +114,7 @@ class Sym:
 
 
 class Tracer(Protocol):
-    """Where traced operations go; :class:`cosim.codegen.Program` implements it."""
+    """Where traced operations go; :class:`cosim.compiled.generator.Program` implements it."""
 
     def binop(self, op: str, a: Any, b: Any) -> Sym: ...
 

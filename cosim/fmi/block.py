@@ -39,9 +39,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from cosim.block import ExternalStateBlock, Param, Params, Port
+from cosim.engine.block import ExternalStateBlock, Param, Params, Port
+from cosim.engine.registry import register
 from cosim.errors import FMUError
-from cosim.registry import register
 
 _INDEXED = [re.compile(r"^(?P<base>.+)\[(?P<i>\d+)\]$"), re.compile(r"^(?P<base>.+)_(?P<i>\d+)$")]
 

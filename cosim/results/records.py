@@ -12,8 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from cosim.rundir import CsvWriter, write_atomic
-from cosim.scenario import MetricSpec, PlotSpec, SignalRef
+from cosim.results.rundir import CsvWriter, write_atomic
+from cosim.scenario.loader import MetricSpec, PlotSpec, SignalRef
 
 
 class Results:
@@ -46,7 +46,7 @@ class Results:
     def signal(self, ref: str | SignalRef) -> np.ndarray:
         """All recorded elements of ``block.port`` (or a selection), shape (rows, n)."""
         if isinstance(ref, str):
-            from cosim.scenario import parse_ref
+            from cosim.scenario.loader import parse_ref
 
             r = parse_ref(ref)
             if r is None:
@@ -70,7 +70,7 @@ def _fmt(v: float) -> str:
 
 class CsvSink:
     """Streams rows to ``signals.csv`` as they arrive, in whole rows (see
-    :class:`cosim.rundir.CsvWriter`); the file is valid after every block of rows."""
+    :class:`cosim.results.rundir.CsvWriter`); the file is valid after every block of rows."""
 
     def __init__(self, path: Path, columns: list[str]):
         self.path = path
@@ -118,7 +118,7 @@ def compute_metrics(specs: list[MetricSpec], res: Results) -> dict[str, float]:
 def versions() -> dict[str, str]:
     import fmpy
 
-    from cosim import __version__
+    from cosim._version import __version__
 
     return {
         "teleop-cosim": __version__,
@@ -146,7 +146,7 @@ def json_text(obj: Any) -> str:
 
 def write_json(path: Path, obj: Any) -> None:
     """Write strict JSON atomically (a reader never sees half a file); a write error is an
-    :class:`~cosim.rundir.OutputWriteError` naming the file, with no temporary file left."""
+    :class:`~cosim.results.rundir.OutputWriteError` naming the file, with no temporary file left."""
     write_atomic(path, json_text(obj))
 
 

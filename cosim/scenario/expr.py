@@ -16,7 +16,7 @@ import math
 import operator
 from collections.abc import Callable
 
-from cosim import symbolic
+from cosim.engine import symbolic
 from cosim.errors import CosimError
 
 MAX_EXPR_LENGTH = 2000
@@ -65,7 +65,7 @@ _CMPOPS = {
 }
 
 
-# what cannot raise at evaluation: an expression of only these can be traced (cosim.codegen)
+# what cannot raise at evaluation: an expression of only these can be traced (cosim.compiled)
 # without losing the ExpressionError that names it
 _SAFE_FUNCTIONS = ("sin", "cos", "tanh", "atan", "abs")
 _SAFE_NODES = (ast.Expression, ast.Constant, ast.Name, ast.BinOp, ast.UnaryOp, ast.Call)

@@ -43,7 +43,7 @@ from pathlib import Path
 from typing import Any
 
 from cosim.errors import Location, Problem, ScenarioError
-from cosim.yamlio import YList, YMap, load_yaml_file, load_yaml_text, where, ymap
+from cosim.scenario.yamlio import YList, YMap, load_yaml_file, load_yaml_text, where, ymap
 
 TOP_KEYS = (
     "description",
@@ -75,7 +75,7 @@ ENGINES = ("compiled", "python", "interpreted")
 MAX_EXTENDS_DEPTH = 10
 MAX_OUTPUT_BYTES = 2e9  # default solver.max_output_bytes: the recorded CSV a run may write
 # the project's shipped scenarios (and their fragments), which any scenario may extend
-SHIPPED_SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+SHIPPED_SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
 _REF = re.compile(
     r"^\s*([A-Za-z_][A-Za-z0-9_]*)\.([A-Za-z_][A-Za-z0-9_]*)\s*"
@@ -157,7 +157,7 @@ class SolverSpec:
     stop: float = 1.0
     start: float = 0.0
     algorithm: str = "gauss-seidel"
-    engine: str = "compiled"  # compiled (cosim.codegen) | interpreted (cosim.master)
+    engine: str = "compiled"  # compiled (cosim.compiled) | interpreted (cosim.engine.master)
     record_every: int = 1
     loops: LoopSettings = field(default_factory=LoopSettings)
     loc: Location = field(default_factory=Location)
@@ -626,7 +626,7 @@ def parse(raw: YMap, path: Path | None = None) -> Scenario:
     sc = Scenario(path, raw, desc, blocks, connections, solver, record, metrics, plots)
     if problems:
         # report the blocks' and wiring's problems too, all at once
-        from cosim.diagram import build_diagram
+        from cosim.engine.diagram import build_diagram
 
         sc.solver.loops.mode = "iterate"  # a loop is not a problem while others are fixed
         try:

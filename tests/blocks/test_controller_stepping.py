@@ -9,7 +9,7 @@ import pytest
 from blocks.conventional_controller import ConventionalSlaveController
 from blocks.master_controller import AdaptiveMasterController
 from blocks.slave_controller import AdaptiveSlaveController
-from cosim.block import rk4
+from cosim.engine.block import rk4
 from cosim.testing import make_params
 
 

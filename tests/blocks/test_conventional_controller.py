@@ -11,7 +11,7 @@ import pytest
 from blocks.conventional_controller import ConventionalSlaveController
 from blocks.robot import Robot2DOF
 from blocks.slave_controller import AdaptiveSlaveController
-from cosim.block import rk4
+from cosim.engine.block import rk4
 from cosim.errors import CosimError
 from cosim.testing import inputs_for, make_params, run_block
 

@@ -10,7 +10,7 @@ import pytest
 
 from blocks.master_controller import THETA_HAT0, AdaptiveMasterController
 from blocks.robot import Robot2DOF
-from cosim.block import rk4
+from cosim.engine.block import rk4
 from cosim.errors import CosimError
 from cosim.testing import inputs_for, make_params, run_block
 

@@ -17,7 +17,7 @@ from blocks.slave_controller import (
     lambda_s_for,
     stability_condition,
 )
-from cosim.block import rk4
+from cosim.engine.block import rk4
 from cosim.errors import CosimError
 from cosim.testing import inputs_for, make_params, run_block
 

@@ -1,4 +1,4 @@
-"""The compiled engine (cosim.codegen) gives the interpreter's floats, bit for bit."""
+"""The compiled engine (cosim.compiled.generator) gives the interpreter's floats, bit for bit."""
 
 from __future__ import annotations
 
@@ -12,11 +12,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cosim import api
-from cosim.block import Port, StaticBlock
-from cosim.codegen import Program, trace_block
-from cosim.master import Master
-from cosim.registry import block_types, register
-from cosim.symbolic import Sym, apply
+from cosim.compiled.generator import Program, trace_block
+from cosim.engine.block import Port, StaticBlock
+from cosim.engine.master import Master
+from cosim.engine.registry import block_types, register
+from cosim.engine.symbolic import Sym, apply
 from cosim.testing import make_params, traced_block
 from tests.cosim.conftest import scenario
 
@@ -100,7 +100,7 @@ def tree(depth):
 
 
 def evaluate(node, env, sin):
-    from cosim.symbolic import select
+    from cosim.engine.symbolic import select
 
     if isinstance(node, str):
         return env[node]
@@ -132,7 +132,7 @@ def evaluate(node, env, sin):
 def test_traced_arithmetic_gives_the_same_bits_as_floats(node, vals):
     """Random expressions over special values (signed zeros, 1, -1, inf, NaN): the generated
     code, with its shared subexpressions and rewritten identities, gives Python's floats."""
-    from cosim import symbolic
+    from cosim.engine import symbolic
 
     P = Program()
     env = {v: Sym(v, P) for v in "xyz"}

@@ -16,7 +16,7 @@ import pytest
 
 from cosim import api
 from cosim.errors import ScenarioError
-from cosim.fmu_block import read_fmu
+from cosim.fmi.block import read_fmu
 
 DATA = Path(__file__).parent / "data"
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
@@ -83,7 +83,7 @@ def test_builtin_fmu_equals_python_plant(tmp_path, fmi):
 
 
 def test_ports_and_feedthrough_from_model_description():
-    from cosim.fmu_block import build_builtin
+    from cosim.fmi.block import build_builtin
 
     info = read_fmu(build_builtin("robot2dof", 2))
     assert [(n, len(v)) for n, v in info.inputs] == [("tau", 2), ("tau_ext", 2)]
@@ -112,7 +112,7 @@ def test_fmu_is_freed_after_run(tmp_path):
     params = "{plant: robot2dof}"
     sc = api.loads(OPEN_LOOP.format(params=params), base_dir=str(tmp_path))
     dg = api.validate(sc)
-    from cosim.master import Master
+    from cosim.engine.master import Master
 
     m = Master(dg)
     rr = m.run()
@@ -225,7 +225,7 @@ record: [plant.q]
 
 
 def test_fmu_state_get_set_roundtrip(tmp_path):
-    from cosim.fmu_block import FMUBlock, build_builtin
+    from cosim.fmi.block import FMUBlock, build_builtin
     from cosim.testing import make_params
 
     blk = FMUBlock()
@@ -264,7 +264,7 @@ def test_missing_compiler_gives_clear_error(tmp_path, monkeypatch):
 
 def test_fmu_inspect_cli(capsys):
     from cosim.cli import main
-    from cosim.fmu_block import build_builtin
+    from cosim.fmi.block import build_builtin
 
     assert main(["fmu", "inspect", str(build_builtin("robot2dof", 3))]) == 0
     out = capsys.readouterr().out

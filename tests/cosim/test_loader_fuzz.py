@@ -315,6 +315,6 @@ def test_odd_extends_paths(odd_tree, bases, as_list, allow):
 def _load_file(folder: Path, text: str, allow):
     p = folder / "fuzz.yaml"
     p.write_text(text, encoding="utf-8")
-    from cosim.scenario import load_scenario
+    from cosim.scenario.loader import load_scenario
 
     return load_scenario(p, allow_extends=allow)

@@ -15,10 +15,11 @@ from pathlib import Path
 
 import pytest
 
-from cosim import api, scenario
+from cosim import api
 from cosim.errors import BlockRuntimeError, Location, Problem, ScenarioError, printable
-from cosim.expr import ExpressionError, checked, compile_expr
-from cosim.yamlio import MAX_FILE_BYTES, load_yaml_text
+from cosim.scenario import loader as scenario
+from cosim.scenario.expr import ExpressionError, checked, compile_expr
+from cosim.scenario.yamlio import MAX_FILE_BYTES, load_yaml_text
 from tests.cosim.conftest import problems_of
 
 SHIPPED = Path(__file__).resolve().parents[2] / "scenarios"

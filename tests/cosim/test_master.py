@@ -12,9 +12,9 @@ import pytest
 from scipy.linalg import expm
 
 from cosim import api
-from cosim.block import SUBSTEPS, ContinuousBlock, Port, State, StaticBlock
-from cosim.master import Master
-from cosim.registry import register
+from cosim.engine.block import SUBSTEPS, ContinuousBlock, Port, State, StaticBlock
+from cosim.engine.master import Master
+from cosim.engine.registry import register
 from tests.cosim.conftest import scenario
 
 

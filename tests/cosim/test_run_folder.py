@@ -21,7 +21,7 @@ import pytest
 
 from cosim import api
 from cosim.cli import main
-from cosim.rundir import LOCK_NAME, OutputFolderError, OutputWriteError, RunFolder
+from cosim.results.rundir import LOCK_NAME, OutputFolderError, OutputWriteError, RunFolder
 
 ROOT = Path(__file__).resolve().parents[2]
 DEMO = ROOT / "scenarios" / "demo" / "msd_pd.yaml"

@@ -9,8 +9,8 @@ import pytest
 
 from cosim import api
 from cosim.errors import ScenarioError
-from cosim.expr import ExpressionError, checked, compile_expr
-from cosim.yamlio import load_yaml_text
+from cosim.scenario.expr import ExpressionError, checked, compile_expr
+from cosim.scenario.yamlio import load_yaml_text
 
 BASE = """\
 blocks:

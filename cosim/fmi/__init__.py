@@ -1,0 +1,2 @@
+"""FMUs as blocks: model descriptions read and checked, and the ``fmu`` block type that runs an
+FMI 2.0 / 3.0 co-simulation FMU through fmpy."""
