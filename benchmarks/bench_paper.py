@@ -54,7 +54,8 @@ import numpy as np
 
 from blocks.discrete import splitmix64
 from cosim import api
-from cosim.engine.master import Loop, Master
+from cosim.engine.master import Master
+from cosim.engine.schedule import Loop
 
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper" / "proposed_noise.yaml"
 METRICS = ("rmse_q1", "rmse_q2", "rmse_tau1", "rmse_tau2")
@@ -70,7 +71,8 @@ K_M, GAMMA_M, THETA_M0 = 0.01, 0.1, (0.03128, 0.001445, 0.02097)  # Lambda_m = 1
 K_S, K_S_STAR, GAMMA_S, ETA, EPS, M_HAT0 = 10.0, 10.0, 10.0, 5.0, 0.1, 0.5  # C3 = 1
 B_R, B_L = 15.0, -15.0  # dead-zone break-points, slopes 1
 SIGMA, SEED_H, SEED_E = 0.1, 1, 2  # force-sensor noise, sample time = h
-# The engine's compiled structure that hand_written() mirrors (cosim.engine.master.compile_diagram).
+# The engine's compiled structure that hand_written() mirrors
+# (cosim.engine.schedule.compile_diagram).
 SCHEDULE = ["master", "slave", "tau_e_star", "tau_h_star", "<loop>", "master_ctrl", "slave_ctrl"]
 TORN = [("environment", "tau", 2), ("master", "qdd", 2)]  # (block, output, size)
 SEQUENCE = [

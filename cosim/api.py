@@ -14,9 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
+import cosim.compiled  # noqa: F401  (plugs the compiled engine into the master)
 from cosim.engine.diagram import Diagram, build_diagram
 from cosim.engine.interrupts import InterruptGuard, describe_interrupt, ending_signals_raise
 from cosim.engine.master import Master, RunResult
+from cosim.engine.spec import Scenario
 from cosim.errors import CosimError, RunInterrupted
 from cosim.results.records import (
     CsvSink,
@@ -28,7 +30,7 @@ from cosim.results.records import (
     write_json,
 )
 from cosim.results.rundir import OutputWriteError, RunFolder, overwrite_in_place, write_atomic
-from cosim.scenario.loader import Scenario, load_scenario, load_scenario_text
+from cosim.scenario.loader import load_scenario, load_scenario_text
 
 
 def load(

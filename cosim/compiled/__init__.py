@@ -1,3 +1,9 @@
 """The compiled engine: a diagram's run loop generated as one function (blocks traced into it)
 and translated to C; its results are the interpreter's (:mod:`cosim.engine.master`) bit for
-bit."""
+bit. Importing this package plugs it into the master (:func:`cosim.engine.master.use_compiler`);
+``cosim`` imports it, so every run has it."""
+
+from cosim.compiled.generator import generate
+from cosim.engine.master import use_compiler
+
+use_compiler(generate)

@@ -128,7 +128,7 @@ static void c_noise_values(uint64_t seed_hash, double k, const double *mean,
     }
 }
 
-/* cosim.engine.master._solve_inverse: Gauss-Jordan with partial pivoting, the same operations;
+/* cosim.engine.linalg.solve_inverse: Gauss-Jordan with partial pivoting, the same operations;
    cols[j][i] is J[i][j]. Returns 1 if singular. */
 static int c_inverse(int n, const double *cols, double *Ji) {
     double A[16][32];

@@ -38,6 +38,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from cosim.engine.block import ExternalStateBlock
+from cosim.engine.linalg import solve_inverse
+from cosim.engine.master import NotCompilable
 from cosim.engine.symbolic import Sym, Tracer, TracingError
 
 _NAME = re.compile(r"\bv\d+\b")
@@ -330,10 +332,6 @@ class CompiledRun:
         if self.c is not None and not loc:  # the C backend: where its last chunk got to
             loc = {"k": self.c.k, "t": self.c.t}
         return found, loc
-
-
-class NotCompilable(Exception):
-    """The diagram needs the interpreter (the message says why)."""
 
 
 _counter = [0]
@@ -632,7 +630,7 @@ class Generator:
             P.indent = base + 2
             L(f"if {pre}prev:")
             P.indent = base + 3
-            # Broyden's good update, the interpreter's arithmetic (cosim.engine.master._broyden)
+            # Broyden's good update, the interpreter's arithmetic (engine.linalg.broyden_update)
             for i in range(n):
                 L(f"{pre}e{i} = {R[i]} - {pre}pr{i}")
             for i in range(n):
@@ -667,7 +665,7 @@ class Generator:
 
     # -- a pass over the schedule -----------------------------------------------------------------
     def output_pass(self, t: Sym, schedule: list) -> None:
-        from cosim.engine.master import Loop
+        from cosim.engine.schedule import Loop
 
         for item in schedule:
             if isinstance(item, Loop):
@@ -926,7 +924,7 @@ class Generator:
         glb.update(
             isfinite=math.isfinite,
             _LOOPS=c.loops,
-            _solve_inverse=_solve_inverse(),
+            _solve_inverse=solve_inverse,
             _loop_fail=m._loop_fail,
             _loop_singular=m._loop_singular,
             _nonfinite=m._nonfinite_from,
@@ -951,12 +949,6 @@ class Generator:
             except (NotTranslatable, CompilerNotFoundError) as e:
                 run.c_note = str(e)
         return run
-
-
-def _solve_inverse():
-    from cosim.engine.master import _solve_inverse as f
-
-    return f
 
 
 def generate(master) -> CompiledRun:

@@ -17,8 +17,8 @@ from typing import Any
 
 from cosim.engine.block import Block, ExternalStateBlock, Params, ParamValueError, Port
 from cosim.engine.registry import close_matches, lookup
+from cosim.engine.spec import ConnectionSpec, Scenario, SignalRef
 from cosim.errors import AlgebraicLoopError, Location, Problem, ScenarioError
-from cosim.scenario.loader import ConnectionSpec, Scenario, SignalRef
 
 
 @dataclass
@@ -400,7 +400,7 @@ def _check_refs(sc: Scenario, nodes, problems):
 
 def recorded_columns(sc: Scenario, nodes: dict[str, Node]) -> int:
     """Signal columns a run records besides time, selected as
-    ``cosim.engine.master.compile_diagram`` does: every output element with ``record: all``,
+    ``cosim.engine.schedule.compile_diagram`` does: every output element with ``record: all``,
     else the recorded signals and those of the metrics and plots, each element once. Signals
     with their own problems do not count."""
     if sc.record is None:

@@ -12,8 +12,8 @@ from typing import Any
 
 import numpy as np
 
+from cosim.engine.spec import MetricSpec, PlotSpec, SignalRef
 from cosim.results.rundir import CsvWriter, write_atomic
-from cosim.scenario.loader import MetricSpec, PlotSpec, SignalRef
 
 
 class Results:
@@ -46,7 +46,7 @@ class Results:
     def signal(self, ref: str | SignalRef) -> np.ndarray:
         """All recorded elements of ``block.port`` (or a selection), shape (rows, n)."""
         if isinstance(ref, str):
-            from cosim.scenario.loader import parse_ref
+            from cosim.engine.spec import parse_ref
 
             r = parse_ref(ref)
             if r is None:

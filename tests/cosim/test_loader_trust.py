@@ -17,6 +17,7 @@ import pytest
 
 from cosim import api
 from cosim.errors import BlockRuntimeError, Location, Problem, ScenarioError, printable
+from cosim.scenario import extends
 from cosim.scenario import loader as scenario
 from cosim.scenario.expr import ExpressionError, checked, compile_expr
 from cosim.scenario.yamlio import MAX_FILE_BYTES, load_yaml_text
@@ -76,9 +77,9 @@ def test_extends_outside_the_roots_is_refused_unread(tree, case, monkeypatch):
     target = _outside_cases(tree)[case]
     child = write(tree / "sc" / "child.yaml", f"extends: {target}\n" + GOOD)
     opened: list[str] = []
-    real = scenario.load_yaml_file
+    real = extends.load_yaml_file
     monkeypatch.setattr(
-        scenario, "load_yaml_file", lambda p, *a, **k: opened.append(str(p)) or real(p, *a, **k)
+        extends, "load_yaml_file", lambda p, *a, **k: opened.append(str(p)) or real(p, *a, **k)
     )
     with pytest.raises(ScenarioError, match=r"outside the folders .* --allow-extends") as ei:
         api.load(child)

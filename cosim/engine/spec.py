@@ -1,0 +1,152 @@
+"""The description of a diagram that the engine runs: blocks, connections, solver settings,
+recorded signals, metrics and plots, each with the file and line it came from.
+
+:mod:`cosim.scenario.loader` makes one from a YAML file (merged, overridden, checked);
+:func:`cosim.engine.diagram.build_diagram` resolves and validates it into a diagram. A test or
+a script may also build one directly.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from cosim.errors import Location
+
+ALGORITHMS = ("gauss-seidel", "jacobi")
+ENGINES = ("compiled", "python", "interpreted")
+MAX_OUTPUT_BYTES = 2e9  # default solver.max_output_bytes: the recorded CSV a run may write
+
+_REF = re.compile(
+    r"^\s*([A-Za-z_][A-Za-z0-9_]*)\.([A-Za-z_][A-Za-z0-9_]*)\s*"
+    r"(?:\[\s*(\d+)\s*(?::\s*(\d+)\s*)?\])?\s*$"
+)
+
+
+@dataclass(frozen=True)
+class SignalRef:
+    """``block.port`` with an optional element selection ``[i]`` or ``[a:b]`` (0-based)."""
+
+    block: str
+    port: str
+    start: int | None = None
+    stop: int | None = None
+
+    def __str__(self) -> str:
+        if self.start is None:
+            return f"{self.block}.{self.port}"
+        if self.stop == self.start + 1:
+            return f"{self.block}.{self.port}[{self.start}]"
+        return f"{self.block}.{self.port}[{self.start}:{self.stop}]"
+
+    def indices(self, size: int) -> list[int]:
+        if self.start is None:
+            return list(range(size))
+        return list(range(self.start, self.stop))
+
+
+def parse_ref(text: Any) -> SignalRef | None:
+    """Parse ``block.port``, ``block.port[i]`` or ``block.port[a:b]``; ``None`` if malformed."""
+    if not isinstance(text, str):
+        return None
+    m = _REF.match(text)
+    if not m:
+        return None
+    blk, port, a, b = m.groups()
+    if a is None:
+        return SignalRef(blk, port)
+    start = int(a)
+    stop = int(b) if b is not None else start + 1
+    if stop <= start:
+        return None
+    return SignalRef(blk, port, start, stop)
+
+
+@dataclass
+class BlockSpec:
+    name: str
+    type: str
+    params: dict[str, Any]
+    initial: dict[str, Any]
+    loc: Location
+    param_loc: dict[str, Location] = field(default_factory=dict)
+    initial_loc: dict[str, Location] = field(default_factory=dict)
+
+
+@dataclass
+class ConnectionSpec:
+    src: SignalRef
+    dst: SignalRef
+    delayed: bool
+    initial: Any
+    loc: Location
+
+
+@dataclass
+class LoopSettings:
+    mode: str = "error"  # error | iterate
+    method: str = "newton"  # newton | fixed_point
+    tolerance: float = 1e-10
+    max_iterations: int = 50
+    relaxation: float = 1.0
+
+
+@dataclass
+class SolverSpec:
+    step: float = 1e-3
+    stop: float = 1.0
+    start: float = 0.0
+    algorithm: str = "gauss-seidel"
+    engine: str = "compiled"  # compiled (cosim.compiled) | interpreted (cosim.engine.master)
+    record_every: int = 1
+    loops: LoopSettings = field(default_factory=LoopSettings)
+    loc: Location = field(default_factory=Location)
+    max_output_bytes: float = MAX_OUTPUT_BYTES  # of recorded CSV; checked by build_diagram
+    key_loc: dict[str, Location] = field(default_factory=dict)  # where each key was given
+
+    def where(self, key: str) -> Location:
+        """Location of ``solver.<key>``, or of the solver section where not given."""
+        return self.key_loc.get(key, self.loc)
+
+
+@dataclass
+class MetricSpec:
+    name: str
+    kind: str
+    signals: list[SignalRef]
+    loc: Location
+
+
+@dataclass
+class PlotSpec:
+    name: str
+    signals: list[SignalRef]
+    error: bool
+    title: str
+    ylabel: str
+    loc: Location
+
+
+@dataclass
+class Scenario:
+    """A parsed scenario: the raw merged tree plus the checked pieces."""
+
+    path: Path | None
+    raw: dict[str, Any]  # the merged YAML tree (a YMap: its items know their file and line)
+    description: str
+    blocks: dict[str, BlockSpec]
+    connections: list[ConnectionSpec]
+    solver: SolverSpec
+    record: list[tuple[SignalRef, Location]] | None  # None = all outputs
+    metrics: list[MetricSpec]
+    plots: list[PlotSpec]
+
+    @property
+    def base_dir(self) -> str:
+        return str(self.path.parent) if self.path else "."
+
+    @property
+    def file(self) -> str:
+        return str(self.path) if self.path else "<scenario>"
