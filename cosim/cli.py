@@ -151,7 +151,7 @@ def describe_block(name: str, cls) -> str:
 
 def _compiled_as(blk, p) -> str:
     """Whether the compiled engine inlines the block's methods or calls them."""
-    from cosim.compiled.generator import trace_block
+    from cosim.compiled.trace import trace_block
     from cosim.engine.block import ExternalStateBlock
 
     if isinstance(blk, ExternalStateBlock):

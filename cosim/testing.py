@@ -75,11 +75,11 @@ def simulate_block(
 
 def traced_block(block: Block, *, h: float = 1e-3, **params: Any):
     """``block``'s maths as the compiled engine runs them
-    (:func:`cosim.compiled.generator.trace_block`):
+    (:func:`cosim.compiled.trace.trace_block`):
     ``.output(t, x, u)`` and ``.step(t, h, x, u)``, ``None`` where the block is called, not
     traced. Compare them with ``block.output``/``block.step`` to check a block compiles to the
     same floats."""
-    from cosim.compiled.generator import trace_block
+    from cosim.compiled.trace import trace_block
 
     p = make_params(block, **params)
     block.configure("test", p, ".")

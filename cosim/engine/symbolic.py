@@ -114,7 +114,7 @@ class Sym:
 
 
 class Tracer(Protocol):
-    """Where traced operations go; :class:`cosim.compiled.generator.Program` implements it."""
+    """Where traced operations go; :class:`cosim.compiled.program.Program` implements it."""
 
     def binop(self, op: str, a: Any, b: Any) -> Sym: ...
 

@@ -12,7 +12,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cosim import api
-from cosim.compiled.generator import Program, trace_block
+from cosim.compiled.program import Program
+from cosim.compiled.trace import trace_block
 from cosim.engine.block import Port, StaticBlock
 from cosim.engine.master import Master
 from cosim.engine.registry import block_types, register
