@@ -322,7 +322,7 @@ def build_parser() -> argparse.ArgumentParser:
 def cmd_cache(args) -> int:
     """Where the caches are and what they hold; ``--clear`` empties the compiled-run cache
     (every distinct diagram adds a library; the FMU cache is left alone)."""
-    from cosim.compiled.c_backend import cache_dir
+    from cosim.compiled.c_runner import cache_dir
     from fmus.build import default_cache_dir
 
     runs = cache_dir()

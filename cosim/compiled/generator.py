@@ -58,7 +58,7 @@ class CompiledRun:
     owners: dict[int, tuple[str, str]]
     traced: list[str] = field(default_factory=list)  # "block.output" / "block.step" inlined
     called: list[str] = field(default_factory=list)  # ... called as methods
-    c: Any = None  # the C backend's runner (cosim.compiled.c_backend), where the code translates
+    c: Any = None  # the C backend's runner (cosim.compiled.c_translate), where the code translates
     c_note: str = ""  # why not
 
     def locate(self, tb) -> tuple[tuple[str, str] | None, dict]:
@@ -510,7 +510,8 @@ class Generator:
             ns["_run"], src, filename, owners, sorted(self.traced), sorted(self.called)
         )
         if m.engine == "compiled":  # the same code in C, where it translates
-            from cosim.compiled.c_backend import NotTranslatable, make_runner
+            from cosim.compiled.c_runner import make_runner
+            from cosim.compiled.c_translate import NotTranslatable
             from fmus.build import CompilerNotFoundError
 
             sizes = {f"L{li}_": sum(s for _, _, s in lp.torn) for li, lp in enumerate(c.loops)}

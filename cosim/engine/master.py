@@ -25,7 +25,7 @@ Everything name-based is resolved once in :func:`compile_diagram`; the per-step 
 preallocated lists and calls bound methods.
 
 This is the reference interpreter (``solver.engine: interpreted``). By default a run uses the
-compiled engine (:mod:`cosim.compiled.generator`, :mod:`cosim.compiled.c_backend`): the same
+compiled engine (:mod:`cosim.compiled.generator`, :mod:`cosim.compiled.c_translate`): the same
 phases and the same
 numerical method generated as one function, which gives this interpreter's results bit for bit.
 """

@@ -1,11 +1,11 @@
-"""The compiled engine's C backend: the generated run function translated to C, built by gcc.
+"""The compiled engine's C backend: the generated run function translated to C.
 
 :mod:`cosim.compiled.generator` generates the run loop as Python source. Where every statement
-of it is
-arithmetic on floats that C computes identically, this module translates that same source, via
-its syntax tree, into one C function, compiles it to a shared library (cached by a hash of the
-source and the compiler) and runs it through :mod:`ctypes`, in chunks of rows between which
-Python records, streams, reports progress and sees Ctrl-C.
+of it is arithmetic on floats that C computes identically, this module translates that same
+source, via its syntax tree, into one C function; :mod:`cosim.compiled.c_runner` compiles it to
+a shared library (cached by a hash of the source and the compiler) and runs it through
+:mod:`ctypes`, in chunks of rows between which Python records, streams, reports progress and
+sees Ctrl-C.
 
 Identical results, bit for bit, rest on: IEEE 754 doubles on both sides; the operations in the
 same order (the translation keeps every parenthesis; ``-ffp-contract=off`` forbids fused
@@ -21,15 +21,8 @@ Python backend: :class:`NotTranslatable`.
 from __future__ import annotations
 
 import ast
-import ctypes
-import hashlib
 import math
-import os
-import subprocess
-import threading
-import time
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 from blocks.discrete import noise_values, sample_index
@@ -37,14 +30,6 @@ from cosim.engine.block import only_instant
 
 # -O0 compiles the paper's run in 0.15 s (-O2: 1 s) and runs it in 0.03 s (-O2: 0.02 s): for
 # runs of a few million steps or more, -O2 pays (see optimization_flag)
-O2_FROM_STEPS = 2_000_000
-CFLAGS = [
-    "-fPIC",
-    "-shared",
-    "-ffp-contract=off",  # no fused multiply-add: every rounding as in Python
-    "-fno-math-errno",
-    *(f"-fno-builtin-{f}" for f in ("sin", "cos", "tan", "tanh", "atan", "exp", "log", "pow")),
-]
 E_SIZE = 8192  # doubles for the values of a failure (states and outputs)
 LONG_NAMES = ("col", "it", "nh", "nev", "njac", "hasJ", "prev")
 # error kinds returned in EI[0]
@@ -614,180 +599,3 @@ def translate(source: str, glb: dict, owners: dict, ncol: int, loop_sizes: dict)
 
 def _is_kt(st: ast.Assign) -> bool:
     return all(isinstance(t, ast.Name) and t.id in ("k", "t") for t in st.targets)
-
-
-def cache_dir() -> Path:
-    env = os.environ.get("TELEOP_COSIM_CACHE")
-    base = Path(env).expanduser() if env else Path.home() / ".cache" / "teleop-cosim"
-    return base / "codegen"
-
-
-def optimization_flag(n_steps: int) -> str:
-    """``$TELEOP_COSIM_COPT`` if set, else -O0 (fast to build) below
-    :data:`O2_FROM_STEPS` steps and -O2 (fast to run) from there on."""
-    return os.environ.get("TELEOP_COSIM_COPT") or ("-O2" if n_steps >= O2_FROM_STEPS else "-O0")
-
-
-def build(source: str, opt: str = "-O0") -> tuple[ctypes.CDLL, float]:
-    """Compile ``source`` to a shared library (cached); returns it and the build seconds."""
-    from fmus.build import _compiler_identity, find_compiler
-
-    cc = find_compiler()
-    flags = [opt, *CFLAGS]
-    key = hashlib.sha256(
-        "\n".join([_compiler_identity(cc), " ".join(flags), source]).encode()
-    ).hexdigest()[:24]
-    d = cache_dir()
-    lib = d / f"run_{key}.so"
-    t0 = time.perf_counter()
-    try:
-        if not lib.exists():
-            d.mkdir(parents=True, exist_ok=True)
-            src = d / f"run_{key}.c"
-            # unique temporary names: runs in other processes or threads may build it too
-            uniq = f"{os.getpid()}.{threading.get_ident()}"
-            src_tmp = d / f"run_{key}.{uniq}.c"
-            src_tmp.write_text(source, encoding="utf-8")
-            os.replace(src_tmp, src)
-            tmp = d / f"run_{key}.{uniq}.so"
-            r = subprocess.run(
-                [*cc, *flags, "-o", str(tmp), str(src), "-lm"],
-                capture_output=True,
-                text=True,
-                timeout=600,
-            )
-            if r.returncode != 0:
-                raise NotTranslatable(f"the C compiler failed: {r.stderr[-2000:]}")
-            os.replace(tmp, lib)
-        return ctypes.CDLL(str(lib)), time.perf_counter() - t0
-    except (OSError, subprocess.SubprocessError) as e:  # no cache folder, a broken compiler
-        raise NotTranslatable(f"cannot build the C code: {e}") from e
-
-
-def _rebuild(shape, it):
-    if shape is None:
-        return None
-    if shape == 1:
-        return next(it)
-    return tuple(_rebuild(s, it) for s in shape)
-
-
-class CRunner:
-    """Runs the compiled C function chunk by chunk; Python keeps its part of the run."""
-
-    def __init__(self, tr: Translation, lib, init, final, glb: dict, owners: dict, rows: int):
-        self.tr = tr
-        self.fn = lib.run_chunk
-        P = ctypes.POINTER
-        self.fn.argtypes = [
-            P(ctypes.c_double),
-            P(ctypes.c_long),
-            P(ctypes.c_double),
-            ctypes.c_long,
-            P(ctypes.c_long),
-            P(ctypes.c_double),
-            P(ctypes.c_long),
-        ]
-        self.fn.restype = ctypes.c_int
-        self.init = compile(ast.Module(init, []), "<cosim-c-init>", "exec")
-        self.final = compile(ast.Module(final, []), "<cosim-c-final>", "exec")
-        self.glb = glb
-        self.owners = owners
-        self.rows = rows
-        self.k = 0
-        self.t = 0.0
-
-    def run(self, master, X, append, flush, progress, every, guard) -> None:
-        tr = self.tr
-        ns: dict[str, Any] = {"X": X}
-        exec(self.init, self.glb, ns)
-        S = (ctypes.c_double * max(1, len(tr.doubles)))(
-            *[float(ns.get(n, 0.0)) for n in tr.doubles]
-        )
-        SI = (ctypes.c_long * (2 + len(tr.longs)))(0, 0, *[int(ns.get(n, 0)) for n in tr.longs])
-        cap = self.rows
-        R = (ctypes.c_double * (cap * tr.ncol))()
-        nrows = ctypes.c_long(0)
-        E = (ctypes.c_double * E_SIZE)()
-        EI = (ctypes.c_long * 4)()
-        ki = tr.longs.index("k") + 2 if "k" in tr.longs else None
-        next_progress = 0
-        self.t = master.t0
-        try:
-            while True:
-                nrows.value = 0
-                with guard:  # a Ctrl-C waits until this chunk's rows are delivered
-                    status = self.fn(S, SI, R, cap, ctypes.byref(nrows), E, EI)
-                    if ki is not None:
-                        self.k = SI[ki]
-                        self.t = master.t0 + self.k * master.h
-                    if nrows.value:
-                        append(ctypes.string_at(R, nrows.value * tr.ncol * 8))
-                flush()
-                if progress is not None and every and self.k >= next_progress:
-                    progress(master.t0 + self.k * master.h)
-                    next_progress = self.k + every
-                if status == 0:
-                    if progress is not None:
-                        progress(master.t0 + self.k * master.h)
-                    return
-                if status == 2:
-                    self._raise(master, S, E, EI)
-        finally:
-            vals = dict(zip(tr.doubles, S))
-            vals.update(zip(tr.longs, list(SI)[2:]))
-            vals["X"] = X
-            exec(self.final, self.glb, vals)
-
-    def _raise(self, master, S, E, EI) -> None:
-        from cosim.errors import BlockRuntimeError
-
-        kind, n = EI[0], EI[1]
-        t = master.t0 + self.k * master.h
-        if kind == ERR_OP:  # an operation that raises in Python: repeat it there
-            fn, nargs, line = self.tr.ops[EI[2]]
-            args = [E[0], E[1], E[2]][:nargs]
-            owner = self.owners.get(line, ("<unknown>", "output"))
-            t_eval = dict(zip(self.tr.doubles, S)).get("t1", t) if owner[1] == "step" else t
-            own = master._own_error(owner[0], t_eval)
-            if own is not None:
-                raise own
-            try:
-                if fn is noise_values:
-                    noise_values(0, E[0], (), ())
-                else:
-                    fn(*args)
-            except Exception as e:  # the genuine Python exception and message
-                raise BlockRuntimeError(
-                    owner[0], owner[1], t, f"{type(e).__name__}: {e} (generated code)"
-                ) from None
-            raise BlockRuntimeError(owner[0], owner[1], t, "arithmetic error (generated code)")
-        vals = [E[i + 1] for i in range(n)]
-        if kind in (ERR_NONFINITE, ERR_STATES):
-            shape1, shape2 = self.tr.shapes[kind]
-            it = iter(vals)
-            t_ = next(it)
-            states = _rebuild(shape1, it)
-            if kind == ERR_STATES:
-                master._check_states_from(t_, states)
-            else:
-                outputs = _rebuild(shape2, it)
-                master._nonfinite_from(t_, states, outputs)
-            raise RuntimeError("a non-finite value the checks did not name")  # pragma: no cover
-        if kind == ERR_LOOP_FAIL:
-            master._loop_fail(int(vals[0]), vals[1], vals[2])
-        if kind == ERR_LOOP_SINGULAR:
-            master._loop_singular(int(vals[0]), vals[1], vals[2], int(vals[3]))
-        raise RuntimeError(f"unknown failure {kind}")  # pragma: no cover
-
-
-def make_runner(
-    source: str, glb: dict, owners: dict, ncol: int, loop_sizes: dict, rows: int, n_steps: int
-):
-    """A :class:`CRunner` for the generated Python ``source``, or raise
-    :class:`NotTranslatable`."""
-    tr, init, final = translate(source, glb, owners, ncol, loop_sizes)
-    lib, build_s = build(tr.source, optimization_flag(n_steps))
-    runner = CRunner(tr, lib, init, final, glb, owners, rows)
-    runner.build_s = build_s
-    return runner
