@@ -381,7 +381,7 @@ def cmd_fmu_build(args) -> int:
 
 
 def cmd_fmu_inspect(args) -> int:
-    from cosim.fmi.block import inspect_fmu
+    from cosim.fmi.model import inspect_fmu
 
     print(terminal_safe(inspect_fmu(Path(args.fmu))))
     return 0

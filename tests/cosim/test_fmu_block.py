@@ -16,7 +16,7 @@ import pytest
 
 from cosim import api
 from cosim.errors import ScenarioError
-from cosim.fmi.block import read_fmu
+from cosim.fmi.model import read_fmu
 
 DATA = Path(__file__).parent / "data"
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
