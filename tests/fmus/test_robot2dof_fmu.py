@@ -17,6 +17,7 @@ from fmpy.model_description import read_build_description
 from fmpy.validation import validate_fmu
 
 import fmus
+import fmus.plant
 from fmus import build as fb
 from fmus.build import (
     CompilerNotFoundError,
@@ -324,7 +325,7 @@ def test_compiler_error_carries_stderr(monkeypatch, tmp_path):
     shutil.copytree(fb.PACKAGE_DIR / "robot2dof", fake_pkg / "robot2dof")
     model_c = fake_pkg / "robot2dof" / "model.c"
     model_c.write_text(model_c.read_text() + "\nthis is not C;\n")
-    monkeypatch.setattr(fb, "PACKAGE_DIR", fake_pkg)
+    monkeypatch.setattr(fmus.plant, "PACKAGE_DIR", fake_pkg)  # where plants are found
     with pytest.raises(FMUBuildError) as info:
         build("robot2dof", cache_dir=tmp_path / "cache")
     msg = str(info.value)

@@ -1,0 +1,151 @@
+"""The layout is part of the design: no import cycle between modules, and a lower room never
+imports a higher one. Imports are read from the source (every ``import`` statement, also those
+inside functions), so a lazy import cannot hide a cycle."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("cosim", "blocks", "fmus")
+
+#: rooms from the bottom up; a module may import its own room and the rooms below it
+ROOMS: list[tuple[str, tuple[str, ...]]] = [
+    ("base", ("cosim.errors", "cosim._version")),
+    ("fmu build", ("fmus",)),
+    ("engine", ("cosim.engine",)),
+    ("scenario files", ("cosim.scenario",)),
+    ("block library", ("blocks",)),
+    ("FMI", ("cosim.fmi",)),
+    ("compiled engine", ("cosim.compiled",)),
+    ("results", ("cosim.results",)),
+    ("API and CLI", ("cosim.api", "cosim.cli", "cosim.testing", "cosim.__main__", "cosim")),
+]
+
+
+def module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def modules() -> dict[str, Path]:
+    found = {}
+    for pkg in PACKAGES:
+        for f in sorted((ROOT / pkg).rglob("*.py")):
+            found[module_name(f)] = f
+    return found
+
+
+def imports_of(path: Path, name: str, known: set[str]) -> set[str]:
+    """The project modules ``path`` imports (``from a.b import c`` is ``a.b.c`` where that is
+    a module, else ``a.b``)."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    out: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                up = package.split(".")
+                up = up[: len(up) - node.level + 1]
+                base = ".".join([*up, base] if base else up)
+            targets = [
+                f"{base}.{a.name}" if f"{base}.{a.name}" in known else base for a in node.names
+            ]
+        else:
+            continue
+        for t in targets:
+            while t and t not in known:  # import a.b.c of a package: the deepest known module
+                t = t.rpartition(".")[0]
+            if t and t != name:
+                out.add(t)
+    return out
+
+
+def room_of(module: str) -> int:
+    best, rank = -1, -1
+    for r, (_, prefixes) in enumerate(ROOMS):
+        for p in prefixes:
+            if (module == p or module.startswith(p + ".")) and len(p) > best:
+                best, rank = len(p), r
+    assert rank >= 0, f"module {module} belongs to no room: add it to ROOMS"
+    return rank
+
+
+def graph() -> dict[str, set[str]]:
+    mods = modules()
+    known = set(mods)
+    return {m: imports_of(p, m, known) for m, p in mods.items()}
+
+
+def cycles(edges: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components with more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on: set[str] = set()
+    out: list[list[str]] = []
+    counter = [0]
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on.add(v)
+        for w in sorted(edges.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(edges):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_the_cycle_finder_finds_a_cycle():
+    assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert cycles({"a": {"b"}, "b": set()}) == []
+
+
+def test_no_import_cycle_between_modules():
+    assert cycles(graph()) == []
+
+
+def test_a_lower_room_never_imports_a_higher_one():
+    wrong = [
+        f"{m} ({ROOMS[room_of(m)][0]}) imports {d} ({ROOMS[room_of(d)][0]})"
+        for m, deps in graph().items()
+        for d in sorted(deps)
+        if room_of(d) > room_of(m)
+    ]
+    assert wrong == []
+
+
+@pytest.mark.parametrize("folder", ["cosim", "blocks", "fmus"])
+def test_no_module_over_about_600_lines(folder):
+    long = {
+        module_name(f): n
+        for f in (ROOT / folder).rglob("*.py")
+        if (n := len(f.read_text(encoding="utf-8").splitlines())) > 650
+    }
+    assert long == {}
