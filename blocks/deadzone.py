@@ -15,18 +15,20 @@ from __future__ import annotations
 
 from cosim.engine.block import Param, Params, Port, StaticBlock
 from cosim.engine.registry import register
-from cosim.engine.symbolic import Sym, select
+from cosim.engine.symbolic import select
 
 
 def deadzone(v: float, m_r: float, m_l: float, b_r: float, b_l: float) -> float:
     """Dead-zone output ``DZ(v)`` (N m) of eq. (3) for input ``v`` (N m)."""
-    if v.__class__ is Sym:  # the same branches, traced for the compiled engine
-        return select(v >= b_r, m_r * (v - b_r), select(v <= b_l, m_l * (v - b_l), 0.0))
-    if v >= b_r:
-        return m_r * (v - b_r)  # eq. (3), right branch
-    if v <= b_l:
-        return m_l * (v - b_l)  # eq. (3), left branch
-    return 0.0  # eq. (3), inside the dead band
+    return select(
+        v >= b_r,
+        m_r * (v - b_r),  # eq. (3), right branch
+        select(
+            v <= b_l,
+            m_l * (v - b_l),  # eq. (3), left branch
+            0.0,  # eq. (3), inside the dead band
+        ),
+    )
 
 
 def dz(v: float, m: float, b_r: float, b_l: float) -> float:

@@ -35,7 +35,7 @@ from blocks.master_controller import THETA_HAT0
 from blocks.robot import CORIOLIS_PARAM, Y, Y_s, regressor_times, regressor_transpose_times
 from cosim.engine.block import SUBSTEPS, ContinuousBlock, Param, Params, Port, State
 from cosim.engine.registry import register
-from cosim.engine.symbolic import Sym, dot, select
+from cosim.engine.symbolic import dot, select
 
 LAMBDA_TS_PAPER = ((1.0, 1.0, 1.0, 0.0), (1.0, 1.0, 0.0, 1.0))  # Section 5
 LAMBDA_S_PAPER = ((0.0, 0.0, 1.0, 1.0), (0.0, 0.0, 1.0, 1.0))  # Section 5
@@ -44,25 +44,29 @@ E_S_TERMS = ("printed", "regressor")
 
 
 def sat(s: float, eps: float) -> float:
-    """``sat(s / eps)`` of eq. (17)."""
-    if s.__class__ is Sym:  # the same branches, traced for the compiled engine
-        return select(s > eps, 1.0, select(s < -eps, -1.0, s / eps))
-    if s > eps:
-        return 1.0  # (17), s > eps
-    if s < -eps:
-        return -1.0  # (17), s < -eps
-    return s / eps  # (17), |s| <= eps
+    """``sat(s / eps)`` of eq. (17) (``eps > 0``)."""
+    return select(
+        s > eps,
+        1.0,  # (17), s > eps
+        select(
+            s < -eps,
+            -1.0,  # (17), s < -eps
+            s / eps,  # (17), |s| <= eps
+        ),
+    )
 
 
 def s_eps_of(s: float, eps: float) -> float:
     """``s - eps sat(s / eps)`` of eq. (16), exactly 0 inside the boundary layer."""
-    if s.__class__ is Sym:  # the same branches, traced for the compiled engine
-        return select(s > eps, s - eps, select(s < -eps, s + eps, 0.0))
-    if s > eps:
-        return s - eps  # (16)
-    if s < -eps:
-        return s + eps  # (16)
-    return 0.0  # (16), |s| <= eps
+    return select(
+        s > eps,
+        s - eps,  # (16), s > eps
+        select(
+            s < -eps,
+            s + eps,  # (16), s < -eps
+            0.0,  # (16), |s| <= eps
+        ),
+    )
 
 
 def matvec(A: Sequence[Sequence[float]], v: Sequence[float]) -> list[float]:

@@ -6,7 +6,7 @@ import math
 
 from cosim.engine.block import Param, Params, Port, SourceBlock
 from cosim.engine.registry import register
-from cosim.engine.symbolic import Sym, TracingError, select, sin
+from cosim.engine.symbolic import select, sin
 from cosim.scenario.expr import ExpressionError, cannot_fail, checked, compile_expr, depends_on_t
 
 
@@ -78,10 +78,12 @@ class Expression(SourceBlock):
             safe = all(cannot_fail(e) for e in p.expr)
         return p.replace(n=len(p.expr), fns=tuple(fns), cannot_fail=safe), problems
 
+    def traceable(self, p: Params) -> bool:
+        """Only expressions that cannot fail are traced: in traced arithmetic an error would
+        lose the ExpressionError that names the expression (the method is called instead)."""
+        return p.cannot_fail
+
     def output(self, t, x, u, p):
-        if t.__class__ is Sym and not p.cannot_fail:
-            # traced, an arithmetic error would lose the ExpressionError that names it
-            raise TracingError("an expression that can fail is called, not traced")
         try:
             return ([f(t) for f in p.fns],)
         except (ArithmeticError, ValueError, TypeError) as e:
@@ -104,10 +106,8 @@ class Step(SourceBlock):
     outputs = (Port("y", "n"),)
 
     def output(self, t, x, u, p):
-        if t.__class__ is Sym:  # the same choice, traced for the compiled engine
-            on = t >= p.time
-            return ([select(on, f, i) for f, i in zip(p.final, p.initial)],)
-        return (p.final if t >= p.time else p.initial,)
+        on = t >= p.time
+        return ([select(on, f, i) for f, i in zip(p.final, p.initial)],)  # final from t on
 
 
 @register("chirp")

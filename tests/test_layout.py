@@ -149,3 +149,15 @@ def test_no_module_over_about_600_lines(folder):
         if (n := len(f.read_text(encoding="utf-8").splitlines())) > 650
     }
     assert long == {}
+
+
+def test_block_maths_have_one_code_path():
+    """No block tests for a traced value (``x.__class__ is Sym``) to run a second copy of its
+    branches: the branch is written once, in a form floats and the tracer both accept."""
+    offenders = [
+        f"{f.relative_to(ROOT)}:{node.lineno}"
+        for f in sorted((ROOT / "blocks").rglob("*.py"))
+        for node in ast.walk(ast.parse(f.read_text(encoding="utf-8")))
+        if isinstance(node, ast.Name) and node.id == "Sym"
+    ]
+    assert offenders == []

@@ -190,7 +190,7 @@ class Generator:
         x = self.state_of(b)
         sizes = self.out_sizes[b]
         ys = None
-        if not self.external[b]:
+        if not self.external[b] and blk.traceable(p):
             ys = self._traced(
                 name,
                 "output",
@@ -219,12 +219,14 @@ class Generator:
             P.owner = None
             return
         n = len(x)
-        xn = self._traced(
-            name,
-            "step",
-            lambda: blk.step(t, h, x, self.inputs_of(b), p),
-            lambda v: self._valid([v], [n]),
-        )
+        xn = None
+        if blk.traceable(p):
+            xn = self._traced(
+                name,
+                "step",
+                lambda: blk.traced_step(t, h, x, self.inputs_of(b), p),
+                lambda v: self._valid([v], [n]),
+            )
         if xn is None:
             r = self._method_call(b, "step", t, x, h)
             xn = [P.let(f"{r.text}[{j}]", r.region) for j in range(n)]

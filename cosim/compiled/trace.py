@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from cosim.compiled.program import Program
-from cosim.engine.symbolic import Sym
+from cosim.engine.symbolic import Sym, TracingError
 
 _counter = [0]
 
@@ -56,12 +56,14 @@ def trace_block(block, p, in_sizes: list[int], n_x: int, h: float) -> TracedBloc
         unpack = [f"{', '.join(s.text for s in x)}, = x"] if x else []
         unpack += [f"{', '.join(s.text for s in ui)}, = u[{i}]" for i, ui in enumerate(u) if ui]
         try:
+            if not block.traceable(p):
+                raise TracingError(f"{type(block).__name__} is not traced")
             if what == "output":
                 vals = block.output(t, x, u, p)
                 result = "(" + "".join(P.fmt(tuple(v)) + ", " for v in vals) + ")"
                 fn, src = _function(P, "traced_output", ["t", "x", "u"], unpack, result)
             else:
-                vals = block.step(t, h, x, u, p)
+                vals = block.traced_step(t, h, x, u, p)
                 result = "[" + ", ".join(P.fmt(v) for v in vals) + "]"
                 fn, src = _function(P, "traced_step", ["t", "h", "x", "u"], unpack, result)
         except Exception:

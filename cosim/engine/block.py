@@ -33,7 +33,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
-from cosim.engine.symbolic import Sym, TracingError, apply
+from cosim.engine.symbolic import TracingError, apply
 
 ALL_INPUTS = None  # feedthrough marker: depends on every input
 
@@ -231,6 +231,21 @@ class Block:
         """State at ``t + h`` from state ``x`` at ``t`` with inputs ``u`` held."""
         return x
 
+    # -- how the compiled engine treats the maths (cosim.compiled) ---------------------------
+    def traceable(self, p: Params) -> bool:
+        """Whether the compiled engine may trace ``output`` and ``step`` (run them on symbols
+        and inline their operations); False: it calls the methods, as the interpreter does
+        (for a block whose own errors would be lost in traced arithmetic)."""
+        return True
+
+    def traced_step(
+        self, t: Any, h: float, x: list[Any], u: Sequence[Sequence[Any]], p: Params
+    ) -> list[Any]:
+        """``step`` in the form the compiled engine traces: the same operations as
+        :meth:`step`, for a block whose step has a fixed sequence of them (the default: step
+        itself); :class:`~cosim.engine.symbolic.TracingError` where it has none."""
+        return self.step(t, h, x, u, p)
+
     # -- declarations resolved for given parameters ------------------------------------------
     def param_specs(self) -> dict[str, Param]:
         return {s.name: s for s in self.params}
@@ -422,15 +437,23 @@ class DiscreteBlock(Block):
     def step(
         self, t: float, h: float, x: list[float], u: Sequence[Sequence[float]], p: Params
     ) -> list[float]:
-        if t.__class__ is Sym:  # traced (cosim.compiled): one sample per step, or not traced
-            if p.sample_time <= 0.0:
-                return self.update(t, x, u, p)
-            if p.sample_time != h:
-                raise TracingError("the number of samples per step varies")
-            return self.update(apply(only_instant, t, h, p.sample_time), x, u, p)
         for ti in self.sample_instants(t, h, p):
             x = self.update(ti, x, u, p)
         return x
+
+    def traced_step(
+        self, t: Any, h: float, x: list[Any], u: Sequence[Sequence[Any]], p: Params
+    ) -> list[Any]:
+        """:meth:`step` where every step holds one sample instant (``sample_time`` 0 or the
+        communication step): one update, at ``t`` or at :func:`only_instant`, the instant
+        :meth:`sample_instants` gives then. Another ``sample_time`` gives a varying number of
+        samples per step, which is not traced (the method is called)."""
+        ts = p.sample_time
+        if ts <= 0.0:
+            return self.update(t, x, u, p)
+        if ts != h:
+            raise TracingError("the number of samples per step varies")
+        return self.update(apply(only_instant, t, h, ts), x, u, p)
 
 
 def only_instant(t: float, h: float, ts: float) -> float:
