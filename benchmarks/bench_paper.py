@@ -93,14 +93,12 @@ SEQUENCE = [
     ("master", []),
 ]  # (block, torn outputs pinned after it)
 GS_ORDER = [
-    ("tau_e_star", False, True, None),
-    ("tau_h_star", False, True, None),
+    ("tau_h_sensor", True, False, None),  # sampled blocks step first, on the inputs of t_k
+    ("tau_e_sensor", True, False, None),
     ("master", True, True, ("q", "qd")),
-    ("tau_h_sensor", True, False, None),
     ("slave", True, True, ("q", "qd")),
     ("slave_ctrl", True, False, None),
     ("master_ctrl", True, False, None),
-    ("tau_e_sensor", True, False, None),
 ]
 # (block, steps, re-evaluated at t + h, the outputs passed on: None = all; a loop member passes
 # on only its state-only outputs, its accelerations keep the loop's solution at t_k)
