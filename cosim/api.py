@@ -11,10 +11,13 @@ import datetime as _dt
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 import cosim.compiled  # noqa: F401  (plugs the compiled engine into the master)
+from cosim.analysis.linearize import Linearization
+from cosim.analysis.linearize import linearize as linearize_diagram
 from cosim.engine.diagram import Diagram, build_diagram
 from cosim.engine.interrupts import InterruptGuard, describe_interrupt, ending_signals_raise
 from cosim.engine.master import Master, RunResult
@@ -81,6 +84,24 @@ def simulate(
     res.run = run_info(dg.scenario, rr)
     res.error = getattr(m, "error", None)
     return rr, res
+
+
+def linearize(
+    scenario: Scenario | str | Path,
+    inputs: list[str],
+    outputs: list[str],
+    *,
+    t: float | None = None,
+    initial: dict[str, dict[str, Any]] | None = None,
+    overrides: list[str] | None = None,
+) -> Linearization:
+    """The wired diagram linearized about the states at ``t`` (default: the solver's start),
+    the blocks' initial states overridden by ``initial`` (``{block: {state: value}}``), from
+    the signals ``inputs`` (a perturbation added there, ``block.port[i]``) to ``outputs``.
+    ``.system()`` is the python-control ``StateSpace`` with the signals' names;
+    ``.frequency_response(freqs_hz)`` its response. See :mod:`cosim.analysis.linearize`."""
+    sc = scenario if isinstance(scenario, Scenario) else load(scenario, overrides)
+    return linearize_diagram(validate(sc), inputs, outputs, t=t, initial=initial)
 
 
 def run_info(sc: Scenario, rr: RunResult | None, **extra) -> dict:

@@ -22,6 +22,7 @@ ROOMS: list[tuple[str, tuple[str, ...]]] = [
     ("FMI", ("cosim.fmi",)),
     ("compiled engine", ("cosim.compiled",)),
     ("results", ("cosim.results",)),
+    ("analysis", ("cosim.analysis",)),
     ("API and CLI", ("cosim.api", "cosim.cli", "cosim.testing", "cosim.__main__", "cosim")),
 ]
 
