@@ -294,6 +294,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("runs", nargs="+", help="run folders written by `cosim run --out`")
     p.add_argument("--no-paper", action="store_true", help="leave out the paper's columns")
     p.add_argument("--markdown", action="store_true", help="a markdown table")
+    p.add_argument(
+        "--plots",
+        metavar="DIR",
+        help="also overlay the signals all the runs recorded: DIR/BLOCK.PORT.png, DIR/index.md",
+    )
     p.set_defaults(fn=cmd_report)
 
     p = sub.add_parser("fmu", help="build or inspect FMUs")
@@ -344,10 +349,25 @@ def cmd_cache(args) -> int:
 
 
 def cmd_report(args) -> int:
-    from cosim.results.report import report
+    """The metrics table on stdout; with ``--plots DIR`` the shared signals overlaid (checked
+    before anything is printed: a folder that is not a run, or no shared signal, is an error),
+    and a line on stderr saying what was written, so stdout stays the table."""
+    from cosim.results.report import plan_plots, report, write_overlay_plots
 
-    text = report([Path(d) for d in args.runs], paper=not args.no_paper, markdown=args.markdown)
+    dirs = [Path(d) for d in args.runs]
+    plan = plan_plots(dirs) if args.plots else None
+    text = report(dirs, paper=not args.no_paper, markdown=args.markdown)
     print(terminal_safe(text))
+    if plan is not None:
+        out = Path(args.plots)
+        made = write_overlay_plots(plan, out)
+        bad = [p.signal for p in made if p.error]
+        _err(
+            f"wrote {len(made) - len(bad)} figures of the shared signals to {out} "
+            f"(list: {out / 'index.md'})"
+        )
+        if bad:
+            _err(f"warning: could not draw {', '.join(bad)} (see {out / 'index.md'})")
     return 0
 
 

@@ -1,12 +1,22 @@
 """``cosim report RUN_DIR...``: the metrics of several runs side by side, beside the paper's
-Table 3 (which is for the runs with measurement noise)."""
+Table 3 (which is for the runs with measurement noise); with ``--plots DIR``, the signals the
+runs share overlaid, one figure per ``block.port`` (:func:`plot_runs`)."""
 
 from __future__ import annotations
 
+import csv
+import io
 import json
+import re
+import warnings
+from collections import Counter
+from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from cosim.errors import CosimError
+from cosim.results.rundir import OutputWriteError, write_atomic
 
 # Table 3 of the paper ("MSE", evidently RMSE: eqs 36-37), with measurement noise
 PAPER_TABLE3 = {
@@ -97,3 +107,297 @@ def report(dirs: list[Path], *, paper: bool = True, markdown: bool = False) -> s
         )
     lines += notes
     return "\n".join(lines)
+
+
+# --- overlaid plots of the signals the runs share (``cosim report ... --plots DIR``) ---------
+#
+# Choices:
+# - **What is plotted.** Every column ``block.port[i]`` that the header of *every* run's
+#   ``signals.csv`` holds; columns are grouped by ``block.port`` into one figure each (its
+#   elements as panels, side by side, at most ``PANELS_PER_ROW`` to a row), in the order of
+#   the first run's columns. All shared signals are plotted (a paper run with ``record: all``
+#   gives some thirty figures); ``DIR/index.md`` lists the runs, the figures, and the signals
+#   left out because some run did not record them.
+# - **Time.** Each run is drawn on its own time column, so runs of different lengths, steps or
+#   ``record_every`` overlay as they are, without resampling.
+# - **Labels.** The run folder's name; where two runs' folder names are the same, the
+#   scenario's stem from ``run.json`` (then the folder as given, then ``#k``). A run that did
+#   not complete is drawn with the rows it has and marked ``(failed)`` (its status) in the
+#   legend.
+# - **Reading.** Each ``signals.csv`` is parsed once by numpy's C reader, converting only the
+#   shared columns: linear in the file's size.
+# - **Writing.** ``DIR`` is created if missing; every file is written atomically
+#   (:func:`~cosim.results.rundir.write_atomic`); other files in ``DIR`` are left alone, so
+#   ``index.md`` is the list of what this report drew.
+
+#: at most this many element panels side by side; a larger vector wraps onto more rows
+PANELS_PER_ROW = 4
+INDEX_NAME = "index.md"
+_ELEMENT = re.compile(r"^(?P<signal>.+)\[(?P<i>\d+)\]$")
+_UNSAFE = re.compile(r"[^A-Za-z0-9_.\-]")
+
+
+@dataclass
+class RunSignals:
+    """One run as :func:`plan_plots` sees it: where it is, its legend label and the columns of
+    its ``signals.csv``."""
+
+    folder: Path
+    label: str
+    status: str
+    columns: list[str]
+
+    @property
+    def csv(self) -> Path:
+        return self.folder / "signals.csv"
+
+
+@dataclass
+class PlotPlan:
+    """What :func:`write_overlay_plots` draws: the runs, and each shared ``block.port`` with
+    its shared columns (``"plant.q" -> ["plant.q[0]", "plant.q[1]"]``); ``unshared`` maps a
+    column some run lacks to the labels of the runs that have it."""
+
+    runs: list[RunSignals]
+    groups: dict[str, list[str]]
+    unshared: dict[str, list[str]] = field(default_factory=dict)
+
+
+@dataclass
+class OverlayPlot:
+    """One figure: its signal, file and, per panel (keyed by column), the lines drawn
+    (label, t, y), read back from the figure itself."""
+
+    signal: str
+    path: Path
+    panels: dict[str, list[tuple[str, np.ndarray, np.ndarray]]]
+    #: why the figure could not be drawn (then no file was written)
+    error: str | None = None
+
+
+def signal_of(column: str) -> str:
+    """``"plant.q[1]" -> "plant.q"``; a column without an element index is its own signal."""
+    m = _ELEMENT.match(column)
+    return m.group("signal") if m else column
+
+
+def read_header(path: Path) -> list[str]:
+    """The column names of a ``signals.csv`` (first ``time``), without reading its rows."""
+    try:
+        with open(path, encoding="utf-8", newline="") as f:
+            line = f.readline()
+    except FileNotFoundError:
+        raise CosimError(
+            f"{path.parent}: no signals.csv (the run recorded no signals to plot)"
+        ) from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise CosimError(f"{path}: cannot read: {e}") from None
+    columns = next(csv.reader([line]), [])
+    if not columns:
+        raise CosimError(f"{path}: empty (no header line)")
+    if columns[0] != "time":
+        raise CosimError(
+            f"{path}: not a cosim signals.csv (its first column is {columns[0]!r}, not 'time')"
+        )
+    return columns
+
+
+def _labels(dirs: list[Path], scenarios: list[str]) -> list[str]:
+    """Folder names; scenario stems for folders whose names collide; then the folder as
+    given; then ``#k`` for the same folder given twice."""
+    names = [d.name or d.resolve().name or str(d) for d in dirs]
+    steps = (scenarios, [str(d) for d in dirs])
+    for alt in steps:
+        counts = Counter(names)
+        names = [a if counts[n] > 1 else n for n, a in zip(names, alt)]
+    seen: Counter[str] = Counter()
+    out = []
+    counts = Counter(names)
+    for n in names:
+        seen[n] += 1
+        out.append(f"{n} #{seen[n]}" if counts[n] > 1 else n)
+    return out
+
+
+def plan_plots(dirs: list[Path]) -> PlotPlan:
+    """Check every folder is a run with a ``signals.csv`` and find the signals all of them
+    recorded; raise :class:`CosimError` naming the folder or saying that none is shared.
+    Reads the headers only."""
+    infos, headers = [], []
+    for d in dirs:
+        _, _, run = load_run(d)
+        headers.append(read_header(d / "signals.csv"))
+        infos.append(run)
+    scen = [
+        Path(r["scenario"]).stem if isinstance(r.get("scenario"), str) else d.name
+        for d, r in zip(dirs, infos)
+    ]
+    runs = []
+    for d, label, run, cols in zip(dirs, _labels(dirs, scen), infos, headers):
+        status = str(run.get("status"))
+        if status != "complete":
+            label += f" ({status})"
+        runs.append(RunSignals(d, label, status, cols))
+    shared = set(headers[0][1:]).intersection(*(h[1:] for h in headers[1:]))
+    groups: dict[str, list[str]] = {}
+    for c in headers[0][1:]:
+        if c in shared:
+            groups.setdefault(signal_of(c), []).append(c)
+    unshared: dict[str, list[str]] = {}
+    for r in runs:
+        for c in r.columns[1:]:
+            if c not in shared:
+                unshared.setdefault(c, []).append(r.label)
+    if not groups:
+        have = "; ".join(
+            f"{r.label}: {_some(list(dict.fromkeys(map(signal_of, r.columns[1:]))))}" for r in runs
+        )
+        raise CosimError(
+            f"no signal is recorded in all {len(runs)} runs, nothing to plot ({have}); "
+            "record the same signals (`record:` in the scenarios) to overlay them"
+        )
+    return PlotPlan(runs, groups, unshared)
+
+
+def _some(names: list[str], n: int = 6) -> str:
+    if not names:
+        return "nothing"
+    more = f" and {len(names) - n} more" if names[n:] else ""
+    return ", ".join(names[:n]) + more
+
+
+def read_columns(path: Path, header: list[str], columns: list[str]) -> dict[str, np.ndarray]:
+    """``time`` and ``columns`` of a ``signals.csv`` as arrays, in one pass of numpy's C
+    reader that converts only those columns (``nan``, ``inf`` as written by a run)."""
+    index = {c: i for i, c in reversed(list(enumerate(header)))}
+    wanted = ["time", *(c for c in columns if c != "time")]
+    use = [index[c] for c in wanted]
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # a header with no rows
+            data = np.loadtxt(
+                path,
+                delimiter=",",
+                skiprows=1,
+                usecols=use,
+                ndmin=2,
+                dtype=float,
+                comments=None,
+                encoding="utf-8",
+            )
+    except (OSError, ValueError, UnicodeDecodeError) as e:
+        raise CosimError(f"{path}: cannot read the signals: {e}") from None
+    return {c: data[:, k] for k, c in enumerate(wanted)}
+
+
+def overlay_figure(
+    signal: str,
+    columns: list[str],
+    series: list[tuple[str, np.ndarray, dict[str, np.ndarray]]],
+):
+    """A figure of ``signal``: one panel per element (``columns``), in each one line per run
+    (``series``: label, time, the run's columns), every run on its own time axis."""
+    from matplotlib.figure import Figure
+
+    n = len(columns)
+    ncols = min(n, PANELS_PER_ROW)
+    nrows = -(-n // ncols)
+    fig = Figure(figsize=(5.5 * ncols, 3.2 * nrows))
+    axes = fig.subplots(nrows, ncols, squeeze=False, sharex=True).ravel()
+    for ax, col in zip(axes, columns):
+        for label, t, cols in series:
+            ax.plot(t, cols[col], label=label, linewidth=1.0)
+        ax.set_title(col)
+        ax.set_xlabel("time (s)")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    for ax in axes[n:]:
+        ax.set_visible(False)
+    fig.tight_layout()
+    return fig
+
+
+def _file_name(signal: str, taken: set[str]) -> str:
+    base = _UNSAFE.sub("_", signal)
+    if base.startswith("."):
+        base = "_" + base
+    name, k = f"{base}.png", 1
+    while name in taken or name == INDEX_NAME:
+        k += 1
+        name = f"{base}-{k}.png"
+    taken.add(name)
+    return name
+
+
+def _cell(text: object) -> str:
+    return str(text).replace("\\", "\\\\").replace("|", "\\|").replace("\n", " ")
+
+
+def _index(plan: PlotPlan, made: list[OverlayPlot], data: list[dict[str, np.ndarray]]) -> str:
+    lines = [
+        "# Signals of the runs, overlaid",
+        "",
+        "Written by `cosim report --plots`. Each run is a line in every figure, on its own "
+        "time axis.",
+        "",
+        "| run | folder | status | rows | time (s) |",
+        "|---|---|---|---|---|",
+    ]
+    for r, d in zip(plan.runs, data):
+        t = d["time"]
+        span = f"{t[0]:.6g} to {t[-1]:.6g}" if len(t) else "none"
+        lines.append(
+            f"| {_cell(r.label)} | {_cell(r.folder)} | {_cell(r.status)} | {len(t)} | {span} |"
+        )
+    drawn = [p for p in made if p.error is None]
+    lines += ["", f"Signals recorded in every run, one figure each ({len(drawn)} drawn):", ""]
+    lines += ["| signal | elements | figure |", "|---|---|---|"]
+    for p in made:
+        fig = f"[{p.path.name}]({p.path.name})" if p.error is None else f"not drawn: {p.error}"
+        lines.append(f"| {_cell(p.signal)} | {len(plan.groups[p.signal])} | {_cell(fig)} |")
+    if plan.unshared:
+        lines += ["", "Not plotted (not recorded in every run):", ""]
+        lines += ["| column | recorded in |", "|---|---|"]
+        for c, who in plan.unshared.items():
+            lines.append(f"| {_cell(c)} | {_cell(', '.join(who))} |")
+    return "\n".join(lines) + "\n"
+
+
+def write_overlay_plots(plan: PlotPlan, out_dir: Path) -> list[OverlayPlot]:
+    """One PNG per shared signal in ``out_dir`` (created if missing) and ``index.md``, each
+    written atomically; returns what each figure holds. A figure matplotlib cannot draw
+    (values near the float limits) is left out with its ``error``, said in ``index.md``."""
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise OutputWriteError(out_dir, e) from None
+    wanted = [c for cols in plan.groups.values() for c in cols]
+    data = [read_columns(r.csv, r.columns, wanted) for r in plan.runs]
+    taken: set[str] = set()
+    made = []
+    for signal, cols in plan.groups.items():
+        series = [(r.label, d["time"], d) for r, d in zip(plan.runs, data)]
+        path = out_dir / _file_name(signal, taken)
+        buf = io.BytesIO()
+        try:  # values near the float limits (a diverging run) defeat matplotlib's axes
+            with np.errstate(all="ignore"), warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                fig = overlay_figure(signal, cols, series)
+                fig.savefig(buf, dpi=110, format="png")
+        except (ValueError, OverflowError, FloatingPointError, MemoryError) as e:
+            made.append(OverlayPlot(signal, path, {}, error=f"{type(e).__name__}: {e}"))
+            continue
+        panels = {
+            ax.get_title(): [(ln.get_label(), ln.get_xdata(), ln.get_ydata()) for ln in ax.lines]
+            for ax in fig.axes
+            if ax.get_visible()
+        }
+        write_atomic(path, buf.getvalue())
+        made.append(OverlayPlot(signal, path, panels))
+    write_atomic(out_dir / INDEX_NAME, _index(plan, made, data))
+    return made
+
+
+def plot_runs(dirs: list[Path], out_dir: Path) -> list[OverlayPlot]:
+    """:func:`plan_plots` then :func:`write_overlay_plots`."""
+    return write_overlay_plots(plan_plots(dirs), out_dir)
