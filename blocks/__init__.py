@@ -1,12 +1,14 @@
 """The block library. Importing this package registers every block type."""
 
 from blocks import (  # noqa: F401
+    contact,
     conventional_controller,
     deadzone,
     discrete,
     force,
     impedance,
     linear,
+    lti,
     lyapunov,
     master_controller,
     robot,

@@ -1,11 +1,21 @@
-"""Linear building blocks: gain, signed sum, integrator, first-order filter, PD controller,
-and a mass-spring-damper plant."""
+"""Linear building blocks: gain, matrix gain, signed sum, integrator, first-order filter, PD
+and PID controllers, and a mass-spring-damper plant."""
 
 from __future__ import annotations
 
-from cosim.engine.block import SUBSTEPS, ContinuousBlock, Param, Params, Port, State, StaticBlock
+from cosim.engine.block import (
+    SUBSTEPS,
+    ContinuousBlock,
+    Param,
+    Params,
+    ParamValueError,
+    Port,
+    State,
+    StaticBlock,
+    as_vector,
+)
 from cosim.engine.registry import register
-from cosim.engine.symbolic import total
+from cosim.engine.symbolic import dot, select, total
 
 
 @register("gain")
@@ -171,3 +181,151 @@ class PDController(ContinuousBlock):
     def derivative(self, t, x, u, p):
         e = u[0][0] - u[1][0]
         return [(e - x[0]) / p.Tf]
+
+
+@register("matrix_gain")
+class MatrixGain(StaticBlock):
+    """``y = K u`` with ``K`` a matrix (list of rows, p x m): ``y_i = sum_j K_ij u_j``.
+
+    ``u`` has size m (the columns of ``K``), ``y`` size p (its rows); a row vector is
+    ``[[1, 2, 3]]``. A number or a flat list is refused rather than read as a diagonal: an
+    elementwise gain is the ``gain`` block. ``y`` has feedthrough from ``u``.
+    """
+
+    params = (Param("K", [[1.0]], "gain matrix K (p x m; units of y per unit of u)", "matrix"),)
+    inputs = (Port("u", "n_u", "input (size m, the columns of K)"),)
+    outputs = (Port("y", "n_y", "K u (size p, the rows of K)", feedthrough=("u",)),)
+
+    def check_params(self, p: Params) -> list[str]:
+        if not p.K or not p.K[0]:
+            return [
+                "parameter 'K': expected a matrix with at least one row and one column "
+                f"(a list of rows, [[1, 2], [3, 4]]), got {len(p.K)} x {len(p.K[0]) if p.K else 0}"
+            ]
+        return []
+
+    def resolve_params(self, given):
+        p, problems = super().resolve_params(given)
+        K = p.K if not problems else ((1.0,),)
+        return p.replace(n_y=len(K), n_u=len(K[0])), problems
+
+    def output(self, t, x, u, p):
+        return ([dot(Ki, u[0]) for Ki in p.K],)  # y = K u
+
+
+def clamp(v, lo, hi):
+    """``v`` limited to ``[lo, hi]``; ``None`` for no limit on that side."""
+    if hi is not None:
+        v = select(v > hi, hi, v)
+    if lo is not None:
+        v = select(v < lo, lo, v)
+    return v
+
+
+@register("pid")
+class PID(ContinuousBlock):
+    """PID controller with a filtered derivative, output limits and back-calculation
+    anti-windup, elementwise over ``n`` channels::
+
+        e       = r - y
+        v       = Kp e + Ki x_i + Kd D(e),   D(e) = (e - x_d) / Tf   (= s / (Tf s + 1) e)
+        u       = min(max(v, u_min), u_max)                     (saturation)
+        dx_i/dt = e + Kaw (u - v)                               (integral with anti-windup)
+        dx_d/dt = (e - x_d) / Tf                                (derivative filter)
+
+    States ``xi`` (integral of e, units of e times s) and ``xd`` (filtered e, units of e).
+    ``u_min``/``u_max`` omitted (or null): no limit on that side. ``Kaw`` (in units of e s
+    per unit of u per s) bleeds the integral while the output saturates: with ``Ki > 0`` it
+    must be ``>= 0``; 0 (the default) is a plain clamp of the output. The derivative acts on
+    the error (a step of ``r`` kicks it). ``u`` has feedthrough from ``r`` and ``y``;
+    ``integral`` (= ``xi``) from neither.
+    """
+
+    params = (
+        Param("n", 1, "number of channels", "int", minimum=1),
+        Param("Kp", 1.0, "proportional gain (units of u per unit of e)", "vector", size="n"),
+        Param("Ki", 0.0, "integral gain (units of u per unit of e, per s)", "vector", size="n"),
+        Param("Kd", 0.0, "derivative gain (units of u per unit of e, times s)", "vector", size="n"),
+        Param("Tf", 0.01, "derivative filter time constant (s), > 0", "vector", size="n"),
+        Param("u_min", None, "lower output limit (units of u); null: none", "any"),
+        Param("u_max", None, "upper output limit (units of u); null: none", "any"),
+        Param("Kaw", 0.0, "back-calculation anti-windup gain (>= 0)", "vector", size="n"),
+        SUBSTEPS,
+    )
+    inputs = (
+        Port("r", "n", "reference", default=0.0),
+        Port("y", "n", "measurement"),
+    )
+    outputs = (
+        Port("u", "n", "command, saturated to [u_min, u_max]", feedthrough=("r", "y")),
+        Port("integral", "n", "integral of the error, the state xi", feedthrough=()),
+    )
+    states = (
+        State("xi", "n", 0.0, "integral of e (units of e times s)"),
+        State("xd", "n", 0.0, "derivative filter state (units of e)"),
+    )
+
+    def resolve_params(self, given):
+        p, problems = super().resolve_params(given)
+        limits = {}
+        for name in ("u_min", "u_max"):
+            v = getattr(p, name)
+            try:
+                limits[name] = None if v is None else as_vector(v, p.n, f"parameter '{name}'")
+            except ParamValueError as e:
+                problems.append(f"{e} (omit it, or null, for no limit)")
+                limits[name] = None
+        p = p.replace(**limits)
+        if not problems:
+            problems.extend(self._check(p))
+        n = p.n
+        lo, hi = p.u_min or (None,) * n, p.u_max or (None,) * n
+        return p.replace(lo=lo, hi=hi, limited=bool(p.u_min or p.u_max)), problems
+
+    def _check(self, p: Params) -> list[str]:
+        problems = []
+        for name, floor, what in (("Tf", 0.0, "positive"), ("Kaw", None, "non-negative")):
+            bad = [
+                f"{name}[{i}] = {v:g}"
+                for i, v in enumerate(getattr(p, name))
+                if (v <= 0.0 if floor is not None else v < 0.0)
+            ]
+            if bad:
+                problems.append(f"parameter '{name}': expected {what} values, got {', '.join(bad)}")
+        if p.u_min and p.u_max:
+            bad = [
+                f"u_min[{i}] = {a:g} >= u_max[{i}] = {b:g}"
+                for i, (a, b) in enumerate(zip(p.u_min, p.u_max))
+                if a >= b
+            ]
+            if bad:
+                problems.append(
+                    "parameters 'u_min', 'u_max': expected u_min < u_max, got " + ", ".join(bad)
+                )
+        return problems
+
+    def _law(self, x, u, p):
+        """Per channel ``(e, v, u_sat)``: the error, the unsaturated and the saturated
+        command."""
+        n = p.n
+        xi, xd = x[:n], x[n:]
+        out = []
+        for r, y, Kp, Ki, Kd, Tf, lo, hi, i, d in zip(
+            u[0], u[1], p.Kp, p.Ki, p.Kd, p.Tf, p.lo, p.hi, xi, xd
+        ):
+            e = r - y  # e = r - y
+            v = Kp * e + Ki * i + Kd * ((e - d) / Tf)  # Kp e + Ki x_i + Kd D(e)
+            out.append((e, v, clamp(v, lo, hi)))  # saturation
+        return out
+
+    def output(self, t, x, u, p):
+        return ([us for _, _, us in self._law(x, u, p)], x[: p.n])
+
+    def derivative(self, t, x, u, p):
+        law = self._law(x, u, p)
+        if p.limited:
+            dxi = [e + Kaw * (us - v) for (e, v, us), Kaw in zip(law, p.Kaw)]  # e + Kaw (u - v)
+        else:
+            dxi = [e for e, _, _ in law]  # no limit: u = v
+        dxd = [(e - d) / Tf for (e, _, _), d, Tf in zip(law, x[p.n :], p.Tf)]  # (e - x_d) / Tf
+        return dxi + dxd

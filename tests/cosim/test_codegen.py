@@ -190,6 +190,7 @@ MUST_TRACE = {
     "adaptive_slave_controller",
     "conventional_slave_controller",
     "constant",
+    "contact",
     "deadzone",
     "environment_impedance",
     "first_order",
@@ -199,11 +200,15 @@ MUST_TRACE = {
     "integrator",
     "local_force_feedback",
     "mass_spring_damper",
+    "matrix_gain",
     "noise",
     "operator_impedance",
     "pd_controller",
+    "pid",
     "robot2dof",
+    "state_space",
     "sum",
+    "transfer_function",
     "unit_delay",
 }
 
