@@ -18,6 +18,7 @@ import numpy as np
 import cosim.compiled  # noqa: F401  (plugs the compiled engine into the master)
 from cosim.analysis.linearize import Linearization
 from cosim.analysis.linearize import linearize as linearize_diagram
+from cosim.analysis.transparency import analyse as analyse_transparency
 from cosim.engine.diagram import Diagram, build_diagram
 from cosim.engine.interrupts import InterruptGuard, describe_interrupt, ending_signals_raise
 from cosim.engine.master import Master, RunResult
@@ -83,6 +84,11 @@ def simulate(
     res.metrics = compute_metrics(dg.scenario.metrics, res)
     res.run = run_info(dg.scenario, rr)
     res.error = getattr(m, "error", None)
+    if dg.scenario.transparency is not None:  # the model's transparency, to rank variants by
+        try:
+            res.metrics.update(analyse_transparency(dg).metrics)
+        except CosimError as e:  # the run stands; say why the metric is missing
+            res.run["transparency_error"] = str(e)
     return rr, res
 
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import math
 import os
 import shutil
 import signal
@@ -301,6 +302,25 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(fn=cmd_report)
 
+    p = sub.add_parser(
+        "transparency",
+        help="Z_t (what the operator feels) against Z_e, from the linearized diagram and runs",
+    )
+    p.add_argument("scenarios", nargs="+", help="scenarios with a transparency: section")
+    p.add_argument(
+        "--from-run",
+        action="append",
+        default=[],
+        metavar="RUN_DIR",
+        help="a run of the scenario (one per scenario, in order) to estimate Z_t from",
+    )
+    p.add_argument("--band", metavar="F0:F1", help="frequency band (Hz), e.g. 0.1:100")
+    p.add_argument(
+        "--out", default="runs/transparency", help="folder for transparency.csv/.png/.json"
+    )
+    add_set(p)
+    p.set_defaults(fn=cmd_transparency)
+
     p = sub.add_parser("fmu", help="build or inspect FMUs")
     fsub = p.add_subparsers(dest="fmu_command", required=True)
     b = fsub.add_parser("build", help="compile a built-in plant FMU with gcc")
@@ -322,6 +342,64 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--clear", action="store_true", help="delete the compiled runs' libraries")
     p.set_defaults(fn=cmd_cache)
     return ap
+
+
+def _band(text: str | None) -> tuple[float, float] | None:
+    if text is None:
+        return None
+    try:
+        lo, hi = (float(v) for v in text.split(":"))
+    except ValueError:
+        raise CosimError(f"--band {text}: expected F0:F1 in Hz, e.g. 0.1:100") from None
+    if not 0.0 < lo < hi or not math.isfinite(hi):
+        raise CosimError(f"--band {text}: expected 0 < F0 < F1 (Hz)")
+    return lo, hi
+
+
+def cmd_transparency(args) -> int:
+    """Z_t and Z_e of each scenario from its linearization (and from its run, with
+    ``--from-run``): a table of the metrics, ``transparency.csv``, ``transparency.png`` (all
+    scenarios on one figure) and ``transparency.json`` in ``--out``."""
+    from cosim import api
+    from cosim.analysis import transparency as tr
+    from cosim.results.records import write_json
+
+    band = _band(args.band)
+    if args.from_run and len(args.from_run) != len(args.scenarios):
+        raise CosimError(
+            f"--from-run: give one run per scenario ({len(args.scenarios)} scenario(s), "
+            f"{len(args.from_run)} run(s))"
+        )
+    results = []
+    for k, path in enumerate(args.scenarios):
+        dg = api.validate(api.load(path, args.set, allow_extends=args.allow_extends))
+        r = tr.analyse(dg, Path(path).stem, band)
+        if args.from_run:
+            r.estimate = tr.estimate_from_run(dg, Path(args.from_run[k]), band)
+            _, ezt, eze = r.estimate
+            r.metrics.update(tr.metrics_of(ezt, eze, prefix="run_"))
+            r.metrics.update(tr.agreement(r))
+        results.append(r)
+    out = Path(args.out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise CosimError(f"cannot write {out}: {e.strerror or e}") from None
+    tr.write_table(results, out / "transparency.csv")
+    tr.plot(results, out / "transparency.png")
+    write_json(out / "transparency.json", {r.name: r.metrics for r in results})
+    keys = sorted({k for r in results for k in r.metrics})
+    w = max(len(r.name) for r in results)
+    print(terminal_safe(f"{'scenario':<{w}}  " + "  ".join(keys)))
+    for r in results:
+        cells = [f"{r.metrics[k]:.4g}" if k in r.metrics else "-" for k in keys]
+        print(
+            terminal_safe(
+                f"{r.name:<{w}}  " + "  ".join(f"{c:>{len(k)}}" for c, k in zip(cells, keys))
+            )
+        )
+    print(terminal_safe(f"wrote {out / 'transparency.csv'}, transparency.png, transparency.json"))
+    return 0
 
 
 def cmd_cache(args) -> int:

@@ -130,6 +130,32 @@ class PlotSpec:
 
 
 @dataclass
+class TransparencySpec:
+    """What ``cosim transparency`` (and a run's transparency metrics) analyse: the two-port
+    between the operator and the environment (:mod:`cosim.analysis.transparency`).
+
+    Signals (``block.port``, n elements each for n joints): ``f_h`` the force the operator
+    applies to the master, ``v_m`` the master's velocity, ``f_e`` the force the slave applies
+    to the environment, ``v_s`` the slave's velocity; ``excitation`` where the analysis excites
+    the operator side (and a run's chirp enters), ``environment_excitation`` the environment
+    side (optional: it gives the hybrid matrix).
+    """
+
+    excitation: list[SignalRef]
+    f_h: list[SignalRef]
+    v_m: list[SignalRef]
+    f_e: list[SignalRef]
+    v_s: list[SignalRef]
+    environment_excitation: list[SignalRef] = field(default_factory=list)
+    band: tuple[float, float] = (0.1, 100.0)  # Hz
+    points: int = 200
+    at: float | None = None  # s: the operating point's time (default: solver.start)
+    initial: dict[str, dict[str, Any]] = field(default_factory=dict)  # operating point states
+    window: tuple[float, float] | None = None  # s: the part of a run the estimate uses
+    loc: Location = field(default_factory=Location)
+
+
+@dataclass
 class Scenario:
     """A parsed scenario: the raw merged tree plus the checked pieces."""
 
@@ -142,6 +168,7 @@ class Scenario:
     record: list[tuple[SignalRef, Location]] | None  # None = all outputs
     metrics: list[MetricSpec]
     plots: list[PlotSpec]
+    transparency: TransparencySpec | None = None
 
     @property
     def base_dir(self) -> str:

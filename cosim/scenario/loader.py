@@ -26,12 +26,10 @@ with its file and line.
 
 from __future__ import annotations
 
-import difflib
 import math
 import re
 import reprlib
 from pathlib import Path
-from typing import Any
 
 from cosim.engine.spec import (
     ALGORITHMS,
@@ -39,15 +37,13 @@ from cosim.engine.spec import (
     MAX_OUTPUT_BYTES,
     BlockSpec,
     ConnectionSpec,
-    MetricSpec,
-    PlotSpec,
     Scenario,
-    SignalRef,
     SolverSpec,
-    parse_ref,
 )
 from cosim.errors import Location, Problem, ScenarioError
+from cosim.scenario.checks import is_number, signal_ref, unknown_keys
 from cosim.scenario.extends import load_raw, load_raw_text
+from cosim.scenario.outputs import parse_metrics, parse_plots, parse_record, parse_transparency
 from cosim.scenario.overrides import apply_overrides
 from cosim.scenario.yamlio import YList, YMap, where, ymap
 
@@ -60,6 +56,7 @@ TOP_KEYS = (
     "record",
     "metrics",
     "plots",
+    "transparency",
 )
 BLOCK_KEYS = ("type", "params", "initial", "description")
 CONNECTION_KEYS = ("from", "to", "delayed", "initial")
@@ -74,30 +71,10 @@ SOLVER_KEYS = (
     "max_output_bytes",
 )
 LOOP_KEYS = ("mode", "method", "tolerance", "max_iterations", "relaxation")
-PLOT_KEYS = ("signals", "error", "title", "ylabel")
-METRIC_KINDS = ("rmse", "max_abs")
 
 
 # --------------------------------------------------------------------------------------------
 # parsing
-
-
-def _is_num(v: Any) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool)
-
-
-def _unknown_keys(node: YMap, allowed: tuple[str, ...], what: str, problems: list[Problem]):
-    for k in node:
-        if k not in allowed:
-            close = difflib.get_close_matches(str(k), allowed, n=1)
-            hint = f" (did you mean '{close[0]}'?)" if close else ""
-            problems.append(
-                Problem(
-                    "unknown-key",
-                    f"unknown key '{k}' in {what}{hint}; allowed: {', '.join(allowed)}",
-                    node.where(k),
-                )
-            )
 
 
 def parse(raw: YMap, path: Path | None = None) -> Scenario:
@@ -107,7 +84,7 @@ def parse(raw: YMap, path: Path | None = None) -> Scenario:
     fname = str(path) if path else "<scenario>"
     if not isinstance(raw, YMap):
         raise ScenarioError([Problem("structure", "a scenario must be a mapping", Location(fname))])
-    _unknown_keys(raw, TOP_KEYS, "the scenario", problems)
+    unknown_keys(raw, TOP_KEYS, "the scenario", problems)
 
     desc = raw.get("description", "")
     if not isinstance(desc, str):
@@ -148,7 +125,7 @@ def parse(raw: YMap, path: Path | None = None) -> Scenario:
                     Problem("structure", f"block '{name}' must be a mapping with a 'type'", loc)
                 )
                 continue
-            _unknown_keys(spec, BLOCK_KEYS, f"block '{name}'", problems)
+            unknown_keys(spec, BLOCK_KEYS, f"block '{name}'", problems)
             btype = spec.get("type")
             if not isinstance(btype, str):
                 problems.append(
@@ -186,10 +163,13 @@ def parse(raw: YMap, path: Path | None = None) -> Scenario:
 
     connections = _parse_connections(raw, problems)
     solver = _parse_solver(raw, problems)
-    record = _parse_record(raw, problems)
-    metrics = _parse_metrics(raw, problems)
-    plots = _parse_plots(raw, problems)
-    sc = Scenario(path, raw, desc, blocks, connections, solver, record, metrics, plots)
+    record = parse_record(raw, problems)
+    metrics = parse_metrics(raw, problems)
+    plots = parse_plots(raw, problems)
+    transparency = parse_transparency(raw, problems)
+    sc = Scenario(
+        path, raw, desc, blocks, connections, solver, record, metrics, plots, transparency
+    )
     if problems:
         # report the blocks' and wiring's problems too, all at once
         from cosim.engine.diagram import build_diagram
@@ -201,20 +181,6 @@ def parse(raw: YMap, path: Path | None = None) -> Scenario:
             problems.extend(p for p in e.problems if p not in problems)
         raise ScenarioError(problems)
     return sc
-
-
-def _ref(value: Any, loc: Location, what: str, problems: list[Problem]) -> SignalRef | None:
-    r = parse_ref(value)
-    if r is None:
-        problems.append(
-            Problem(
-                "signal",
-                f"{what} {reprlib.repr(value)} is not a signal: expected "
-                "'block.port', 'block.port[i]' or 'block.port[a:b]' (0-based)",
-                loc,
-            )
-        )
-    return r
 
 
 def _parse_connections(raw: YMap, problems: list[Problem]) -> list[ConnectionSpec]:
@@ -252,21 +218,21 @@ def _parse_connections(raw: YMap, problems: list[Problem]) -> list[ConnectionSpe
             )
             continue
         if isinstance(c, YMap):
-            _unknown_keys(c, CONNECTION_KEYS, "a connection", problems)
+            unknown_keys(c, CONNECTION_KEYS, "a connection", problems)
         if "from" not in c or "to" not in c:
             problems.append(Problem("connection", "a connection needs both 'from' and 'to'", loc))
             continue
         if c["from"] is None:
             continue  # a removal that matched nothing in a base file
-        src = _ref(c["from"], loc, "'from'", problems)
-        dst = _ref(c["to"], loc, "'to'", problems)
+        src = signal_ref(c["from"], loc, "'from'", problems)
+        dst = signal_ref(c["to"], loc, "'to'", problems)
         delayed = c.get("delayed", False)
         if not isinstance(delayed, bool):
             problems.append(Problem("connection", "'delayed' must be true or false", loc))
             delayed = False
         init = c.get("initial", 0.0)
         values = init if isinstance(init, list) else [init]
-        if not all(_is_num(v) and math.isfinite(v) for v in values):
+        if not all(is_number(v) and math.isfinite(v) for v in values):
             problems.append(
                 Problem(
                     "connection",
@@ -305,12 +271,12 @@ def _parse_solver(raw: YMap, problems: list[Problem]) -> SolverSpec:
     if not isinstance(node, YMap):
         problems.append(Problem("solver", "'solver' must be a mapping", s.loc))
         return s
-    _unknown_keys(node, SOLVER_KEYS, "solver", problems)
+    unknown_keys(node, SOLVER_KEYS, "solver", problems)
     s.key_loc = dict(node.key_loc)
     for key in ("step", "stop", "start"):
         if key in node:
             v = node[key]
-            if not _is_num(v) or v != v or abs(v) == float("inf"):
+            if not is_number(v) or v != v or abs(v) == float("inf"):
                 problems.append(
                     Problem(
                         "solver", f"solver.{key} must be a number (s), got {v!r}", node.where(key)
@@ -382,7 +348,7 @@ def _parse_solver(raw: YMap, problems: list[Problem]) -> SolverSpec:
     else:
         s.record_every = re_
     mob = node.get("max_output_bytes", s.max_output_bytes)
-    if not _is_num(mob) or not mob > 0:  # NaN is not > 0; .inf means no limit
+    if not is_number(mob) or not mob > 0:  # NaN is not > 0; .inf means no limit
         problems.append(
             Problem(
                 "solver",
@@ -400,7 +366,7 @@ def _parse_solver(raw: YMap, problems: list[Problem]) -> SolverSpec:
                 Problem("solver", "solver.loops must be a mapping", node.where("loops"))
             )
         else:
-            _unknown_keys(loops, LOOP_KEYS, "solver.loops", problems)
+            unknown_keys(loops, LOOP_KEYS, "solver.loops", problems)
             ls = s.loops
             mode = loops.get("mode", ls.mode)
             if mode not in ("error", "iterate"):
@@ -425,7 +391,7 @@ def _parse_solver(raw: YMap, problems: list[Problem]) -> SolverSpec:
             else:
                 ls.method = method
             tol = loops.get("tolerance", ls.tolerance)
-            if not _is_num(tol) or not tol > 0:
+            if not is_number(tol) or not tol > 0:
                 problems.append(
                     Problem(
                         "solver",
@@ -447,7 +413,7 @@ def _parse_solver(raw: YMap, problems: list[Problem]) -> SolverSpec:
             else:
                 ls.max_iterations = mi
             rel = loops.get("relaxation", ls.relaxation)
-            if not _is_num(rel) or not 0 < rel <= 1:
+            if not is_number(rel) or not 0 < rel <= 1:
                 problems.append(
                     Problem(
                         "solver",
@@ -458,110 +424,6 @@ def _parse_solver(raw: YMap, problems: list[Problem]) -> SolverSpec:
             else:
                 ls.relaxation = float(rel)
     return s
-
-
-def _parse_record(raw: YMap, problems: list[Problem]):
-    node = raw.get("record", "all")
-    if node == "all" or node is None:
-        return None
-    if not isinstance(node, YList):
-        problems.append(
-            Problem("record", "'record' must be 'all' or a list of signals", raw.where("record"))
-        )
-        return None
-    out = []
-    for i, r in enumerate(node):
-        ref = _ref(r, node.where(i), "recorded signal", problems)
-        if ref:
-            out.append((ref, node.where(i)))
-    return out
-
-
-def _parse_metrics(raw: YMap, problems: list[Problem]) -> list[MetricSpec]:
-    node = raw.get("metrics")
-    if node is None:
-        return []
-    if not isinstance(node, YMap):
-        problems.append(
-            Problem(
-                "metric",
-                "'metrics' must be a mapping of name -> {rmse: [a, b]}",
-                raw.where("metrics"),
-            )
-        )
-        return []
-    out = []
-    for name, spec in node.items():
-        loc = node.where(name)
-        if not str(name) or not str(name).isprintable():
-            problems.append(
-                Problem(
-                    "metric",
-                    f"metric name {str(name)!r}: use printable characters (it names a value "
-                    "in metrics.json and a line of `cosim run`'s output)",
-                    loc,
-                )
-            )
-            continue
-        if not isinstance(spec, dict) or len(spec) != 1 or next(iter(spec)) not in METRIC_KINDS:
-            problems.append(
-                Problem(
-                    "metric",
-                    f"metric '{name}': expected one of "
-                    f"{', '.join(f'{k}: [a, b]' for k in METRIC_KINDS)}",
-                    loc,
-                )
-            )
-            continue
-        kind, sigs = next(iter(spec.items()))
-        if not isinstance(sigs, list) or len(sigs) != 2:
-            problems.append(
-                Problem(
-                    "metric", f"metric '{name}': {kind} takes a list of two signals [a, b]", loc
-                )
-            )
-            continue
-        refs = [_ref(v, loc, f"metric '{name}' signal", problems) for v in sigs]
-        if all(refs):
-            out.append(MetricSpec(str(name), kind, refs, loc))
-    return out
-
-
-def _parse_plots(raw: YMap, problems: list[Problem]) -> list[PlotSpec]:
-    node = raw.get("plots")
-    if node is None:
-        return []
-    if not isinstance(node, YMap):
-        problems.append(
-            Problem(
-                "plot", "'plots' must be a mapping of name -> {signals: [...]}", raw.where("plots")
-            )
-        )
-        return []
-    out = []
-    for name, spec in node.items():
-        loc = node.where(name)
-        if not isinstance(name, str) or not re.match(r"^[A-Za-z0-9_.-]+$", name):
-            problems.append(Problem("plot", f"plot name {name!r}: use letters, digits, _ . -", loc))
-            continue
-        if (
-            not isinstance(spec, YMap)
-            or not isinstance(spec.get("signals"), list)
-            or not spec["signals"]
-        ):
-            problems.append(Problem("plot", f"plot '{name}' needs 'signals: [a, b, ...]'", loc))
-            continue
-        _unknown_keys(spec, PLOT_KEYS, f"plot '{name}'", problems)
-        refs = [_ref(v, loc, f"plot '{name}' signal", problems) for v in spec["signals"]]
-        err = spec.get("error", False)
-        if not isinstance(err, bool):
-            problems.append(Problem("plot", f"plot '{name}': 'error' must be true or false", loc))
-            err = False
-        title = spec.get("title", name)
-        ylabel = spec.get("ylabel", "")
-        if all(refs):
-            out.append(PlotSpec(name, refs, err, str(title), str(ylabel), loc))
-    return out
 
 
 def load_scenario(

@@ -1,0 +1,300 @@
+"""Transparency of a teleoperator: the impedance the operator feels, ``Z_t = f_h / v_m``,
+against the environment's, ``Z_e = f_e / v_s``, from the linearized diagram and from a run.
+
+Signals (a scenario's ``transparency:`` section, :class:`~cosim.engine.spec.TransparencySpec`):
+``f_h`` the force the operator applies to the master, ``v_m`` the master's velocity, ``f_e`` the
+force the slave applies to the environment, ``v_s`` the slave's velocity (n joints each).
+
+**From the model.** The diagram is linearized (:mod:`cosim.analysis.linearize`) from the
+operator-side ``excitation`` to the four signals; whatever enters there (a force, a hand
+position), ``Z_t(jw) = G_fh(jw) G_vm(jw)^-1`` and ``Z_e(jw) = G_fe G_vs^-1`` (n x n): the
+ratios of responses to one excitation do not depend on it. With an ``environment_excitation``
+too, the two-port's hybrid matrix follows from both columns,
+
+    [f_h; v_s] = H [v_m; f_e],   H = [G_fh; G_vs] [G_vm; G_fe]^-1,
+
+in this convention an ideal (transparent) teleoperator has ``H = [[0, 1], [1, 0]]``, and
+``Z_t = h11 + h12 h21 Z_e / (1 - h22 Z_e)`` (checked against the direct ratio in the tests).
+Lawrence (1993) and Hashtrudi-Zaad and Salcudean (2001) write ``-v_s``: their ``h21`` and ``h22``
+are these with the other sign.
+
+**From a run.** With a broadband excitation (a chirp) recorded in the run, the same ratios are
+estimated from cross-spectra with the excitation (Welch): ``Z_t,ii ~ S(e_i, f_h,i) / S(e_i,
+v_m,i)``, joint by joint (exact for one joint; for several, exact where the joints decouple).
+
+**Metric.** Over the band, on a log-spaced grid, the RMS of ``log10 |Z_t,ii / Z_e,ii|``
+(0: the operator feels the environment's magnitude exactly; 1: a factor of 10 off) and the RMS
+phase difference in degrees: ``transparency_log10_rms`` and ``transparency_phase_rms_deg``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from cosim.analysis.linearize import LinearizationError, linearize
+from cosim.engine.diagram import Diagram
+from cosim.engine.spec import SignalRef, TransparencySpec
+
+MIN_COHERENCE = 0.97  # an estimate from a run keeps the frequencies the excitation drives
+
+
+@dataclass
+class Transparency:
+    """Z_t and Z_e over ``freqs`` (Hz), shape (frequencies, n, n); ``H`` (frequencies, 2n, 2n)
+    where the environment side was excited too; ``estimate``: (freqs, Z_t diagonal) from a
+    run."""
+
+    name: str
+    freqs: np.ndarray
+    Zt: np.ndarray
+    Ze: np.ndarray
+    H: np.ndarray | None = None
+    estimate: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # freqs, Zt, Ze diagonal
+    metrics: dict[str, float] = field(default_factory=dict)
+
+
+def _names(dg: Diagram, refs: list[SignalRef]) -> list[str]:
+    out: list[str] = []
+    for r in refs:
+        if r.block not in dg.nodes or r.port not in dg.nodes[r.block].out_sizes:
+            raise LinearizationError(f"transparency: {r} is not an output of the diagram")
+        out += dg.signal_names(r)
+    return out
+
+
+def spec_of(dg: Diagram) -> TransparencySpec:
+    spec = dg.scenario.transparency
+    if spec is None:
+        raise LinearizationError(
+            f"{dg.scenario.file}: no 'transparency:' section (the signals f_h, v_m, f_e, v_s "
+            "and the excitation; see scenarios/architectures/base.yaml)"
+        )
+    return spec
+
+
+def analyse(dg: Diagram, name: str = "", band: tuple[float, float] | None = None) -> Transparency:
+    """Z_t, Z_e (and H) of ``dg`` from its linearization, with the metrics over the band."""
+    spec = spec_of(dg)
+    f0, f1 = band or spec.band
+    freqs = np.logspace(math.log10(f0), math.log10(f1), spec.points)
+    sig = {k: _names(dg, getattr(spec, k)) for k in ("excitation", "f_h", "v_m", "f_e", "v_s")}
+    n = len(sig["f_h"])
+    if not all(len(sig[k]) == n for k in ("excitation", "v_m", "f_e", "v_s")):
+        sizes = ", ".join(f"{k} {len(v)}" for k, v in sig.items())
+        raise LinearizationError(f"transparency: the signals differ in size ({sizes})")
+    env = _names(dg, spec.environment_excitation)
+    if env and len(env) != n:
+        raise LinearizationError(f"transparency: environment_excitation has {len(env)} elements")
+    lin = linearize(
+        dg,
+        sig["excitation"] + env,
+        sig["f_h"] + sig["v_m"] + sig["f_e"] + sig["v_s"],
+        t=spec.at,
+        initial=spec.initial,
+    )
+    G = np.moveaxis(lin.frequency_response(freqs), 2, 0)  # (freqs, 4n, inputs)
+    Gfh, Gvm, Gfe, Gvs = (G[:, k * n : (k + 1) * n, :] for k in range(4))
+    op = slice(0, n)
+
+    def ratio(num: np.ndarray, den: np.ndarray, what: str) -> np.ndarray:
+        try:
+            return num @ np.linalg.inv(den)
+        except np.linalg.LinAlgError:
+            raise LinearizationError(
+                f"transparency: {what} is undefined here: the excitation does not move "
+                "that side (is the teleoperator connected?)"
+            ) from None
+
+    Zt = ratio(Gfh[:, :, op], Gvm[:, :, op], "Z_t = f_h / v_m")
+    Ze = ratio(Gfe[:, :, op], Gvs[:, :, op], "Z_e = f_e / v_s")
+    H = None
+    if env:
+        top = np.concatenate([Gfh, Gvs], axis=1)  # [f_h; v_s]
+        bottom = np.concatenate([Gvm, Gfe], axis=1)  # [v_m; f_e]
+        H = ratio(top, bottom, "the hybrid matrix")
+    res = Transparency(name or dg.scenario.file, freqs, Zt, Ze, H)
+    res.metrics = metrics_of(diagonal(Zt), diagonal(Ze))
+    return res
+
+
+def metrics_of(zt: np.ndarray, ze: np.ndarray, prefix: str = "") -> dict[str, float]:
+    """RMS of log10|Z_t/Z_e| and of the phase difference (degrees), per joint, from the
+    diagonals ``zt``, ``ze`` (shape: frequencies, n)."""
+    out: dict[str, float] = {}
+    n = zt.shape[1]
+    for i in range(n):
+        ratio = zt[:, i] / ze[:, i]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lg = np.log10(np.abs(ratio))
+        ph = np.degrees(np.angle(ratio))
+        suffix = "" if n == 1 else f"[{i}]"
+        out[f"{prefix}transparency_log10_rms{suffix}"] = float(np.sqrt(np.mean(lg * lg)))
+        out[f"{prefix}transparency_phase_rms_deg{suffix}"] = float(np.sqrt(np.mean(ph * ph)))
+    return out
+
+
+def diagonal(Z: np.ndarray) -> np.ndarray:
+    """The diagonals of (frequencies, n, n) matrices, shape (frequencies, n)."""
+    return np.diagonal(Z, axis1=1, axis2=2)
+
+
+def agreement(res: Transparency) -> dict[str, float]:
+    """How far the estimate from a run is from the model: the RMS of log10|Z_t,run /
+    Z_t,model| and of the phase difference (degrees), at the estimate's frequencies."""
+    assert res.estimate is not None
+    ef, ezt, _ = res.estimate
+    out: dict[str, float] = {}
+    n = ezt.shape[1]
+    model = diagonal(res.Zt)
+    for i in range(n):
+        if not len(ef):
+            continue
+        re = np.interp(ef, res.freqs, model[:, i].real)
+        im = np.interp(ef, res.freqs, model[:, i].imag)
+        ratio = ezt[:, i] / (re + 1j * im)
+        lg = np.log10(np.abs(ratio))
+        ph = np.degrees(np.angle(ratio))
+        suffix = "" if n == 1 else f"[{i}]"
+        out[f"run_vs_model_log10_rms{suffix}"] = float(np.sqrt(np.mean(lg * lg)))
+        out[f"run_vs_model_phase_rms_deg{suffix}"] = float(np.sqrt(np.mean(ph * ph)))
+    return out
+
+
+def estimate_from_run(
+    dg: Diagram, run_dir: Path, band: tuple[float, float] | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(freqs, Z_t diagonal, Z_e diagonal) estimated from ``run_dir``'s ``signals.csv`` by
+    Welch cross-spectra with the excitation, within the band and the spec's time window."""
+    from scipy.signal import coherence, csd
+
+    spec = spec_of(dg)
+    path = Path(run_dir) / "signals.csv"
+    try:
+        with open(path, encoding="utf-8") as f:
+            header = f.readline().strip().split(",")
+        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    except (OSError, ValueError) as e:
+        raise LinearizationError(f"cannot read {path}: {e}") from None
+    col = {c: i for i, c in enumerate(header)}
+    sig = {k: _names(dg, getattr(spec, k)) for k in ("excitation", "f_h", "v_m", "f_e", "v_s")}
+    missing = [s for names in sig.values() for s in names if s not in col]
+    if missing:
+        raise LinearizationError(
+            f"{path}: the run did not record {', '.join(missing)} (add them to record:)"
+        )
+    t = data[:, 0]
+    if spec.window is not None:
+        keep = (t >= spec.window[0]) & (t <= spec.window[1])
+        data, t = data[keep], t[keep]
+    if len(t) < 64:
+        raise LinearizationError(f"{path}: too few samples in the window for a spectrum")
+    fs = 1.0 / float(np.median(np.diff(t)))
+    nper = min(len(t), max(256, 2 ** int(math.log2(len(t) / 8))))
+    f0, f1 = band or spec.band
+    n = len(sig["f_h"])
+    zt, ze = [], []
+    freqs = None
+    sel = None
+    for i in range(n):
+        e = data[:, col[sig["excitation"][i]]]
+        spectra = {}
+        for k in ("f_h", "v_m", "f_e", "v_s"):
+            freqs, s = csd(e, data[:, col[sig[k][i]]], fs=fs, nperseg=nper)
+            spectra[k] = s
+        # only where the excitation drives the master's velocity
+        _, coh = coherence(e, data[:, col[sig["v_m"][i]]], fs=fs, nperseg=nper)
+        ok = (freqs >= f0) & (freqs <= f1) & (coh >= MIN_COHERENCE)
+        sel = ok if sel is None else sel & ok
+        with np.errstate(divide="ignore", invalid="ignore"):
+            zt.append(spectra["f_h"] / spectra["v_m"])
+            ze.append(spectra["f_e"] / spectra["v_s"])
+    assert freqs is not None and sel is not None
+    return freqs[sel], np.array(zt).T[sel], np.array(ze).T[sel]
+
+
+def write_table(results: list[Transparency], path: Path) -> None:
+    """One CSV: scenario, frequency (Hz), |Z_t|, phase Z_t (deg), |Z_e|, phase Z_e (deg) per
+    joint, and |h_ij|, phase h_ij where the hybrid matrix is known."""
+    from cosim.results.rundir import write_atomic
+
+    lines = []
+    for r in results:
+        n = r.Zt.shape[1]
+        head = ["scenario", "freq_hz"]
+        for i in range(n):
+            head += [f"abs_Zt[{i}]", f"deg_Zt[{i}]", f"abs_Ze[{i}]", f"deg_Ze[{i}]"]
+        if r.H is not None:
+            head += [
+                f"{w}_h{a + 1}{b + 1}"
+                for a in range(2 * n)
+                for b in range(2 * n)
+                for w in ("abs", "deg")
+            ]
+        if not lines:
+            lines.append(",".join(head))
+        for k, f in enumerate(r.freqs):
+            row = [r.name, repr(float(f))]
+            for i in range(n):
+                for z in (r.Zt[k, i, i], r.Ze[k, i, i]):
+                    row += [repr(float(abs(z))), repr(float(np.degrees(np.angle(z))))]
+            if r.H is not None:
+                for a in range(2 * n):
+                    for b in range(2 * n):
+                        h = r.H[k, a, b]
+                        row += [repr(float(abs(h))), repr(float(np.degrees(np.angle(h))))]
+            lines.append(",".join(row))
+    write_atomic(path, "\n".join(lines) + "\n")
+
+
+def plot(results: list[Transparency], path: Path) -> None:
+    """|Z_t| and its phase over frequency for every scenario (lines), their estimates from runs
+    (markers) and Z_e (dashed), on one figure per joint pair of panels."""
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from cosim.results.rundir import write_atomic
+
+    n = max(r.Zt.shape[1] for r in results)
+    fig, axes = plt.subplots(2, n, figsize=(6.5 * n, 6.0), squeeze=False, sharex=True)
+    for i in range(n):
+        mag, ph = axes[0][i], axes[1][i]
+        drawn_ze: list[np.ndarray] = []
+        for r in results:
+            if i >= r.Zt.shape[1]:
+                continue
+            (line,) = mag.loglog(r.freqs, np.abs(r.Zt[:, i, i]), label=f"Z_t {r.name}")
+            ph.semilogx(r.freqs, np.degrees(np.angle(r.Zt[:, i, i])), color=line.get_color())
+            if r.estimate is not None:
+                ef, ezt, _ = r.estimate
+                mag.loglog(ef, np.abs(ezt[:, i]), "o", ms=3, color=line.get_color(), alpha=0.6,
+                           label=f"Z_t {r.name} (from the run)")  # fmt: skip
+                ph.semilogx(ef, np.degrees(np.angle(ezt[:, i])), "o", ms=3,
+                            color=line.get_color(), alpha=0.6)  # fmt: skip
+            ze = r.Ze[:, i, i]
+            if not any(len(z) == len(ze) and np.allclose(z, ze) for z in drawn_ze):
+                drawn_ze.append(ze)
+                mag.loglog(r.freqs, np.abs(ze), "k--", lw=1.4, zorder=5, label=f"Z_e {r.name}")
+                ph.semilogx(r.freqs, np.degrees(np.angle(ze)), "k--", lw=1.4, zorder=5)
+        joint = "" if n == 1 else f" [{i}]"
+        mag.set_title(f"transmitted impedance Z_t = f_h / v_m{joint}")
+        mag.set_ylabel("|Z| (N s/m)")
+        ph.set_ylabel("phase (deg)")
+        ph.set_xlabel("frequency (Hz)")
+        for ax in (mag, ph):
+            ax.grid(True, which="both", alpha=0.3)
+        mag.legend(fontsize=7)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    try:
+        fig.savefig(buf, dpi=110, format="png")
+    finally:
+        plt.close(fig)
+    write_atomic(path, buf.getvalue())

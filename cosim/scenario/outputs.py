@@ -1,0 +1,242 @@
+"""What a run reports, parsed from a scenario: the recorded signals (``record:``), metrics,
+plots and the ``transparency:`` analysis.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import reprlib
+
+from cosim.engine.spec import (
+    MetricSpec,
+    PlotSpec,
+    SignalRef,
+    TransparencySpec,
+)
+from cosim.errors import Problem
+from cosim.scenario.checks import is_number, signal_ref, unknown_keys
+from cosim.scenario.yamlio import YList, YMap
+
+PLOT_KEYS = ("signals", "error", "title", "ylabel")
+
+
+METRIC_KINDS = ("rmse", "max_abs")
+
+
+def parse_record(raw: YMap, problems: list[Problem]):
+    node = raw.get("record", "all")
+    if node == "all" or node is None:
+        return None
+    if not isinstance(node, YList):
+        problems.append(
+            Problem("record", "'record' must be 'all' or a list of signals", raw.where("record"))
+        )
+        return None
+    out = []
+    for i, r in enumerate(node):
+        ref = signal_ref(r, node.where(i), "recorded signal", problems)
+        if ref:
+            out.append((ref, node.where(i)))
+    return out
+
+
+def parse_metrics(raw: YMap, problems: list[Problem]) -> list[MetricSpec]:
+    node = raw.get("metrics")
+    if node is None:
+        return []
+    if not isinstance(node, YMap):
+        problems.append(
+            Problem(
+                "metric",
+                "'metrics' must be a mapping of name -> {rmse: [a, b]}",
+                raw.where("metrics"),
+            )
+        )
+        return []
+    out = []
+    for name, spec in node.items():
+        loc = node.where(name)
+        if not str(name) or not str(name).isprintable():
+            problems.append(
+                Problem(
+                    "metric",
+                    f"metric name {str(name)!r}: use printable characters (it names a value "
+                    "in metrics.json and a line of `cosim run`'s output)",
+                    loc,
+                )
+            )
+            continue
+        if not isinstance(spec, dict) or len(spec) != 1 or next(iter(spec)) not in METRIC_KINDS:
+            problems.append(
+                Problem(
+                    "metric",
+                    f"metric '{name}': expected one of "
+                    f"{', '.join(f'{k}: [a, b]' for k in METRIC_KINDS)}",
+                    loc,
+                )
+            )
+            continue
+        kind, sigs = next(iter(spec.items()))
+        if not isinstance(sigs, list) or len(sigs) != 2:
+            problems.append(
+                Problem(
+                    "metric", f"metric '{name}': {kind} takes a list of two signals [a, b]", loc
+                )
+            )
+            continue
+        refs = [signal_ref(v, loc, f"metric '{name}' signal", problems) for v in sigs]
+        if all(refs):
+            out.append(MetricSpec(str(name), kind, refs, loc))
+    return out
+
+
+TRANSPARENCY_KEYS = (
+    "excitation",
+    "environment_excitation",
+    "f_h",
+    "v_m",
+    "f_e",
+    "v_s",
+    "band",
+    "points",
+    "at",
+    "initial",
+    "window",
+)
+
+
+def parse_transparency(raw: YMap, problems: list[Problem]) -> TransparencySpec | None:
+    """The ``transparency:`` section (see :class:`~cosim.engine.spec.TransparencySpec`)."""
+    node = raw.get("transparency")
+    if node is None:
+        return None
+    loc = raw.where("transparency")
+    if not isinstance(node, YMap):
+        problems.append(
+            Problem("transparency", "'transparency' must be a mapping (f_h: ..., v_m: ...)", loc)
+        )
+        return None
+    unknown_keys(node, TRANSPARENCY_KEYS, "transparency", problems)
+    n_before = len(problems)
+
+    def signals(key: str, required: bool = True) -> list[SignalRef]:
+        v = node.get(key)
+        if v is None:
+            if required:
+                problems.append(
+                    Problem("transparency", f"transparency: '{key}' is required (a signal)", loc)
+                )
+            return []
+        items = v if isinstance(v, list) else [v]
+        refs = [signal_ref(x, node.where(key), f"transparency '{key}'", problems) for x in items]
+        return [r for r in refs if r is not None]
+
+    sigs = {k: signals(k) for k in ("excitation", "f_h", "v_m", "f_e", "v_s")}
+    env = signals("environment_excitation", required=False)
+
+    def pair(key: str, default):
+        v = node.get(key, default)
+        if v is None:
+            return None
+        if (
+            not isinstance(v, list)
+            or len(v) != 2
+            or not all(is_number(x) and math.isfinite(x) for x in v)
+            or not 0 <= v[0] < v[1]
+        ):
+            problems.append(
+                Problem(
+                    "transparency",
+                    f"transparency '{key}': expected [low, high] with 0 <= low < high, got "
+                    f"{reprlib.repr(v)}",
+                    node.where(key),
+                )
+            )
+            return default
+        return (float(v[0]), float(v[1]))
+
+    band = pair("band", [0.1, 100.0])
+    if band is not None and band[0] <= 0.0:
+        problems.append(
+            Problem(
+                "transparency",
+                "transparency 'band': frequencies (Hz) must be > 0 (a log axis)",
+                node.where("band"),
+            )
+        )
+    window = pair("window", None)
+    points = node.get("points", 200)
+    if not isinstance(points, int) or isinstance(points, bool) or not 2 <= points <= 100_000:
+        problems.append(
+            Problem(
+                "transparency",
+                f"transparency 'points': expected an integer from 2 to 100000, got {points!r}",
+                node.where("points"),
+            )
+        )
+        points = 200
+    at = node.get("at")
+    if at is not None and not (is_number(at) and math.isfinite(at)):
+        problems.append(
+            Problem(
+                "transparency",
+                f"transparency 'at': expected a time (s), got {at!r}",
+                node.where("at"),
+            )
+        )
+        at = None
+    initial = node.get("initial", {})
+    if not isinstance(initial, dict) or not all(isinstance(v, dict) for v in initial.values()):
+        problems.append(
+            Problem(
+                "transparency",
+                "transparency 'initial': expected {block: {state: value}} (the operating point)",
+                node.where("initial"),
+            )
+        )
+        initial = {}
+    if len(problems) > n_before:
+        return None
+    return TransparencySpec(
+        sigs["excitation"], sigs["f_h"], sigs["v_m"], sigs["f_e"], sigs["v_s"], env,
+        tuple(band), points, None if at is None else float(at),
+        {str(k): dict(v) for k, v in initial.items()}, window, loc,
+    )  # fmt: skip
+
+
+def parse_plots(raw: YMap, problems: list[Problem]) -> list[PlotSpec]:
+    node = raw.get("plots")
+    if node is None:
+        return []
+    if not isinstance(node, YMap):
+        problems.append(
+            Problem(
+                "plot", "'plots' must be a mapping of name -> {signals: [...]}", raw.where("plots")
+            )
+        )
+        return []
+    out = []
+    for name, spec in node.items():
+        loc = node.where(name)
+        if not isinstance(name, str) or not re.match(r"^[A-Za-z0-9_.-]+$", name):
+            problems.append(Problem("plot", f"plot name {name!r}: use letters, digits, _ . -", loc))
+            continue
+        if (
+            not isinstance(spec, YMap)
+            or not isinstance(spec.get("signals"), list)
+            or not spec["signals"]
+        ):
+            problems.append(Problem("plot", f"plot '{name}' needs 'signals: [a, b, ...]'", loc))
+            continue
+        unknown_keys(spec, PLOT_KEYS, f"plot '{name}'", problems)
+        refs = [signal_ref(v, loc, f"plot '{name}' signal", problems) for v in spec["signals"]]
+        err = spec.get("error", False)
+        if not isinstance(err, bool):
+            problems.append(Problem("plot", f"plot '{name}': 'error' must be true or false", loc))
+            err = False
+        title = spec.get("title", name)
+        ylabel = spec.get("ylabel", "")
+        if all(refs):
+            out.append(PlotSpec(name, refs, err, str(title), str(ylabel), loc))
+    return out

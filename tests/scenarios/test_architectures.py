@@ -1,0 +1,61 @@
+"""scenarios/architectures/: every variant validates and runs, and differs from the base only
+in what makes it that architecture (the channel matrix)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cosim import api
+from cosim.scenario.yamlio import load_yaml_file
+
+ARCH = Path(__file__).resolve().parents[2] / "scenarios" / "architectures"
+VARIANTS = ["peb", "dfr", "lawrence_4ch"]
+
+
+def leaves(node, path=()):
+    """The key paths of a YAML tree's leaves."""
+    if isinstance(node, dict):
+        for k, v in node.items():
+            yield from leaves(v, (*path, k))
+    else:
+        yield path
+
+
+@pytest.mark.parametrize("name", VARIANTS)
+def test_a_variant_differs_from_the_base_only_in_its_channels(name):
+    diff = load_yaml_file(ARCH / f"{name}.yaml")
+    assert diff["extends"] == "base.yaml"
+    assert set(leaves(diff)) == {
+        ("description",),
+        ("extends",),
+        ("blocks", "channels", "params", "K"),
+    }
+    K = np.array(diff["blocks"]["channels"]["params"]["K"], float)
+    assert K.shape == (2, 8)
+
+
+@pytest.mark.parametrize("name", ["base", *VARIANTS])
+def test_every_architecture_validates_and_runs(name, tmp_path):
+    res = api.run(ARCH / f"{name}.yaml", out_dir=tmp_path, plots=False)
+    assert res.status == "complete", res.run["error"]
+    assert res.time[-1] == pytest.approx(12.0)
+    if name == "base":  # no teleoperation: the slave stays, Z_e is undefined
+        assert "not move" in res.run["transparency_error"]
+        return
+    # the hand takes the slave to the wall (5 cm) and it stays in contact: both phases exist
+    assert res["wall.in_contact[0]"][0] == 0.0 and res["wall.in_contact[0]"][-1] == 1.0
+    if name != "base":
+        assert res.metrics["rmse_position"] < 0.01  # the slave follows the master
+        assert "transparency_log10_rms" in res.metrics
+
+
+def test_the_architectures_rank_as_the_theory_says():
+    m = {n: api.run(ARCH / f"{n}.yaml").metrics for n in VARIANTS}
+    assert m["lawrence_4ch"]["transparency_log10_rms"] < 1e-6
+    assert m["lawrence_4ch"]["rmse_force"] < 1e-6  # the hand feels the wall's force exactly
+    for other in ("peb", "dfr"):
+        assert m[other]["transparency_log10_rms"] > 0.5
+        assert m[other]["rmse_force"] > 100 * m["lawrence_4ch"]["rmse_force"]
