@@ -14,7 +14,7 @@ from blocks.impedance import EnvironmentImpedance
 from cosim import api
 from cosim.errors import CosimError
 from cosim.testing import make_params, run_block
-from tests.blocks.test_lti import engines_agree
+from tests.blocks.conftest import engines_agree
 from tests.cosim.conftest import scenario
 
 

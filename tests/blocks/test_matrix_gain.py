@@ -9,7 +9,7 @@ from blocks.linear import MatrixGain
 from cosim import api
 from cosim.errors import CosimError, ScenarioError
 from cosim.testing import make_params, run_block
-from tests.blocks.test_lti import engines_agree
+from tests.blocks.conftest import engines_agree
 from tests.cosim.conftest import scenario
 
 K = [[1.0, -2.0, 0.5], [3.0, 0.25, -4.0]]

@@ -10,7 +10,7 @@ from blocks.linear import PID
 from cosim import api
 from cosim.errors import CosimError
 from cosim.testing import make_params, run_block
-from tests.blocks.test_lti import engines_agree
+from tests.blocks.conftest import engines_agree
 from tests.cosim.conftest import scenario
 
 # -- the law at one instant ---------------------------------------------------------------------
