@@ -37,11 +37,14 @@ def test_a_variant_differs_from_the_base_only_in_its_channels(name):
     assert K.shape == (2, 8)
 
 
-@pytest.mark.parametrize("name", ["base", *VARIANTS])
+@pytest.mark.parametrize("name", ["base", *VARIANTS, "base_2dof", "peb_2dof", "adaptive_4ch"])
 def test_every_architecture_validates_and_runs(name, tmp_path):
     res = api.run(ARCH / f"{name}.yaml", out_dir=tmp_path, plots=False)
     assert res.status == "complete", res.run["error"]
     assert res.time[-1] == pytest.approx(12.0)
+    if name in ("base_2dof", "peb_2dof", "adaptive_4ch"):  # see the 2-DOF tests below
+        assert {"rmse_q1", "rmse_q2", "rmse_tau1", "rmse_tau2"} <= set(res.metrics)
+        return
     if name == "base":  # no teleoperation: the slave stays, Z_e is undefined
         assert "not move" in res.run["transparency_error"]
         return
@@ -59,3 +62,37 @@ def test_the_architectures_rank_as_the_theory_says():
     for other in ("peb", "dfr"):
         assert m[other]["transparency_log10_rms"] > 0.5
         assert m[other]["rmse_force"] > 100 * m["lawrence_4ch"]["rmse_force"]
+
+
+def test_the_2dof_variants_are_diffs_of_their_base():
+    peb = load_yaml_file(ARCH / "peb_2dof.yaml")
+    assert peb["extends"] == "base_2dof.yaml"
+    assert set(leaves(peb)) == {
+        ("description",),
+        ("extends",),
+        ("blocks", "channels", "params", "K"),
+    }
+    assert np.array(peb["blocks"]["channels"]["params"]["K"], float).shape == (4, 16)
+    ada = load_yaml_file(ARCH / "adaptive_4ch.yaml")
+    base = load_yaml_file(ARCH / "base_2dof.yaml")
+    assert ada["blocks"]["channels"] is None  # the channel matrix gives way to
+    added = set(ada["blocks"]) - {"channels"}  # the paper's controllers, nothing of the base
+    assert added == {
+        "master_ctrl", "C2", "C6", "master_torque", "slave_ctrl", "C3", "C5", "slave_torque"
+    }  # fmt: skip
+    assert not added & set(base["blocks"])
+    for c in ada["connections"]:
+        dst = c["to"] if isinstance(c, dict) else c.split("->")[1].strip()
+        assert dst.split(".")[0] in added | {"channels", "master", "slave", "deadzone"}, c
+
+
+def test_the_papers_scheme_compensates_the_dead_zone_where_peb_cannot():
+    """On the 2-DOF base the slave's actuator loses 15 N m: PEB's slave stays behind the
+    dead band and the hand feels it; the adaptive scheme transmits the force (Section 5)."""
+    peb = api.run(ARCH / "peb_2dof.yaml")
+    ada = api.run(ARCH / "adaptive_4ch.yaml")
+    assert peb.status == ada.status == "complete"
+    for j in ("1", "2"):
+        assert ada.metrics[f"rmse_tau{j}"] < 0.05 * peb.metrics[f"rmse_tau{j}"]
+    assert "not move" in peb.run["transparency_error"]  # the dead-zone cuts the slave off
+    assert ada.metrics["transparency_log10_rms[0]"] < 0.5
