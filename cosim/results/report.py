@@ -78,11 +78,16 @@ def report(dirs: list[Path], *, paper: bool = True, markdown: bool = False) -> s
             notes.append(f"{label}: {run.get('status')} at t = {_when(run)}")
     if paper:
         cols += list(PAPER_TABLE3.items())
-    rows = list(TABLE3_ROWS) + sorted({k for _, m in cols for k in m} - set(TABLE3_ROWS))
+    given = {k for _, m in cols for k in m}  # rows that some column has (Table 3's first)
+    rows = [r for r in TABLE3_ROWS if r in given] + sorted(given - set(TABLE3_ROWS))
+    if not rows:
+        rows = list(TABLE3_ROWS)
 
     def cell(m, r):
         v = m.get(r)
-        return "" if v is None else f"{v:.4f}"
+        if v is None:
+            return ""
+        return f"{v:.4f}" if v == 0 or 1e-3 <= abs(v) < 1e6 else f"{v:.3g}"  # tiny: 5e-11
 
     if markdown:
         lines = [

@@ -8,7 +8,9 @@ merges ``connections`` by destination: a connection to the same ``to`` replaces 
 ``extends`` reads only files under the folder of the scenario that was loaded (its subfolders
 included), under the project's shipped ``scenarios/`` folder, and under the folders given as
 ``allow_extends``: every path is resolved (symlinks followed, ``..`` applied) before it is
-checked, and a file outside them is refused unread.
+checked, and a file outside them is refused unread. A relative name is looked for beside the
+file first, then in the shipped ``scenarios/`` (``extends: architectures/base.yaml`` works
+from any folder).
 """
 
 from __future__ import annotations
@@ -144,16 +146,23 @@ def _resolve_extends(
         refused = _extends_problem(b, bp, roots, doc.where("extends"))
         if refused is not None:
             raise ScenarioError([refused])
-        try:
-            exists = bp.exists()
-        except (OSError, ValueError):  # a name too long for the file system
-            exists = False
-        if not exists:
+        looked = [bp]
+        if not _exists(bp) and not Path(b).is_absolute():
+            # a relative name not beside the file: the shipped scenarios' (a copied variant
+            # extends architectures/base.yaml from anywhere)
+            shipped = SHIPPED_SCENARIOS / b
+            if _extends_problem(b, shipped, roots, doc.where("extends")) is None:
+                looked.append(shipped)
+                if _exists(shipped):
+                    bp = shipped
+        if not _exists(bp):
             raise ScenarioError(
                 [
                     Problem(
                         "extends",
-                        f"base scenario '{b}' not found (looked for {bp})",
+                        f"base scenario '{b}' not found (looked for "
+                        + " and ".join(map(str, looked))
+                        + ")",
                         doc.where("extends"),
                     )
                 ]
@@ -163,6 +172,13 @@ def _resolve_extends(
     child = YMap({k: v for k, v in doc.items() if k != "extends"})
     child.loc, child.key_loc = doc.loc, dict(doc.key_loc)
     return merge(merged, child)
+
+
+def _exists(path: Path) -> bool:
+    try:
+        return path.exists()
+    except (OSError, ValueError):  # a name too long for the file system
+        return False
 
 
 def merge(base: Any, over: Any, path: tuple = ()) -> Any:

@@ -553,3 +553,20 @@ solver: {step: 0.01, stop: 0.05}
     assert re.search(
         r"block 'p' \(fmu\): initial 'q': expected a finite number, got nan", match[0].message
     )
+
+
+def test_a_copied_variant_extends_the_shipped_base_from_anywhere(tmp_path):
+    """A relative extends not found beside the file is looked for in the shipped scenarios/;
+    the message names both places when it is in neither."""
+    mine = tmp_path / "mine.yaml"
+    mine.write_text("extends: architectures/peb.yaml\nsolver: {stop: 0.5}\n")
+    sc = api.load(mine)
+    assert sc.solver.stop == 0.5 and "channels" in sc.blocks
+    (tmp_path / "other.yaml").write_text("extends: architectures/nope.yaml\n")
+    where = re.escape(str(tmp_path / "architectures" / "nope.yaml"))
+    with pytest.raises(
+        ScenarioError,
+        match=rf"'architectures/nope.yaml' not found \(looked for {where} and "
+        r"\S+/scenarios/architectures/nope.yaml\)",
+    ):
+        api.load(tmp_path / "other.yaml")

@@ -220,3 +220,14 @@ def test_plot_errors(tmp_path, capsys, case, pattern):
     assert re.search(pattern, std.err), std.err
     assert "Traceback" not in std.err and std.out == ""  # checked before the table is printed
     assert not out.exists()
+
+
+def test_report_shows_only_the_rows_some_run_has_and_tiny_values_readably(tmp_path, capsys):
+    a = fake_run(tmp_path / "a", "x/a.yaml", {"rmse_force": 4.96e-11, "big": 2.5e7})
+    b = fake_run(tmp_path / "b", "x/b.yaml", {"rmse_force": 0.6312})
+    assert main(["report", str(a), str(b), "--no-paper"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert not any(line.startswith("rmse_q1") for line in lines)  # no run has Table 3's rows
+    row = next(line for line in lines if line.startswith("rmse_force"))
+    assert row.split()[1:] == ["4.96e-11", "0.6312"]
+    assert next(line for line in lines if line.startswith("big")).split()[1] == "2.5e+07"
