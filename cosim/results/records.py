@@ -92,21 +92,30 @@ class CsvSink:
 
 
 def compute_metrics(specs: list[MetricSpec], res: Results) -> dict[str, float]:
-    """RMSE / max-abs between two signals, per element: ``name`` for one element, else
-    ``name[i]``. Computed over the recorded samples."""
+    """Per element (``name`` for one element, else ``name[i]``), over the recorded samples:
+    ``rmse`` of the difference of two signals, ``max_abs`` of one signal or of a difference,
+    and ``min``, ``max``, ``final`` (the last value) of one signal."""
     out: dict[str, float] = {}
     for m in specs:
         try:
-            a, b = res.signal(m.signals[0]), res.signal(m.signals[1])
+            a = res.signal(m.signals[0])
+            b = res.signal(m.signals[1]) if len(m.signals) == 2 else None
         except KeyError:
             continue
         if len(a) == 0:
             continue
         with np.errstate(over="ignore", invalid="ignore"):  # huge signals give inf (null)
-            d = a - b
-            vals = (
-                np.sqrt(np.mean(d * d, axis=0)) if m.kind == "rmse" else np.max(np.abs(d), axis=0)
-            )
+            d = a - b if b is not None else a
+            if m.kind == "rmse":
+                vals = np.sqrt(np.mean(d * d, axis=0))
+            elif m.kind == "max_abs":
+                vals = np.max(np.abs(d), axis=0)
+            elif m.kind == "min":
+                vals = np.min(d, axis=0)
+            elif m.kind == "max":
+                vals = np.max(d, axis=0)
+            else:  # final: the last recorded value
+                vals = d[-1]
         if len(vals) == 1:
             out[m.name] = float(vals[0])
         else:

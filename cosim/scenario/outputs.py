@@ -21,7 +21,9 @@ from cosim.scenario.yamlio import YList, YMap
 PLOT_KEYS = ("signals", "error", "title", "ylabel")
 
 
-METRIC_KINDS = ("rmse", "max_abs")
+METRIC_KINDS = ("rmse", "max_abs", "min", "max", "final")
+# kinds of one signal (or the difference of two): min, max, final value, max_abs
+SINGLE_SIGNAL_KINDS = ("max_abs", "min", "max", "final")
 
 
 def parse_record(raw: YMap, problems: list[Problem]):
@@ -71,19 +73,21 @@ def parse_metrics(raw: YMap, problems: list[Problem]) -> list[MetricSpec]:
             problems.append(
                 Problem(
                     "metric",
-                    f"metric '{name}': expected one of "
-                    f"{', '.join(f'{k}: [a, b]' for k in METRIC_KINDS)}",
+                    f"metric '{name}': expected one of rmse: [a, b], max_abs: [a, b] or a, "
+                    "min: a, max: a, final: a (a, b signals)",
                     loc,
                 )
             )
             continue
         kind, sigs = next(iter(spec.items()))
-        if not isinstance(sigs, list) or len(sigs) != 2:
-            problems.append(
-                Problem(
-                    "metric", f"metric '{name}': {kind} takes a list of two signals [a, b]", loc
-                )
-            )
+        if kind in SINGLE_SIGNAL_KINDS and not isinstance(sigs, list):
+            sigs = [sigs]
+        two = kind in ("rmse",) or (kind == "max_abs" and isinstance(sigs, list) and len(sigs) == 2)
+        if not isinstance(sigs, list) or len(sigs) != (2 if two else 1):
+            what = "a list of two signals [a, b]" if kind == "rmse" else "one signal (or [a, b])"
+            if kind in ("min", "max", "final"):
+                what = "one signal"
+            problems.append(Problem("metric", f"metric '{name}': {kind} takes {what}", loc))
             continue
         refs = [signal_ref(v, loc, f"metric '{name}' signal", problems) for v in sigs]
         if all(refs):

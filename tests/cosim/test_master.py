@@ -471,3 +471,43 @@ solver: {{step: 0.01, stop: 0.3, algorithm: {algorithm}}}
     expect = [noise_values(splitmix64(7), k - 1, [0.0], [0.5])[0] for k in range(len(w))]
     assert np.allclose(w, expect, rtol=0, atol=1e-12)
     assert np.allclose(res["mon.y[0]"], 2.0 * res.time, rtol=0, atol=1e-12)
+
+
+def test_metrics_of_one_signal_min_max_final_and_max_abs():
+    res = api.run(
+        scenario("""\
+blocks:
+  s: {type: expression, params: {expr: ["sin(2*pi*t)", "t - 0.3"]}}
+  z: {type: constant, params: {n: 2, value: 0.0}}
+metrics:
+  lo: {min: s.y}
+  hi: {max: "s.y[1]"}
+  end: {final: s.y}
+  peak: {max_abs: s.y}
+  gap: {max_abs: [s.y, z.y]}
+solver: {step: 0.01, stop: 1.0}
+""")
+    )
+    y = res.signal("s.y")
+    m = res.metrics
+    assert m["lo[0]"] == y[:, 0].min() and m["lo[1]"] == pytest.approx(-0.3)
+    assert m["hi"] == pytest.approx(0.7) and m["end[1]"] == pytest.approx(0.7)
+    assert m["peak[0]"] == np.abs(y[:, 0]).max() == m["gap[0]"]
+
+
+@pytest.mark.parametrize(
+    "spec, pattern",
+    [("{min: [a.y, b.y]}", "min takes one signal"), ("{rmse: a.y}", "rmse takes a list of two")],
+)
+def test_metric_arity_errors(spec, pattern):
+    from cosim.errors import ScenarioError
+
+    with pytest.raises(ScenarioError, match=pattern):
+        scenario(f"""\
+blocks:
+  a: {{type: constant}}
+  b: {{type: constant}}
+metrics:
+  m: {spec}
+solver: {{step: 0.1, stop: 1.0}}
+""")
