@@ -42,6 +42,7 @@ from cosim.engine.master import NotCompilable
 from cosim.engine.schedule import Loop
 from cosim.engine.symbolic import Sym, TracingError
 
+CHUNK = 200  # terms per statement of a long sum in generated code
 MAX_UNKNOWNS = 12  # loops with more torn scalars are left to the interpreter
 
 
@@ -409,7 +410,17 @@ class Generator:
             check = [b for b in c.stepping if not self.external[b]]
             xs = [P.fmt(self.X[(b, j)]) for b in check for j in range(len(c.x0[b]))]
             if xs:
-                L(f"if not isfinite({' + '.join(['0.0', *xs])}):")
+                # the interpreter's test of sum(states), added left to right; a long sum in
+                # chunks of CHUNK terms (a chain of thousands nests too deep for compile())
+                terms = ["0.0", *xs]
+                if len(terms) > CHUNK:
+                    L(f"_xsum = {' + '.join(terms[:CHUNK])}")
+                    for a in range(CHUNK, len(terms), CHUNK):
+                        L(f"_xsum = {' + '.join(['_xsum', *terms[a : a + CHUNK]])}")
+                    total_text = "_xsum"
+                else:
+                    total_text = " + ".join(terms)
+                L(f"if not isfinite({total_text}):")
                 L(f"_check_states(t + {h!r}, {self._all_states()})", 4)
             for (_, dst), v in zip(self.delayed, captured):
                 self.U[dst] = v

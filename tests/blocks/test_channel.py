@@ -36,7 +36,7 @@ def test_a_constant_delay_is_exactly_that_many_steps_in_every_engine(algorithm, 
     text = f"""\
 blocks:
   s: {{type: expression, params: {{expr: "sin(3*t) + t"}}}}
-  ch: {{type: channel, params: {{delay: {steps * H}, initial: [-4.0]}}}}
+  ch: {{type: channel, params: {{delay: {steps * H}, initial: [-4.0], buffer: 1500}}}}
   mon: {{type: gain}}
   plant: {{type: integrator}}
 connections: [s.y -> ch.u, s.y -> mon.u, ch.y -> plant.u]
@@ -46,6 +46,8 @@ solver: {{step: {H}, stop: 1.0, algorithm: {algorithm}}}
     ref = np.frombuffer(runs["interpreted"][1].data)
     for engine in ("python", "compiled"):
         assert same_bits(ref, np.frombuffer(runs[engine][1].data)), engine
+    # the packet ring (2000+ states) is called from generated code, not interpreted
+    assert runs["compiled"][0].engine_used == "python", runs["compiled"][0].engine_note
     res = api.run(scenario(text))
     u, y = res["mon.y[0]"], res["ch.y[0]"]
     assert np.array_equal(y[steps:], u[:-steps]) and np.all(y[:steps] == -4.0)
