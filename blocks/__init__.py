@@ -12,7 +12,9 @@ from blocks import (  # noqa: F401
     lti,
     lyapunov,
     master_controller,
+    passivity,
     robot,
     slave_controller,
     sources,
+    wave,
 )

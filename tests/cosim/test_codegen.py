@@ -203,6 +203,8 @@ MUST_TRACE = {
     "matrix_gain",
     "noise",
     "operator_impedance",
+    "passivity_controller",
+    "passivity_observer",
     "pd_controller",
     "pid",
     "robot2dof",
@@ -210,6 +212,8 @@ MUST_TRACE = {
     "sum",
     "transfer_function",
     "unit_delay",
+    "wave_master",
+    "wave_slave",
 }
 
 
