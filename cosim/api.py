@@ -19,11 +19,12 @@ import cosim.compiled  # noqa: F401  (plugs the compiled engine into the master)
 from cosim.analysis.linearize import Linearization
 from cosim.analysis.linearize import linearize as linearize_diagram
 from cosim.analysis.transparency import analyse as analyse_transparency
+from cosim.analysis.transparency import check as check_transparency
 from cosim.engine.diagram import Diagram, build_diagram
 from cosim.engine.interrupts import InterruptGuard, describe_interrupt, ending_signals_raise
 from cosim.engine.master import Master, RunResult
 from cosim.engine.spec import Scenario
-from cosim.errors import CosimError, RunInterrupted
+from cosim.errors import CosimError, RunInterrupted, ScenarioError
 from cosim.results.records import (
     CsvSink,
     Results,
@@ -62,9 +63,13 @@ def loads(
 
 
 def validate(sc: Scenario) -> Diagram:
-    """Build and check the diagram; raise :class:`~cosim.errors.ScenarioError` with every
-    problem (file and line each)."""
-    return build_diagram(sc)
+    """Build and check the diagram (and its ``transparency:`` section); raise
+    :class:`~cosim.errors.ScenarioError` with every problem (file and line each)."""
+    dg = build_diagram(sc)
+    problems = check_transparency(dg)
+    if problems:
+        raise ScenarioError(problems)
+    return dg
 
 
 def simulate(
@@ -84,12 +89,18 @@ def simulate(
     res.metrics = compute_metrics(dg.scenario.metrics, res)
     res.run = run_info(dg.scenario, rr)
     res.error = getattr(m, "error", None)
-    if dg.scenario.transparency is not None:  # the model's transparency, to rank variants by
-        try:
-            res.metrics.update(analyse_transparency(dg).metrics)
-        except CosimError as e:  # the run stands; say why the metric is missing
-            res.run["transparency_error"] = str(e)
     return rr, res
+
+
+def add_transparency(dg: Diagram, res: Results) -> None:
+    """The model's transparency metrics (a ``transparency:`` section), to rank variants by;
+    where the model has none, ``run.json`` says why and the run stands."""
+    if dg.scenario.transparency is None:
+        return
+    try:
+        res.metrics.update(analyse_transparency(dg).metrics)
+    except CosimError as e:
+        res.run["transparency_error"] = str(e)
 
 
 def linearize(
@@ -158,7 +169,9 @@ def run(
         sc = load(scenario, overrides, allow_extends=allow_extends)
     dg = validate(sc)
     if out_dir is None:
-        return simulate(dg, progress=progress)[1]
+        res = simulate(dg, progress=progress)[1]
+        add_transparency(dg, res)
+        return res
     with ending_signals_raise(), RunFolder(out_dir) as folder:
         return _run_in_folder(folder.path, sc, dg, plots=plots, progress=progress)
 
@@ -201,7 +214,16 @@ def _run_in_folder(
         if sink is not None:
             sink.close()
     res.run["started"] = started
+    if sink is not None and sink.writer.error is not None:
+        # signals.csv stopped at a write error: the results are its rows, nothing beyond
+        res.data = res.data[: sink.rows]
+        res.metrics = compute_metrics(sc.metrics, res)
     res.run["rows"] = len(res.time)
+    try:
+        add_transparency(dg, res)
+    except KeyboardInterrupt as e:  # the run is computed: keep it, say what stopped
+        _fail(res, RunInterrupted(describe_interrupt(e, res.run["t_end"]) + " (while analysing)"))
+        plots = False
     if plots and len(res.time):
         try:
             made = make_plots(sc.plots, res, out / "plots")

@@ -314,7 +314,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="RUN_DIR",
         help="a run of the scenario (one per scenario, in order) to estimate Z_t from",
     )
-    p.add_argument("--band", metavar="F0:F1", help="frequency band (Hz), e.g. 0.1:100")
+    p.add_argument("--band", metavar="F0:F1", type=_band, help="frequency band (Hz), e.g. 0.1:100")
     p.add_argument(
         "--out", default="runs/transparency", help="folder for transparency.csv/.png/.json"
     )
@@ -344,16 +344,59 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def _band(text: str | None) -> tuple[float, float] | None:
-    if text is None:
-        return None
+def _band(text: str) -> tuple[float, float]:
+    """``--band F0:F1`` (Hz); an argparse type, so a bad one is a usage error (exit 2)."""
     try:
         lo, hi = (float(v) for v in text.split(":"))
     except ValueError:
-        raise CosimError(f"--band {text}: expected F0:F1 in Hz, e.g. 0.1:100") from None
-    if not 0.0 < lo < hi or not math.isfinite(hi):
-        raise CosimError(f"--band {text}: expected 0 < F0 < F1 (Hz)")
+        raise argparse.ArgumentTypeError(
+            f"expected F0:F1 in Hz, e.g. 0.1:100, got {text!r}"
+        ) from None
+    if not (0.0 < lo < hi and math.isfinite(hi)):
+        raise argparse.ArgumentTypeError(f"expected 0 < F0 < F1 (Hz), got {text!r}")
     return lo, hi
+
+
+def _not_a_run_folder(path: Path, what: str) -> None:
+    from cosim.results.rundir import is_run_folder
+
+    if is_run_folder(path):
+        raise CosimError(
+            f"{what} {path} is a run folder: it holds one run's files only; choose another"
+        )
+
+
+def _run_of(run_dir: Path, scenario: str) -> None:
+    """``run_dir`` is a run (``run.json``) of ``scenario``: an estimate from another
+    scenario's run would be drawn as this one's."""
+    import json
+
+    info = run_dir / "run.json"
+    try:
+        run = json.loads(info.read_text(encoding="utf-8"))
+        recorded = str(run["scenario"])
+    except (OSError, ValueError, KeyError, TypeError):
+        raise CosimError(
+            f"--from-run {run_dir}: not a run folder (no readable run.json); give the --out "
+            "folder of `cosim run`"
+        ) from None
+    if Path(recorded).resolve() != Path(scenario).resolve():
+        raise CosimError(
+            f"--from-run {run_dir} is a run of {recorded}, not of {scenario}: give the runs in "
+            "the scenarios' order"
+        )
+
+
+def _unique_names(paths: list[str]) -> list[str]:
+    """Scenario labels: the file stems, or the parent folder too where stems collide."""
+    stems = [Path(p).stem for p in paths]
+    out = []
+    for p, stem in zip(paths, stems):
+        label = stem if stems.count(stem) == 1 else f"{Path(p).parent.name}/{stem}"
+        while label in out:
+            label += "'"
+        out.append(label)
+    return out
 
 
 def cmd_transparency(args) -> int:
@@ -364,16 +407,20 @@ def cmd_transparency(args) -> int:
     from cosim.analysis import transparency as tr
     from cosim.results.records import write_json
 
-    band = _band(args.band)
+    band = args.band
+    _not_a_run_folder(Path(args.out), "--out")
     if args.from_run and len(args.from_run) != len(args.scenarios):
         raise CosimError(
             f"--from-run: give one run per scenario ({len(args.scenarios)} scenario(s), "
             f"{len(args.from_run)} run(s))"
         )
+    for k, path in enumerate(args.scenarios if args.from_run else ()):
+        _run_of(Path(args.from_run[k]), path)
     results = []
+    names = _unique_names(args.scenarios)
     for k, path in enumerate(args.scenarios):
         dg = api.validate(api.load(path, args.set, allow_extends=args.allow_extends))
-        r = tr.analyse(dg, Path(path).stem, band)
+        r = tr.analyse(dg, names[k], band)
         if args.from_run:
             r.estimate = tr.estimate_from_run(dg, Path(args.from_run[k]), band)
             _, ezt, eze = r.estimate
@@ -433,6 +480,8 @@ def cmd_report(args) -> int:
     from cosim.results.report import plan_plots, report, write_overlay_plots
 
     dirs = [Path(d) for d in args.runs]
+    if args.plots:
+        _not_a_run_folder(Path(args.plots), "--plots")
     plan = plan_plots(dirs) if args.plots else None
     text = report(dirs, paper=not args.no_paper, markdown=args.markdown)
     print(terminal_safe(text))

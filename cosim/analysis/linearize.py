@@ -163,6 +163,8 @@ def linearize(
     no linear model."""
     sc = dg.scenario
     t = sc.solver.start if t is None else float(t)
+    inputs = [inputs] if isinstance(inputs, str) else list(inputs)
+    outputs = [outputs] if isinstance(outputs, str) else list(outputs)
     names = list(dg.nodes)
     for name in names:
         blk = dg.nodes[name].block
@@ -186,10 +188,20 @@ def linearize(
         node = dg.nodes[name]
         if not node.block.has_state:
             continue
-        given = dict((initial or {}).get(name, {}))
+        given = (initial or {}).get(name, {})
+        if not isinstance(given, Mapping):
+            raise LinearizationError(
+                f"operating point: block '{name}': expected {{state: value}}, got {given!r}"
+            )
         if given:
             base = sc.blocks[name].initial if name in sc.blocks else {}
-            x0[name] = [float(v) for v in node.block.initial_state(node.params, {**base, **given})]
+            try:
+                xs = node.block.initial_state(node.params, {**base, **given})
+                x0[name] = [float(v) for v in xs]
+            except (ValueError, TypeError) as e:
+                raise LinearizationError(f"operating point: block '{name}': {e}") from None
+            if not all(map(math.isfinite, x0[name])):
+                raise LinearizationError(f"operating point: block '{name}': states not finite")
         else:
             x0[name] = [float(v) for v in node.x0]
     for name in initial or {}:

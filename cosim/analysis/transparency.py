@@ -36,10 +36,13 @@ from pathlib import Path
 import numpy as np
 
 from cosim.analysis.linearize import LinearizationError, linearize
+from cosim.engine.block import ExternalStateBlock
 from cosim.engine.diagram import Diagram
 from cosim.engine.spec import SignalRef, TransparencySpec
+from cosim.errors import Problem
 
 MIN_COHERENCE = 0.97  # an estimate from a run keeps the frequencies the excitation drives
+MIN_EXCITATION = 0.1  # ... and where it has at least this share of its largest power density
 
 
 @dataclass
@@ -63,6 +66,107 @@ def _names(dg: Diagram, refs: list[SignalRef]) -> list[str]:
         if r.block not in dg.nodes or r.port not in dg.nodes[r.block].out_sizes:
             raise LinearizationError(f"transparency: {r} is not an output of the diagram")
         out += dg.signal_names(r)
+    return out
+
+
+def check(dg: Diagram) -> list[Problem]:
+    """Problems of the diagram's ``transparency:`` section, before any run: every signal an
+    output of the diagram (with its size), the operating point's blocks and states known, its
+    values the states' own (checked by the blocks), the band and the excitation's sizes."""
+    spec = dg.scenario.transparency
+    if spec is None:
+        return []
+    out: list[Problem] = []
+    loc = spec.loc
+    sizes: dict[str, int] = {}
+    for key in ("excitation", "f_h", "v_m", "f_e", "v_s", "environment_excitation"):
+        n = 0
+        for r in getattr(spec, key):
+            node = dg.nodes.get(r.block)
+            if node is None:
+                out.append(
+                    Problem("transparency", f"transparency '{key}': no block '{r.block}'", loc)
+                )
+                continue
+            if r.port not in node.out_sizes:
+                out.append(
+                    Problem(
+                        "transparency",
+                        f"transparency '{key}': {r} is not an output (block '{r.block}' outputs: "
+                        f"{', '.join(node.out_sizes) or 'none'})",
+                        loc,
+                    )
+                )
+                continue
+            size = node.out_sizes[r.port]
+            if r.start is not None and r.stop > size:
+                out.append(
+                    Problem(
+                        "transparency",
+                        f"transparency '{key}': {r}: '{r.port}' has {size} element(s)",
+                        loc,
+                    )
+                )
+                continue
+            n += len(r.indices(size))
+        sizes[key] = n
+    if not out:
+        want = sizes["f_h"]
+        for key in ("excitation", "v_m", "f_e", "v_s"):
+            if sizes[key] != want:
+                out.append(
+                    Problem(
+                        "transparency",
+                        f"transparency: '{key}' has {sizes[key]} element(s), f_h {want}: the "
+                        "two-port's signals have one element per joint",
+                        loc,
+                    )
+                )
+        env = sizes["environment_excitation"]
+        if env and env != want:
+            out.append(
+                Problem(
+                    "transparency",
+                    f"transparency: 'environment_excitation' has {env} element(s), f_h {want}",
+                    loc,
+                )
+            )
+    for name, given in spec.initial.items():
+        node = dg.nodes.get(name)
+        if node is None or not node.block.has_state or isinstance(node.block, ExternalStateBlock):
+            out.append(
+                Problem(
+                    "transparency",
+                    f"transparency 'initial': '{name}' is not a block with states",
+                    loc,
+                )
+            )
+            continue
+        known = {st.name for st in node.block.states}
+        unknown = [k for k in given if k not in known]
+        if unknown:
+            out.append(
+                Problem(
+                    "transparency",
+                    f"transparency 'initial': block '{name}' has no state "
+                    f"{', '.join(map(repr, unknown))}; states: {', '.join(sorted(known))}",
+                    loc,
+                )
+            )
+            continue
+        try:
+            x = node.block.initial_state(node.params, {**dg.scenario.blocks[name].initial, **given})
+        except (ValueError, TypeError) as e:
+            out.append(Problem("transparency", f"transparency 'initial': block '{name}': {e}", loc))
+            continue
+        if not all(isinstance(v, float | int) and math.isfinite(v) for v in x):
+            out.append(
+                Problem(
+                    "transparency",
+                    f"transparency 'initial': block '{name}': the states must be finite numbers",
+                    loc,
+                )
+            )
     return out
 
 
@@ -111,6 +215,12 @@ def analyse(dg: Diagram, name: str = "", band: tuple[float, float] | None = None
 
     Zt = ratio(Gfh[:, :, op], Gvm[:, :, op], "Z_t = f_h / v_m")
     Ze = ratio(Gfe[:, :, op], Gvs[:, :, op], "Z_e = f_e / v_s")
+    ze_diag = np.abs(diagonal(Ze))
+    if not np.all(np.isfinite(ze_diag)) or np.any(ze_diag <= 1e-12 * max(1.0, ze_diag.max())):
+        raise LinearizationError(
+            "transparency: Z_e is zero at the operating point (free motion: no environment "
+            "to compare with); put the operating point in contact (transparency.initial)"
+        )
     H = None
     if env:
         top = np.concatenate([Gfh, Gvs], axis=1)  # [f_h; v_s]
@@ -169,7 +279,7 @@ def estimate_from_run(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(freqs, Z_t diagonal, Z_e diagonal) estimated from ``run_dir``'s ``signals.csv`` by
     Welch cross-spectra with the excitation, within the band and the spec's time window."""
-    from scipy.signal import coherence, csd
+    from scipy.signal import coherence, csd, welch
 
     spec = spec_of(dg)
     path = Path(run_dir) / "signals.csv"
@@ -205,9 +315,13 @@ def estimate_from_run(
         for k in ("f_h", "v_m", "f_e", "v_s"):
             freqs, s = csd(e, data[:, col[sig[k][i]]], fs=fs, nperseg=nper)
             spectra[k] = s
-        # only where the excitation drives the master's velocity
+        # only where the excitation has power (a chirp: the frequencies it swept within the
+        # window; a noise-free run has coherence 1 wherever anything moves) and drives v_m
         _, coh = coherence(e, data[:, col[sig["v_m"][i]]], fs=fs, nperseg=nper)
-        ok = (freqs >= f0) & (freqs <= f1) & (coh >= MIN_COHERENCE)
+        _, pee = welch(e, fs=fs, nperseg=nper)
+        inband = (freqs >= f0) & (freqs <= f1)
+        strong = pee >= MIN_EXCITATION * (pee[inband].max() if inband.any() else 0.0)
+        ok = inband & strong & (coh >= MIN_COHERENCE)
         sel = ok if sel is None else sel & ok
         with np.errstate(divide="ignore", invalid="ignore"):
             zt.append(spectra["f_h"] / spectra["v_m"])
@@ -217,36 +331,30 @@ def estimate_from_run(
 
 
 def write_table(results: list[Transparency], path: Path) -> None:
-    """One CSV: scenario, frequency (Hz), |Z_t|, phase Z_t (deg), |Z_e|, phase Z_e (deg) per
-    joint, and |h_ij|, phase h_ij where the hybrid matrix is known."""
+    """One CSV in long form, a row per scenario, joint and frequency: |Z_t|, phase Z_t (deg),
+    |Z_e|, phase Z_e, and, where the hybrid matrix is known, |h11|, phase h11 ... h22 of that
+    joint's two-port (blank otherwise), so scenarios of different sizes share one header."""
     from cosim.results.rundir import write_atomic
 
-    lines = []
+    hs = [f"h{a}{b}" for a in (1, 2) for b in (1, 2)]
+    head = ["scenario", "joint", "freq_hz", "abs_Zt", "deg_Zt", "abs_Ze", "deg_Ze"]
+    head += [f"{w}_{h}" for h in hs for w in ("abs", "deg")]
+    lines = [",".join(head)]
+
+    def pair(z: complex) -> list[str]:
+        return [repr(float(abs(z))), repr(float(np.degrees(np.angle(z))))]
+
     for r in results:
         n = r.Zt.shape[1]
-        head = ["scenario", "freq_hz"]
         for i in range(n):
-            head += [f"abs_Zt[{i}]", f"deg_Zt[{i}]", f"abs_Ze[{i}]", f"deg_Ze[{i}]"]
-        if r.H is not None:
-            head += [
-                f"{w}_h{a + 1}{b + 1}"
-                for a in range(2 * n)
-                for b in range(2 * n)
-                for w in ("abs", "deg")
-            ]
-        if not lines:
-            lines.append(",".join(head))
-        for k, f in enumerate(r.freqs):
-            row = [r.name, repr(float(f))]
-            for i in range(n):
-                for z in (r.Zt[k, i, i], r.Ze[k, i, i]):
-                    row += [repr(float(abs(z))), repr(float(np.degrees(np.angle(z))))]
-            if r.H is not None:
-                for a in range(2 * n):
-                    for b in range(2 * n):
-                        h = r.H[k, a, b]
-                        row += [repr(float(abs(h))), repr(float(np.degrees(np.angle(h))))]
-            lines.append(",".join(row))
+            for k, f in enumerate(r.freqs):
+                row = [r.name, str(i), repr(float(f)), *pair(r.Zt[k, i, i]), *pair(r.Ze[k, i, i])]
+                if r.H is not None:  # joint i's entries: [f_h_i; v_s_i] from [v_m_i; f_e_i]
+                    for a, b in ((i, i), (i, n + i), (n + i, i), (n + i, n + i)):
+                        row += pair(r.H[k, a, b])
+                else:
+                    row += [""] * 8
+                lines.append(",".join(row))
     write_atomic(path, "\n".join(lines) + "\n")
 
 

@@ -5,10 +5,11 @@
   folder refuses at once, naming that pid. The kernel drops the lock when its process ends,
   however it ends, so a lock file left by a killed run is stale by construction and is simply
   taken over.
-- **Only the new run's files.** A folder that held an earlier run has that run's files
-  removed before the new run writes anything (``signals.csv``, ``metrics.json``, ``run.json``,
-  ``scenario.resolved.yaml``, ``plots/*.png`` and temporary files of ours). A folder holding
-  anything else is refused with the names: nothing that a run did not write is ever deleted.
+- **Only the new run's files.** A folder that held an earlier run (its ``run.json`` there) has
+  that run's files removed before the new run writes anything (``signals.csv``,
+  ``metrics.json``, ``run.json``, ``scenario.resolved.yaml``, the plots its ``run.json`` lists,
+  temporary files of ours). A folder holding anything else, a ``signals.csv`` without a
+  ``run.json`` included, is refused with the names: nothing a run did not write is deleted.
 - **No half-written file.** JSON, YAML and plots are written to a uniquely named temporary
   file in the same folder and renamed over the target (a reader sees the old or the new
   file); on a write error the temporary file is removed and :class:`OutputWriteError` names
@@ -88,9 +89,14 @@ class RunFolder:
             raise OutputWriteError(self.path, e) from None
         lock = self.path / LOCK_NAME
         for _ in range(10):  # retried only when the lock file was replaced meanwhile
-            try:
-                fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+            try:  # never through a symbolic link: the lock must not write elsewhere
+                fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
             except OSError as e:
+                if e.errno == errno.ELOOP:
+                    raise OutputFolderError(
+                        f"{lock} is a symbolic link: a run writes its lock only into its own "
+                        "folder; remove the link"
+                    ) from None
                 raise OutputWriteError(lock, e) from None
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -131,14 +137,19 @@ class RunFolder:
         self._fd = None
 
     def clear_previous(self) -> None:
-        """Remove an earlier run's files; refuse a folder that holds anything else."""
+        """Remove an earlier run's files; refuse a folder that holds anything else. A file is
+        an earlier run's only if that run's ``run.json`` is there: the run files it names
+        (``signals.csv``, ``metrics.json``, ``scenario.resolved.yaml``, the plots it lists) and
+        temporary files of ours."""
+        previous = _previous_run(self.path / "run.json")
+        plots = set(previous.get("plots", [])) if previous is not None else set()
         stale: list[Path] = []
         foreign: list[str] = []
         for entry in sorted(self.path.iterdir()):
             name = entry.name
             if name == LOCK_NAME:
                 continue
-            if name in RUN_FILES or _ours(name):
+            if (name in RUN_FILES and previous is not None) or _ours(name):
                 if entry.is_file() or entry.is_symlink():
                     stale.append(entry)
                     continue
@@ -147,7 +158,10 @@ class RunFolder:
                 others = [
                     f.name
                     for f in inside
-                    if not (f.is_file() and (f.suffix == ".png" or _ours(f.name, plots=True)))
+                    if not (
+                        f.is_file()
+                        and (f"{PLOTS_DIR}/{f.name}" in plots or _ours(f.name, plots=True))
+                    )
                 ]
                 if not others:
                     stale.extend(inside)
@@ -171,6 +185,26 @@ class RunFolder:
                 pass
             except OSError as e:
                 raise OutputWriteError(f, f"cannot remove the earlier run's file: {e}") from None
+
+
+def _previous_run(path: Path) -> dict | None:
+    """The ``run.json`` of an earlier run in the folder, or None (absent, or not a run's)."""
+    import json
+
+    if path.is_symlink() or not path.is_file():
+        return None
+    try:
+        data = json.loads(path.read_text(encoding="utf-8")[:1_000_000])
+    except (OSError, ValueError):
+        return None
+    if not isinstance(data, dict) or "status" not in data or "versions" not in data:
+        return None
+    return data
+
+
+def is_run_folder(path: Path) -> bool:
+    """Whether ``path`` holds a run (its ``run.json``): other commands must not write there."""
+    return _previous_run(Path(path) / "run.json") is not None
 
 
 def _read_pid(fd: int) -> int | None:

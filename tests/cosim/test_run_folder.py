@@ -124,6 +124,7 @@ def test_a_file_size_limit_fails_the_run_naming_the_file_and_keeps_whole_rows(tm
     rows = whole_rows(out / "signals.csv")
     assert (out / "signals.csv").stat().st_size <= 150_000
     assert f"the first {len(rows) - 1} rows" in run["error"]
+    assert run["rows"] == len(rows) - 1  # run.json and the metrics describe the file's rows
     assert json.loads((out / "metrics.json").read_text())
     no_temporary_files(out)
 
@@ -264,7 +265,9 @@ def test_a_reused_folder_holds_only_the_new_runs_files(tmp_path):
     assert not (out / "plots").exists()
 
 
-@pytest.mark.parametrize("foreign", ["notes.txt", "plots/notes.txt", "data/"])
+@pytest.mark.parametrize(
+    "foreign", ["notes.txt", "plots/notes.txt", "plots/mine.png", "data/", "signals.csv"]
+)
 def test_a_folder_with_other_files_is_refused_and_left_alone(tmp_path, capsys, foreign):
     out = tmp_path / "o"
     target = out / foreign.rstrip("/")
@@ -276,5 +279,26 @@ def test_a_folder_with_other_files_is_refused_and_left_alone(tmp_path, capsys, f
     assert main(["run", str(DEMO), "--out", str(out)]) == 1
     err = capsys.readouterr().err
     assert "holds files that no run wrote" in err and foreign in err
-    assert target.exists() and not (out / "signals.csv").exists()
+    assert target.read_text() == "mine" if target.is_file() else target.exists()
+    assert foreign == "signals.csv" or not (out / "signals.csv").exists()  # nothing written
     assert not (out / LOCK_NAME).exists()
+
+
+def test_a_symlinked_lock_file_is_refused_and_its_target_left_alone(tmp_path, capsys):
+    precious = tmp_path / "precious.txt"
+    precious.write_text("keep me")
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / LOCK_NAME).symlink_to(precious)
+    assert main(["run", str(DEMO), "--out", str(out), "--no-plots"]) == 1
+    assert "is a symbolic link" in capsys.readouterr().err
+    assert precious.read_text() == "keep me"
+
+
+def test_other_commands_do_not_write_into_a_run_folder(tmp_path, capsys):
+    run_dir = tmp_path / "r"
+    assert main(["run", str(DEMO), "--out", str(run_dir), "--no-plots"]) == 0
+    capsys.readouterr()
+    assert main(["report", str(run_dir), "--plots", str(run_dir)]) == 1
+    assert "is a run folder" in capsys.readouterr().err
+    assert main(["run", str(DEMO), "--out", str(run_dir), "--no-plots"]) == 0  # still a run's

@@ -103,8 +103,8 @@ def test_cli_transparency_writes_table_plot_and_metrics(tmp_path, capsys):
     metrics = json.loads((out / "transparency.json").read_text())
     assert metrics["lawrence_4ch"]["transparency_log10_rms"] < 1e-7
     rows = (out / "transparency.csv").read_text().splitlines()
-    assert rows[0].startswith("scenario,freq_hz,abs_Zt[0]") and len(rows) == 1 + 2 * 200
-    assert float(rows[1].split(",")[1]) == pytest.approx(0.5)
+    assert rows[0].startswith("scenario,joint,freq_hz,abs_Zt") and len(rows) == 1 + 2 * 200
+    assert float(rows[1].split(",")[2]) == pytest.approx(0.5)
     assert (out / "transparency.png").stat().st_size > 10_000
 
 
@@ -112,7 +112,6 @@ def test_cli_transparency_writes_table_plot_and_metrics(tmp_path, capsys):
     "argv, pattern",
     [
         (["scenarios/demo/msd_pd.yaml"], "no 'transparency:' section"),
-        ([str(ARCH / "peb.yaml"), "--band", "10:1"], "expected 0 < F0 < F1"),
         ([str(ARCH / "peb.yaml"), "--from-run", "a", "--from-run", "b"], "one run per scenario"),
     ],
 )
@@ -135,3 +134,32 @@ def test_a_run_reports_the_models_transparency_so_variants_rank_in_one_report(tm
     assert main(["report", *runs, "--no-paper"]) == 0
     table = capsys.readouterr().out
     assert "transparency_log10_rms" in table and "rmse_position" in table
+
+
+@pytest.mark.parametrize("band", ["10:1", "abc", "0:5"])
+def test_a_bad_band_is_a_usage_error(band, capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["transparency", str(ARCH / "peb.yaml"), "--band", band])
+    assert e.value.code == 2 and "--band" in capsys.readouterr().err
+
+
+def test_from_run_must_be_a_run_of_that_scenario(tmp_path, capsys):
+    assert main(["run", str(ARCH / "dfr.yaml"), "--out", str(tmp_path / "dfr"), "--no-plots"]) == 0
+    capsys.readouterr()
+    argv = ["transparency", str(ARCH / "peb.yaml"), "--from-run", str(tmp_path / "dfr")]
+    assert main([*argv, "--out", str(tmp_path / "t")]) == 1
+    assert "is a run of" in capsys.readouterr().err and not (tmp_path / "t").exists()
+    (tmp_path / "copy").mkdir()
+    (tmp_path / "copy" / "signals.csv").write_text("time\n0\n")
+    argv = ["transparency", str(ARCH / "peb.yaml"), "--from-run", str(tmp_path / "copy")]
+    assert main([*argv, "--out", str(tmp_path / "t")]) == 1
+    assert "not a run folder" in capsys.readouterr().err
+
+
+def test_scenarios_with_the_same_name_keep_their_results_apart(tmp_path):
+    other = tmp_path / "peb.yaml"
+    other.write_text("extends: architectures/peb.yaml\nsolver: {stop: 1.0}\n")
+    out = tmp_path / "t"
+    assert main(["transparency", str(ARCH / "peb.yaml"), str(other), "--out", str(out)]) == 0
+    names = set(json.loads((out / "transparency.json").read_text()))
+    assert len(names) == 2 and all(n.endswith("peb") for n in names)
