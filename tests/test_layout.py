@@ -14,7 +14,7 @@ PACKAGES = ("cosim", "blocks", "fmus")
 
 #: rooms from the bottom up; a module may import its own room and the rooms below it
 ROOMS: list[tuple[str, tuple[str, ...]]] = [
-    ("base", ("cosim.errors", "cosim._version")),
+    ("base", ("cosim.errors", "cosim._version", "=cosim")),  # =: the package __init__ alone
     ("fmu build", ("fmus",)),
     ("engine", ("cosim.engine",)),
     ("scenario files", ("cosim.scenario",)),
@@ -23,7 +23,7 @@ ROOMS: list[tuple[str, tuple[str, ...]]] = [
     ("compiled engine", ("cosim.compiled",)),
     ("results", ("cosim.results",)),
     ("analysis", ("cosim.analysis",)),
-    ("API and CLI", ("cosim.api", "cosim.cli", "cosim.testing", "cosim.__main__", "cosim")),
+    ("API and CLI", ("cosim.api", "cosim.cli", "cosim.testing", "cosim.__main__")),
 ]
 
 
@@ -74,6 +74,10 @@ def room_of(module: str) -> int:
     best, rank = -1, -1
     for r, (_, prefixes) in enumerate(ROOMS):
         for p in prefixes:
+            if p.startswith("="):  # this module only, not its subpackages
+                if module == p[1:]:
+                    return r
+                continue
             if (module == p or module.startswith(p + ".")) and len(p) > best:
                 best, rank = len(p), r
     assert rank >= 0, f"module {module} belongs to no room: add it to ROOMS"
@@ -162,3 +166,22 @@ def test_block_maths_have_one_code_path():
         if isinstance(node, ast.Name) and node.id == "Sym"
     ]
     assert offenders == []
+
+
+@pytest.mark.parametrize(
+    "module", ["cosim.errors", "cosim.engine.master", "cosim.scenario.loader", "cosim.fmi.model"]
+)
+def test_importing_a_room_loads_no_room_above_it(module):
+    """What Python really loads (package __init__ files included), not only what the module's
+    own imports say: a lower room must be usable without the rooms above it."""
+    import subprocess
+    import sys
+
+    code = f"import sys, {module}; print('\\n'.join(sorted(sys.modules)))"
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT
+    ).stdout.split()
+    mine = room_of(module)
+    known = set(modules())
+    above = [m for m in out if m in known and room_of(m) > mine]
+    assert above == []

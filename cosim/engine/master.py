@@ -32,6 +32,7 @@ numerical method generated as one function, which gives this interpreter's resul
 
 from __future__ import annotations
 
+import importlib
 import math
 import struct
 import time
@@ -291,7 +292,13 @@ class Master:
         """Generate the run function once (``solver.engine: compiled``); note why not."""
         if self.engine == "interpreted" or self.compiled is not None:
             return
-        if _COMPILER is None:
+        if _COMPILER is None:  # plugged in by name on first use, as the registry loads blocks
+            try:
+                importlib.import_module("cosim.compiled")
+            except ImportError as e:  # pragma: no cover - a broken install
+                self.engine_note = f"interpreted: the compiled engine cannot be loaded ({e})"
+                return
+        if _COMPILER is None:  # pragma: no cover
             self.engine_note = "interpreted: the compiled engine (cosim.compiled) is not loaded"
             return
         try:
