@@ -41,13 +41,14 @@ MODELS = ("spring_damper", "hunt_crossley")
 def wall_force(d, d_dot, k, b, lam, exponent, model):
     """The wall's normal force ``F >= 0`` for penetration ``d`` (m) and its rate ``d_dot``
     (m/s): 0 out of contact, the model's force clamped at 0 in contact."""
-    touching = d > 0.0  # d <= 0: no contact
+    apart = d <= 0.0  # no contact (a NaN is not apart: it reaches the output)
     if model == "hunt_crossley":
-        dn = select(touching, d, 0.0) ** exponent  # d^n (the base kept >= 0)
+        dn = select(apart, 0.0, d) ** exponent  # d^n (the base kept >= 0)
         push = k * dn + lam * dn * d_dot  # k d^n + lambda d^n d_dot
     else:
         push = k * d + b * d_dot  # k d + b d_dot
-    return select(touching, select(push > 0.0, push, 0.0), 0.0)  # never pulling
+    # never pulling; written so that a NaN (of q, or inf * 0) is passed on, not taken for 0
+    return select(apart, 0.0, select(push < 0.0, 0.0, push))
 
 
 @register("contact")

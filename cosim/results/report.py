@@ -67,15 +67,19 @@ def _when(run: dict) -> str:
 
 
 def report(dirs: list[Path], *, paper: bool = True, markdown: bool = False) -> str:
-    """The table as text (or markdown)."""
+    """The table as text (or markdown); with ``paper``, Table 3's columns beside the runs when
+    one of them is of a scenario in ``scenarios/paper/``."""
     cols: list[tuple[str, dict[str, float]]] = []
     notes = []
+    of_paper = False
     for d in dirs:
         name, metrics, run = load_run(d)
         label = name if name not in [c for c, _ in cols] else f"{name} ({d})"
         cols.append((label, metrics))
+        of_paper |= "paper" in Path(str(run.get("scenario", ""))).parts
         if run.get("status") != "complete":
             notes.append(f"{label}: {run.get('status')} at t = {_when(run)}")
+    paper = paper and of_paper  # Table 3 beside runs of the paper's scenarios only
     if paper:
         cols += list(PAPER_TABLE3.items())
     given = {k for _, m in cols for k in m}  # rows that some column has (Table 3's first)

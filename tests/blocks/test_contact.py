@@ -239,3 +239,12 @@ solver: {{step: 1.0e-4, stop: 0.05}}
 """,
         c=c,
     )
+
+
+@pytest.mark.parametrize("model", ["spring_damper", "hunt_crossley"])
+def test_a_nan_position_is_passed_on_not_taken_for_no_contact(model):
+    from blocks.contact import wall_force
+
+    assert math.isnan(wall_force(math.nan, 0.0, 1000.0, 10.0, 5.0, 1.5, model))
+    assert math.isnan(wall_force(math.inf, 0.0, 1000.0, 10.0, 5.0, 1.5, "hunt_crossley"))
+    assert wall_force(-0.01, 0.0, 1000.0, 10.0, 5.0, 1.5, model) == 0.0

@@ -58,11 +58,17 @@ def test_every_shipped_scenario_compiles_to_the_interpreters_bits(path):
         a, b = np.frombuffer(ri.data), np.frombuffer(rc.data)
         assert a.shape == b.shape and np.array_equal(a.view(np.int64), b.view(np.int64)), engine
         assert ri.loop_stats == rc.loop_stats
-    # every block is inlined except the FMUs, which are called; then C cannot run it
-    fmus = {n for n, nd in mc.dg.nodes.items() if nd.block.type_name == "fmu"}
-    assert {c.split(".")[0] for c in mc.compiled.called} == fmus
+    # every block is inlined except the FMUs and the packet channels (their ring of packets
+    # is indexed by data), which are called; then C cannot run it
+    called = {
+        n
+        for n, nd in mc.dg.nodes.items()
+        if nd.block.type_name == "fmu"
+        or (nd.block.type_name == "channel" and not nd.params.passthrough)
+    }
+    assert {c.split(".")[0] for c in mc.compiled.called} == called
     assert runs["python"][0].engine_used == "python"
-    assert mc.engine_used == ("python" if fmus else "c"), mc.engine_note
+    assert mc.engine_used == ("python" if called else "c"), mc.engine_note
 
 
 def test_the_loops_invariant_work_is_hoisted_out_of_the_iteration():

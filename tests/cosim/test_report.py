@@ -231,3 +231,10 @@ def test_report_shows_only_the_rows_some_run_has_and_tiny_values_readably(tmp_pa
     row = next(line for line in lines if line.startswith("rmse_force"))
     assert row.split()[1:] == ["4.96e-11", "0.6312"]
     assert next(line for line in lines if line.startswith("big")).split()[1] == "2.5e+07"
+
+
+def test_table_3_only_beside_runs_of_the_papers_scenarios(tmp_path, capsys):
+    a = fake_run(tmp_path / "a", "scenarios/architectures/adaptive_4ch.yaml", {"rmse_q1": 0.05})
+    assert main(["report", str(a)]) == 0
+    out = capsys.readouterr().out
+    assert "paper" not in out.splitlines()[0] and "Table 3" not in out
