@@ -48,7 +48,8 @@ def run_both(sc, engines=("interpreted", "compiled")):
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
 def test_every_shipped_scenario_compiles_to_the_interpreters_bits(path):
-    sc = api.load(path, ["solver.stop=1.5"] if "paper" in path.parts else None)
+    short = "paper" in path.parts or "delay" in path.parts  # long runs: their first 1.5 s
+    sc = api.load(path, ["solver.stop=1.5"] if short else None)
     runs = run_both(sc, ("interpreted", "python", "compiled"))
     _, ri = runs["interpreted"]
     for engine in ("python", "compiled"):

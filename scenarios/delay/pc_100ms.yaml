@@ -1,0 +1,6 @@
+description: >
+  pc_20ms.yaml with a round trip of 100 ms: 50 ms each way (50 steps at h = 1 ms).
+extends: pc_20ms.yaml
+blocks:
+  forward: {params: {delay: 0.05, buffer: 58}}     # buffer: the packets in flight (delay/h + 8)
+  backward: {params: {delay: 0.05, buffer: 58}}
