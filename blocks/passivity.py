@@ -188,3 +188,74 @@ class PassivityController(_Sampled):
 
     def update(self, t, x, u, p):
         return [c[2] for c in self._law(x, u, p)]  # E(k), as output at t_k
+
+
+@register("tdpn_controller")
+class TDPNController(_Sampled):
+    """Passivity controller of one port of a delayed two-port: the time-domain passivity
+    network of Ryu, Artigas and Preusche (2010), "A passivity-based controller for bilateral
+    teleoperation with time-varying delay" / "Passivity-based control of haptic teleoperation
+    with time delay". Each port splits its power ``P = f v`` (into the network, W) into input
+    and output energy and receives the other port's input energy ``E_ref`` through the
+    channel; it never gives out more than the other side has put in::
+
+        E_in(k)   = E_in(k-1) + max(P, 0) dT                 sent to the other port (J)
+        E_pre(k)  = E_out(k-1) + max(-P, 0) dT               output energy before damping
+        W(k)      = E_ref(k) - E_pre(k)                      what this port may still give
+        alpha(k)  = -W / (dT v^2)  if W < 0 and v^2 dT > 0, else 0        (N s/m)
+        f_out(k)  = f + alpha v
+        E_out(k)  = E_pre - alpha v^2 dT               = E_ref where the damper acts
+
+    so ``E_out <= E_ref`` at every sample (``E_ref`` is the other port's ``E_in`` of a delay
+    ago, never more than now): the energy both ports give out never exceeds what both have put
+    in, whatever the delay, and the two-port is passive. Signs as ``passivity_controller``'s:
+    ``f v`` is power into the network at this port (impedance causality: velocity ``v`` in,
+    force ``f_out`` out). States ``E_in``, ``E_out``; outputs with feedthrough from ``f``,
+    ``v`` (and ``E_ref`` for ``f_out``, ``alpha``, ``E_out``).
+    """
+
+    params = (Param("n", 1, "number of channels", "int", minimum=1), _SAMPLE_TIME)
+    inputs = (
+        Port("f", "n", "force of the network, along v (N)"),
+        Port("v", "n", "velocity of the port (m/s)"),
+        Port("E_ref", "n", "the other port's input energy, as received (J)"),
+    )
+    outputs = (
+        Port("f_out", "n", "f + alpha v (N)", feedthrough=("f", "v", "E_ref")),
+        Port("alpha", "n", "damping of the controller (N s/m)", feedthrough=("f", "v", "E_ref")),
+        Port("E_in", "n", "this port's input energy, to send (J)", feedthrough=("f", "v")),
+        Port("E_out", "n", "this port's output energy (J)", feedthrough=("f", "v", "E_ref")),
+    )
+    states = (
+        State("E_in", "n", 0.0, "input energy up to t_(k-1) (J)"),
+        State("E_out", "n", 0.0, "output energy up to t_(k-1) (J)"),
+    )
+
+    def _law(self, x, u, p):
+        """Per channel ``(f_out, alpha, E_in, E_out)`` at the sample of ``u``."""
+        dT = p.sample_time
+        n = p.n
+        out = []
+        for i in range(n):
+            E_in, E_out = x[i], x[n + i]
+            f, v, E_ref = u[0][i], u[1][i], u[2][i]
+            P = f * v  # power into the network (W)
+            E_in_k = E_in + select(P > 0.0, P, 0.0) * dT  # + max(P, 0) dT
+            E_pre = E_out + select(P < 0.0, -P, 0.0) * dT  # + max(-P, 0) dT
+            W = E_ref - E_pre  # what this port may still give out (J)
+            d = (v * v) * dT  # v^2 dT
+            moving = d > 0.0
+            deficit = select(moving, W, 0.0)
+            alpha = select(deficit < 0.0, -deficit / select(moving, d, 1.0), 0.0)
+            f_out = f + alpha * v  # f + alpha v
+            E_out_k = E_pre - select(alpha > 0.0, alpha * d, 0.0)  # the damper's share back
+            out.append((f_out, alpha, E_in_k, E_out_k))
+        return out
+
+    def output(self, t, x, u, p):
+        law = self._law(x, u, p)
+        return tuple([c[j] for c in law] for j in range(4))
+
+    def update(self, t, x, u, p):
+        law = self._law(x, u, p)
+        return [c[2] for c in law] + [c[3] for c in law]

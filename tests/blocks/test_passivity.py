@@ -268,3 +268,61 @@ def test_passivity_blocks_give_the_same_bits_in_every_engine():
 def test_law_sums_match_math():  # the closed forms used above
     assert sum_sin(5, 0.3) == pytest.approx(sum(math.sin(k * 0.3) for k in range(6)))
     assert sum_cos(5, 0.3) == pytest.approx(sum(math.cos(k * 0.3) for k in range(6)))
+
+
+# -- tdpn_controller: the two-port form ----------------------------------------------------------
+
+
+def test_tdpn_law_by_hand():
+    from blocks.passivity import TDPNController
+
+    blk = TDPNController()
+    p = make_params(blk, sample_time=0.01)
+    # input power: E_in grows, nothing to damp
+    f_out, alpha, E_in, E_out = blk.output(0.0, [0.0, 0.0], [[2.0], [3.0], [0.0]], p)
+    assert (f_out, alpha, E_in, E_out) == ([2.0], [0.0], [0.06], [0.0])
+    # output power 0.06 J with only 0.02 J received: damp 0.04 J: alpha = 0.04 / (0.01 * 9)
+    f_out, alpha, E_in, E_out = blk.output(0.0, [0.5, 0.0], [[-2.0], [3.0], [0.02]], p)
+    assert alpha[0] == pytest.approx(0.04 / 0.09)
+    assert E_out[0] == pytest.approx(0.02) and E_in[0] == 0.5
+    assert f_out[0] == pytest.approx(-2.0 + alpha[0] * 3.0)
+    assert f_out[0] * 3.0 * 0.01 == pytest.approx(-0.02)  # it gives out exactly what it got
+
+
+def test_a_delayed_two_port_with_tdpn_at_both_ends_generates_no_energy():
+    """Random forces and velocities at both ports (an active network in between), the input
+    energies exchanged through 5-step delays: each port's output energy stays below what the
+    other port put in a delay ago, so the two-port's net input never goes negative."""
+    text = """\
+blocks:
+  fm: {type: expression, params: {expr: "3*sin(7*t) + 2*cos(13*t)"}}
+  vm: {type: expression, params: {expr: "sin(5*t) - 0.7*cos(11*t)"}}
+  fs: {type: expression, params: {expr: "-2*sin(9*t + 1)"}}
+  vs: {type: expression, params: {expr: "cos(6*t) + 0.4*sin(17*t)"}}
+  pm: {type: tdpn_controller, params: {sample_time: 0.01}}
+  ps: {type: tdpn_controller, params: {sample_time: 0.01}}
+  to_s: {type: channel, params: {delay: 0.05, buffer: 13}}
+  to_m: {type: channel, params: {delay: 0.05, buffer: 13}}
+  energy: {type: passivity_observer, params: {ports: 2, sample_time: 0.01}}
+connections:
+  - fm.y -> pm.f
+  - vm.y -> pm.v
+  - fs.y -> ps.f
+  - vs.y -> ps.v
+  - pm.E_in -> to_s.u
+  - to_s.y -> ps.E_ref
+  - ps.E_in -> to_m.u
+  - to_m.y -> pm.E_ref
+  - pm.f_out -> energy.f1
+  - vm.y -> energy.v1
+  - ps.f_out -> energy.f2
+  - vs.y -> energy.v2
+solver: {step: 0.01, stop: 20.0}
+"""
+    res = api.run(scenario(text))
+    assert res.status == "complete"
+    E = res["energy.E[0]"]
+    assert E.min() > -1e-9  # the network with its controllers is passive
+    for me, other in (("pm", "to_m"), ("ps", "to_s")):
+        assert np.all(res[f"{me}.E_out[0]"] <= res[f"{other}.y[0]"] + 1e-12)
+    assert res["pm.alpha[0]"].max() > 0 and res["ps.alpha[0]"].max() > 0  # both acted

@@ -213,6 +213,7 @@ MUST_TRACE = {
     "passivity_controller",
     "passivity_observer",
     "pd_controller",
+    "tdpn_controller",
     "pid",
     "robot2dof",
     "state_space",

@@ -19,7 +19,10 @@ from cosim.scenario.yamlio import load_yaml_file
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 DELAY = SCENARIOS / "delay"
-NAMES = ["dfr_0ms", "dfr_20ms", "dfr_100ms", "wave_20ms", "wave_100ms", "pc_20ms", "pc_100ms"]
+NAMES = [
+    "dfr_0ms", "dfr_20ms", "dfr_100ms", "wave_20ms", "wave_100ms", "pc_20ms", "pc_100ms",
+    "tdpn_20ms", "tdpn_100ms",
+]  # fmt: skip
 H = 0.001  # s: solver.step of the base
 ROUND_TRIP = {"0ms": 0.0, "20ms": 0.02, "100ms": 0.1}  # s
 
@@ -81,6 +84,7 @@ def test_the_channels_carry_the_round_trip_in_whole_steps(name):
         ("dfr_100ms", "dfr_0ms.yaml"),
         ("wave_100ms", "wave_20ms.yaml"),
         ("pc_100ms", "pc_20ms.yaml"),
+        ("tdpn_100ms", "tdpn_20ms.yaml"),
     ],
 )
 def test_a_longer_delay_is_a_diff_of_the_delays_only(name, base):
@@ -190,3 +194,14 @@ def test_the_readme_table_is_these_runs(runs):
                 assert got is None, (name, metric)
             else:  # three significant digits (two for a rounding-sized energy)
                 assert got == pytest.approx(value, rel=5e-3, abs=1e-12), (name, metric)
+
+
+@pytest.mark.parametrize("name, plain", [("tdpn_20ms", "dfr_20ms"), ("tdpn_100ms", "dfr_100ms")])
+def test_the_two_port_controller_keeps_the_teleoperator_passive(runs, name, plain):
+    """Ryu, Artigas and Preusche's network: no energy generated at any delay, bounded, and the
+    slave still follows (it is not frozen by the dampers)."""
+    m, p = runs[name].metrics, runs[plain].metrics
+    assert p["energy_min"] < -0.01 and m["energy_min"] > -1e-9
+    assert m["position_peak"] < 0.053
+    assert m["rmse_position"] < 0.006 and m["rmse_force"] < p["rmse_force"]
+    assert m["alpha_peak_m"] > 0 and m["alpha_peak_s"] > 0  # both ports' dampers acted
