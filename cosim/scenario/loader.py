@@ -315,6 +315,18 @@ def _parse_solver(raw: YMap, problems: list[Problem]) -> SolverSpec:
                     node.where("step"),
                 )
             )
+        elif max(abs(s.start), abs(s.stop)) * 2.0**-52 * 1e6 > s.step:
+            # the times t = start + k step must stay distinct to about one part in a million
+            problems.append(
+                Problem(
+                    "solver",
+                    f"solver.step ({s.step:g} s) is below the time resolution at "
+                    f"{max(abs(s.start), abs(s.stop)):g} s (doubles: about "
+                    f"{max(abs(s.start), abs(s.stop)) * 2.0**-52:.3g} s): recorded times would "
+                    "repeat; start nearer 0 or use a longer step",
+                    node.where("step"),
+                )
+            )
         elif abs(n - round(n)) > 1e-6 * max(1.0, n):
             problems.append(
                 Problem(

@@ -570,3 +570,12 @@ def test_a_copied_variant_extends_the_shipped_base_from_anywhere(tmp_path):
         r"\S+/scenarios/architectures/nope.yaml\)",
     ):
         api.load(tmp_path / "other.yaml")
+
+
+BLOCK = "blocks: {c: {type: constant}}\n"
+
+
+def test_a_step_below_the_time_resolution_is_refused():
+    with pytest.raises(ScenarioError, match=r"below the time resolution .* times would repeat"):
+        api.loads(BLOCK + "solver: {start: 1.0e13, step: 0.001, stop: 1.0000000000001e13}\n")
+    api.loads(BLOCK + "solver: {start: 1.0e6, step: 0.001, stop: 1000001.0}\n")  # fine there
