@@ -91,40 +91,15 @@ def graph() -> dict[str, set[str]]:
 
 
 def cycles(edges: dict[str, set[str]]) -> list[list[str]]:
-    """The strongly connected components with more than one module (Tarjan)."""
-    index: dict[str, int] = {}
-    low: dict[str, int] = {}
-    stack: list[str] = []
-    on: set[str] = set()
-    out: list[list[str]] = []
-    counter = [0]
+    """The strongly connected components with more than one module (the engine's own SCC
+    finder, which also finds the diagrams' algebraic loops)."""
+    from cosim.engine.diagram import strongly_connected
 
-    def visit(v: str) -> None:
-        index[v] = low[v] = counter[0]
-        counter[0] += 1
-        stack.append(v)
-        on.add(v)
-        for w in sorted(edges.get(v, ())):
-            if w not in index:
-                visit(w)
-                low[v] = min(low[v], low[w])
-            elif w in on:
-                low[v] = min(low[v], index[w])
-        if low[v] == index[v]:
-            comp = []
-            while True:
-                w = stack.pop()
-                on.discard(w)
-                comp.append(w)
-                if w == v:
-                    break
-            if len(comp) > 1:
-                out.append(sorted(comp))
-
-    for v in sorted(edges):
-        if v not in index:
-            visit(v)
-    return out
+    full = {v: set(ws) for v, ws in edges.items()}
+    for ws in edges.values():
+        for w in ws:
+            full.setdefault(w, set())
+    return sorted(sorted(c) for c in strongly_connected(full) if len(c) > 1)
 
 
 def test_the_cycle_finder_finds_a_cycle():

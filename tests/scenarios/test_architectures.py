@@ -10,18 +10,10 @@ import pytest
 
 from cosim import api
 from cosim.scenario.yamlio import load_yaml_file
+from tests.scenarios.conftest import leaves
 
 ARCH = Path(__file__).resolve().parents[2] / "scenarios" / "architectures"
 VARIANTS = ["peb", "dfr", "lawrence_4ch"]
-
-
-def leaves(node, path=()):
-    """The key paths of a YAML tree's leaves."""
-    if isinstance(node, dict):
-        for k, v in node.items():
-            yield from leaves(v, (*path, k))
-    else:
-        yield path
 
 
 @pytest.mark.parametrize("name", VARIANTS)

@@ -16,6 +16,7 @@ import pytest
 from cosim import api
 from cosim.scenario.extends import load_raw
 from cosim.scenario.yamlio import load_yaml_file
+from tests.scenarios.conftest import leaves
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 DELAY = SCENARIOS / "delay"
@@ -33,15 +34,6 @@ def runs():
     out = {n: api.run(DELAY / f"{n}.yaml") for n in NAMES}
     out["dfr"] = api.run(SCENARIOS / "architectures" / "dfr.yaml")
     return out
-
-
-def leaves(node, path=()):
-    """The key paths of a YAML tree's leaves."""
-    if isinstance(node, dict):
-        for k, v in node.items():
-            yield from leaves(v, (*path, k))
-    else:
-        yield path
 
 
 def test_the_folder_holds_exactly_the_scenarios_tested():
