@@ -456,7 +456,7 @@ class _Translator:
                 self.shapes[kind] = (shape1, shape2)
                 if kind == ERR_STATES:  # the interpreter's per-block test, then the failure
                     for blk in c.args[1].elts:
-                        if isinstance(blk, ast.Tuple):
+                        if isinstance(blk, ast.Tuple) and blk.elts:  # a block without states
                             xs = [self.expr(x, None) for x in blk.elts]
                             E(
                                 f"if (!isfinite({' + '.join(['0.0', *xs])}) && !("

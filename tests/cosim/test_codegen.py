@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from cosim import api
 from cosim.compiled.program import Program
 from cosim.compiled.trace import trace_block
-from cosim.engine.block import Port, StaticBlock
+from cosim.engine.block import SUBSTEPS, ContinuousBlock, Param, Port, State, StaticBlock
 from cosim.engine.master import Master
 from cosim.engine.registry import block_types, register
 from cosim.engine.symbolic import Sym, apply
@@ -417,3 +417,34 @@ solver: {step: 0.1, stop: 1.0}
     assert same_bits(
         np.frombuffer(runs["interpreted"][1].data), np.frombuffer(runs["compiled"][1].data)
     )
+
+
+@register("test_no_states")
+class NoStates(ContinuousBlock):
+    """A continuous block whose state has size 0 for these parameters."""
+
+    params = (Param("n", 0, "states", "int"), SUBSTEPS)
+    inputs = (Port("u", 1),)
+    outputs = (Port("y", 1),)
+    states = (State("x", "n", 0.0),)
+
+    def output(self, t, x, u, p):
+        return ([2.0 * u[0][0]],)
+
+    def derivative(self, t, x, u, p):
+        return []
+
+
+def test_a_block_whose_state_is_empty_compiles_to_c():
+    sc = scenario("""\
+blocks:
+  s: {type: expression, params: {expr: "sin(t)"}}
+  z: {type: test_no_states}
+  i: {type: integrator}
+connections: [s.y -> z.u, z.y -> i.u]
+solver: {step: 0.01, stop: 0.5}
+""")
+    runs = run_both(sc, ("interpreted", "compiled"))
+    m, rc = runs["compiled"]
+    assert m.engine_used == "c", m.engine_note  # the C was '!isfinite(0.0) && !()' before
+    assert same_bits(np.frombuffer(runs["interpreted"][1].data), np.frombuffer(rc.data))
