@@ -302,6 +302,26 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(fn=cmd_report)
 
+    p = sub.add_parser("sweep", help="many runs: a grid of parameters times noise seeds")
+    p.add_argument("scenarios", nargs="+", help="scenario files (paired on the same seeds)")
+    p.add_argument(
+        "--grid", action="append", default=[], metavar="BLOCK.PARAM=V1,V2,...",
+        help="a swept parameter (repeatable: the cartesian product)",
+    )  # fmt: skip
+    p.add_argument(
+        "--zip", action="append", default=[], metavar="BLOCK.PARAM=V1,V2,...",
+        help="parameters varied together (same number of values each)",
+    )  # fmt: skip
+    p.add_argument("--seeds", metavar="A:B", help="noise seeds A to B-1 (every noise block)")
+    p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="a Dask distributed scheduler")
+    p.add_argument("--out", default="runs/sweep", help="folder for runs.csv, summary.csv, plots")
+    p.add_argument(
+        "--keep-signals", action="store_true", help="keep each run's folder (DIR/runs/KEY)"
+    )
+    p.add_argument("--allow-extends", action="append", default=None, metavar="DIR")
+    p.set_defaults(fn=cmd_sweep)
+
     p = sub.add_parser(
         "transparency",
         help="Z_t (what the operator feels) against Z_e, from the linearized diagram and runs",
@@ -385,6 +405,43 @@ def _run_of(run_dir: Path, scenario: str) -> None:
             f"--from-run {run_dir} is a run of {recorded}, not of {scenario}: give the runs in "
             "the scenarios' order"
         )
+
+
+def cmd_sweep(args) -> int:
+    """Plan (every point validated first), run what is not done yet, summarise."""
+    from cosim import sweep as sw
+
+    out = Path(args.out)
+    _not_a_run_folder(out, "--out")
+    if args.workers is not None and args.workers < 1:
+        raise CosimError(f"--workers {args.workers}: expected at least 1")
+    specs = sw.plan(
+        args.scenarios,
+        sw.parse_axes(args.grid, "--grid"),
+        sw.parse_axes(args.zip, "--zip"),
+        sw.parse_seeds(args.seeds),
+        allow_extends=args.allow_extends or (),
+        keep_signals=(out / "runs") if args.keep_signals else None,
+    )
+    bar = sw.progress_bar()
+    try:
+        res = sw.execute(specs, out, workers=args.workers, scheduler=args.scheduler, progress=bar)
+    finally:
+        if bar is not None:
+            sys.stderr.write("\n")
+    failed = [r for r in res.rows if r["status"] != "complete"]
+    print(
+        terminal_safe(
+            f"{len(specs)} runs: {res.ran} run now, {res.skipped} already complete, "
+            f"{len(failed)} failed; {out / 'runs.csv'}, {out / 'summary.csv'}"
+        )
+    )
+    for r in failed[:5]:
+        _err(f"failed: {r['scenario']} {r['point']} seed {r['seed']}: {r.get('error')}")
+    if res.interrupted:
+        _err(f"{res.interrupted}: rerun the same command to finish the sweep")
+        return 1
+    return 1 if failed else 0
 
 
 def _unique_names(paths: list[str]) -> list[str]:

@@ -23,7 +23,7 @@ ROOMS: list[tuple[str, tuple[str, ...]]] = [
     ("compiled engine", ("cosim.compiled",)),
     ("results", ("cosim.results",)),
     ("analysis", ("cosim.analysis",)),
-    ("API and CLI", ("cosim.api", "cosim.cli", "cosim.testing", "cosim.__main__")),
+    ("API and CLI", ("cosim.api", "cosim.cli", "cosim.testing", "cosim.sweep", "cosim.__main__")),
 ]
 
 
