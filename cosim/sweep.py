@@ -420,7 +420,18 @@ def plot_summary(summary: list[dict[str, Any]], params: list[str], folder: Path)
     import matplotlib.pyplot as plt
 
     made: list[Path] = []
+    points = [json.loads(s["point"]) for s in summary]
     for param in params:
+        # parameters that vary with this one (a --zip group) do not split the lines
+        tied = {
+            q
+            for q in params
+            if q != param
+            and all(
+                len({pt.get(q) for pt in points if pt.get(param) == v}) == 1
+                for v in {pt.get(param) for pt in points}
+            )
+        }
         for metric in sorted({s["metric"] for s in summary}):
             lines: dict[str, list[tuple[float, float, float, float]]] = {}
             for s in summary:
@@ -431,7 +442,9 @@ def plot_summary(summary: list[dict[str, Any]], params: list[str], folder: Path)
                     x = float(point[param])
                 except (KeyError, ValueError):
                     continue
-                rest = ", ".join(f"{k}={v}" for k, v in point.items() if k != param)
+                rest = ", ".join(
+                    f"{k}={v}" for k, v in point.items() if k != param and k not in tied
+                )
                 label = Path(s["scenario"]).stem + (f" ({rest})" if rest else "")
                 lines.setdefault(label, []).append((x, s["mean"], s["ci95_low"], s["ci95_high"]))
             if not lines or all(len(v) < 2 for v in lines.values()):
