@@ -161,3 +161,11 @@ def test_zipped_axes_vary_together(scen, tmp_path):
         {"plant.k": "4", "plant.b": "2"},
     ]
     json.dumps([s.overrides for s in specs])  # plain data, sent to workers as it is
+
+
+def test_a_zipped_axis_plots_one_line_per_scenario(scen, tmp_path):
+    a, _ = scen
+    axes = sweep.parse_axes(["plant.k=1,4,16", "plant.b=0.5,1,2"], "--zip")
+    res = sweep.execute(sweep.plan([str(a)], [], axes, [0, 1]), tmp_path / "o", workers=2)
+    names = sorted(p.name for p in res.files if p.suffix == ".png")
+    assert names == ["rmse_q_vs_plant.b.png", "rmse_q_vs_plant.k.png"]  # one figure per axis
