@@ -31,7 +31,7 @@ import os
 import sys
 import time
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -265,6 +265,8 @@ def execute(
                         _on_processes(todo, workers, record)
                 except KeyboardInterrupt as e:
                     outcome.interrupted = describe_interrupt(e, 0.0).split(" at t=")[0]
+                except BrokenExecutor as e:  # a worker process died (killed, out of memory)
+                    outcome.interrupted = f"a worker process was lost ({e})"
             outcome.rows = [done[s.key] for s in specs if s.key in done]
             outcome.files = write_outputs(outcome.rows, out)
             return outcome

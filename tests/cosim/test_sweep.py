@@ -169,3 +169,29 @@ def test_a_zipped_axis_plots_one_line_per_scenario(scen, tmp_path):
     res = sweep.execute(sweep.plan([str(a)], [], axes, [0, 1]), tmp_path / "o", workers=2)
     names = sorted(p.name for p in res.files if p.suffix == ".png")
     assert names == ["rmse_q_vs_plant.b.png", "rmse_q_vs_plant.k.png"]  # one figure per axis
+
+
+def dies_on_seed_2(spec):
+    """A worker that is killed on the run of seed 2 (module level: pickled by name)."""
+    import os
+    import signal
+
+    if spec.seed == 2:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return REAL_RUN_ONE(spec)
+
+
+REAL_RUN_ONE = sweep.run_one
+
+
+def test_a_lost_worker_stops_the_sweep_with_what_was_done(scen, tmp_path, monkeypatch):
+    """A worker killed mid-sweep: the finished runs are kept, and a rerun finishes the rest."""
+    a, _ = scen
+    specs = sweep.plan([str(a)], [], [], list(range(4)))
+    monkeypatch.setattr(sweep, "run_one", dies_on_seed_2)
+    res = sweep.execute(specs, tmp_path / "o", workers=2)
+    assert res.interrupted and "worker process was lost" in res.interrupted
+    monkeypatch.setattr(sweep, "run_one", REAL_RUN_ONE)
+    again = sweep.execute(specs, tmp_path / "o", workers=2)
+    assert again.interrupted is None and again.ran == 4 - res.ran
+    assert sorted(r["seed"] for r in again.rows) == [0, 1, 2, 3]
