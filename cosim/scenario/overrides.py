@@ -1,5 +1,5 @@
 """``--set`` overrides: ``block.param=value``, ``block.initial.state=value`` and
-``solver.key=value`` applied to a merged scenario tree, each value read with the scenario
+``solver.key=value`` and ``transparency.key=value`` applied to a merged scenario tree, each value read with the scenario
 files' own YAML schema, each problem with what was expected.
 """
 
@@ -34,10 +34,10 @@ def apply_overrides(raw: YMap, sets: list[str]) -> YMap:
         if len(parts) < 2 or not all(parts):
             problems.append(Problem("override", f"'--set {s}': expected NAME.PARAM=VALUE", cl))
             continue
-        if parts[0] == "solver":
-            target = raw.setdefault("solver", ymap({}, cl))
+        if parts[0] in ("solver", "transparency"):  # sections of the scenario, not blocks
+            target = raw.setdefault(parts[0], ymap({}, cl))
             if not isinstance(target, dict):
-                problems.append(Problem("override", "solver is not a mapping", cl))
+                problems.append(Problem("override", f"{parts[0]} is not a mapping", cl))
                 continue
             for part in parts[1:-1]:
                 target = target.setdefault(part, ymap({}, cl))

@@ -163,3 +163,10 @@ def test_scenarios_with_the_same_name_keep_their_results_apart(tmp_path):
     assert main(["transparency", str(ARCH / "peb.yaml"), str(other), "--out", str(out)]) == 0
     names = set(json.loads((out / "transparency.json").read_text()))
     assert len(names) == 2 and all(n.endswith("peb") for n in names)
+
+
+def test_the_transparency_section_takes_overrides(tmp_path):
+    sc = api.load(ARCH / "peb.yaml", ["transparency.band=[1, 10]", "transparency.points=20"])
+    r = tr.analyse(api.validate(sc), "peb")
+    assert r.freqs[0] == pytest.approx(1.0) and r.freqs[-1] == pytest.approx(10.0)
+    assert len(r.freqs) == 20
