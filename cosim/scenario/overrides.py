@@ -1,6 +1,6 @@
-"""``--set`` overrides: ``block.param=value``, ``block.initial.state=value`` and
-``solver.key=value`` and ``transparency.key=value`` applied to a merged scenario tree, each value read with the scenario
-files' own YAML schema, each problem with what was expected.
+"""``--set`` overrides: ``block.param=value``, ``block.initial.state=value``,
+``solver.key=value`` and ``transparency.key=value`` applied to a merged scenario tree, each
+value read with the scenario files' own YAML schema, each problem with what was expected.
 """
 
 from __future__ import annotations
