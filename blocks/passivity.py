@@ -65,6 +65,15 @@ class _Sampled(DiscreteBlock):
         return super().step(t, h, x, u, p)
 
 
+def damping(energy: float, d: float) -> float:
+    """The damping (N s/m) that takes back an energy deficit: ``-energy / d`` where
+    ``energy < 0`` and ``d = v^2 dT > 0``, else 0 (the divisor is 1 where it is not used, so no
+    branch divides by zero)."""
+    moving = d > 0.0
+    deficit = select(moving, energy, 0.0)  # none to remove when v^2 dT = 0
+    return select(deficit < 0.0, -deficit / select(moving, d, 1.0), 0.0)
+
+
 @register("passivity_observer")
 class PassivityObserver(_Sampled):
     """Passivity observer (Hannaford-Ryu): the energy into the network through its ports.
@@ -171,10 +180,7 @@ class PassivityController(_Sampled):
         for E, f, v, amax in zip(x, u[0], u[1], p.amax):
             E_pre = E + (f * v) * dT  # E(k-1) + f v dT
             d = (v * v) * dT  # v^2 dT (m^2/s): alpha d is the damper's energy (J)
-            moving = d > 0.0
-            deficit = select(moving, E_pre, 0.0)  # none to remove when v^2 dT = 0
-            # -E_pre / (dT v^2) where E_pre < 0; the divisor is 1 where it is not used
-            alpha = select(deficit < 0.0, -deficit / select(moving, d, 1.0), 0.0)
+            alpha = damping(E_pre, d)  # -E_pre / (dT v^2) where E_pre < 0
             if amax is not None:
                 alpha = select(alpha > amax, amax, alpha)  # at most alpha_max
             f_out = f + alpha * v  # f + alpha v
@@ -244,9 +250,7 @@ class TDPNController(_Sampled):
             E_pre = E_out + select(P < 0.0, -P, 0.0) * dT  # + max(-P, 0) dT
             W = E_ref - E_pre  # what this port may still give out (J)
             d = (v * v) * dT  # v^2 dT
-            moving = d > 0.0
-            deficit = select(moving, W, 0.0)
-            alpha = select(deficit < 0.0, -deficit / select(moving, d, 1.0), 0.0)
+            alpha = damping(W, d)  # -W / (dT v^2) where W < 0
             f_out = f + alpha * v  # f + alpha v
             E_out_k = E_pre - select(alpha > 0.0, alpha * d, 0.0)  # the damper's share back
             out.append((f_out, alpha, E_in_k, E_out_k))

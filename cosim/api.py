@@ -278,15 +278,17 @@ def _write_run_json(path: Path, info: dict) -> None:
             ) from None
 
 
+def plain_tree(v: Any) -> Any:
+    """A merged scenario tree as plain dicts and lists (the file positions dropped)."""
+    if isinstance(v, dict):
+        return {str(k): plain_tree(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [plain_tree(x) for x in v]
+    return v
+
+
 def write_resolved(sc: Scenario, path: Path) -> None:
     """The merged scenario (after ``extends`` and overrides) as plain YAML."""
     import yaml
 
-    def plain(v):
-        if isinstance(v, dict):
-            return {str(k): plain(x) for k, x in v.items()}
-        if isinstance(v, list):
-            return [plain(x) for x in v]
-        return v
-
-    write_atomic(path, yaml.safe_dump(plain(sc.raw), sort_keys=False))
+    write_atomic(path, yaml.safe_dump(plain_tree(sc.raw), sort_keys=False))

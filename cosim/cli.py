@@ -389,17 +389,15 @@ def _not_a_run_folder(path: Path, what: str) -> None:
 def _run_of(run_dir: Path, scenario: str) -> None:
     """``run_dir`` is a run (``run.json``) of ``scenario``: an estimate from another
     scenario's run would be drawn as this one's."""
-    import json
+    from cosim.results.rundir import read_run_json
 
-    info = run_dir / "run.json"
-    try:
-        run = json.loads(info.read_text(encoding="utf-8"))
-        recorded = str(run["scenario"])
-    except (OSError, ValueError, KeyError, TypeError):
+    run = read_run_json(run_dir / "run.json")
+    if run is None or "scenario" not in run:
         raise CosimError(
             f"--from-run {run_dir}: not a run folder (no readable run.json); give the --out "
             "folder of `cosim run`"
-        ) from None
+        )
+    recorded = str(run["scenario"])
     if Path(recorded).resolve() != Path(scenario).resolve():
         raise CosimError(
             f"--from-run {run_dir} is a run of {recorded}, not of {scenario}: give the runs in "

@@ -142,7 +142,7 @@ def plan(
                     for name, spec in sc.blocks.items()
                     if spec.type == "noise"
                 }
-                resolved = json.dumps(_plain(sc.raw), sort_keys=True, default=str)
+                resolved = json.dumps(api.plain_tree(sc.raw), sort_keys=True, default=str)
                 for s in seeds:
                     if s is not None and not noise:
                         raise SweepError(f"{path}: --seeds given, but it has no noise block")
@@ -165,14 +165,6 @@ def plan(
                         )
                     )  # fmt: skip
     return specs
-
-
-def _plain(v: Any) -> Any:
-    if isinstance(v, dict):
-        return {str(k): _plain(x) for k, x in v.items()}
-    if isinstance(v, list):
-        return [_plain(x) for x in v]
-    return v
 
 
 def run_one(spec: RunSpec) -> dict[str, Any]:

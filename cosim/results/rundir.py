@@ -141,7 +141,7 @@ class RunFolder:
         an earlier run's only if that run's ``run.json`` is there: the run files it names
         (``signals.csv``, ``metrics.json``, ``scenario.resolved.yaml``, the plots it lists) and
         temporary files of ours."""
-        previous = _previous_run(self.path / "run.json")
+        previous = read_run_json(self.path / "run.json")
         plots = set(previous.get("plots", [])) if previous is not None else set()
         stale: list[Path] = []
         foreign: list[str] = []
@@ -187,7 +187,7 @@ class RunFolder:
                 raise OutputWriteError(f, f"cannot remove the earlier run's file: {e}") from None
 
 
-def _previous_run(path: Path) -> dict | None:
+def read_run_json(path: Path) -> dict | None:
     """The ``run.json`` of an earlier run in the folder, or None (absent, or not a run's)."""
     import json
 
@@ -204,7 +204,7 @@ def _previous_run(path: Path) -> dict | None:
 
 def is_run_folder(path: Path) -> bool:
     """Whether ``path`` holds a run (its ``run.json``): other commands must not write there."""
-    return _previous_run(Path(path) / "run.json") is not None
+    return read_run_json(Path(path) / "run.json") is not None
 
 
 def _read_pid(fd: int) -> int | None:

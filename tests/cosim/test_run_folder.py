@@ -238,7 +238,8 @@ def test_the_lock_is_exclusive_within_a_process_too(tmp_path):
     with RunFolder(tmp_path / "o"), pytest.raises(OutputFolderError, match="in use"):
         RunFolder(tmp_path / "o").acquire()
     with RunFolder(tmp_path / "o"):  # released: free again
-        pass
+        assert (tmp_path / "o" / LOCK_NAME).read_text().strip() == str(os.getpid())
+    assert not (tmp_path / "o" / LOCK_NAME).exists()
 
 
 # -- reused folders -------------------------------------------------------------------------------
