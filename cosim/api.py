@@ -133,6 +133,7 @@ def run_info(sc: Scenario, rr: RunResult | None, **extra) -> dict:
         "step": sc.solver.step,
         "algorithm": sc.solver.algorithm,
         "engine": rr.engine if rr else sc.solver.engine,
+        "coupling": rr.coupling if rr else sc.solver.coupling,
         "scenario": sc.file,
         "versions": versions(),
     }

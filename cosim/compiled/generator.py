@@ -31,17 +31,20 @@ from __future__ import annotations
 
 import linecache
 import math
+import re
 from dataclasses import dataclass, field
 from typing import Any
 
 from cosim.compiled.loop_code import emit_loop
 from cosim.compiled.program import IDENT_RE, Program, Stmt
 from cosim.engine.block import ExternalStateBlock
+from cosim.engine.coupling import rk4_monolithic
 from cosim.engine.linalg import solve_inverse
 from cosim.engine.master import NotCompilable
 from cosim.engine.schedule import Loop
 from cosim.engine.symbolic import Sym, TracingError
 
+T1_RE = re.compile(r"\bt1\b")
 CHUNK = 200  # terms per statement of a long sum in generated code
 MAX_UNKNOWNS = 12  # loops with more torn scalars are left to the interpreter
 
@@ -117,6 +120,7 @@ class Generator:
                 for j in range(n):
                     self.U[(b, i, j)] = c.U[b][i][j]
         self.regions = 0
+        self.pass_phase = "output"  # "step" in the RK stages of coupling: monolithic
 
     # -- small helpers ------------------------------------------------------------------------
     def sym(self, name: str, region: int = 0) -> Sym:
@@ -235,6 +239,69 @@ class Generator:
             self.X[(b, j)] = xn[j]
         P.owner = None
 
+    def emit_derivative(self, b: int, t: Any) -> list[Any]:
+        """The joined block ``b``'s derivative at ``t`` with the environment's states and
+        inputs (a stage of ``coupling: monolithic``)."""
+        c, P = self.c, self.P
+        blk, p, name = c.blocks[b], c.params[b], c.names[b]
+        P.owner = (name, "step")
+        x = self.state_of(b)
+        n = len(x)
+        dx = None
+        if blk.traceable(p):
+            dx = self._traced(
+                name,
+                "derivative",
+                lambda: blk.derivative(t, x, self.inputs_of(b), p),
+                lambda v: self._valid([v], [n]),
+            )
+        if dx is None:
+            r = self._method_call(b, "derivative", t, x)
+            dx = [P.let(f"{r.text}[{j}]", r.region) for j in range(n)]
+        P.owner = None
+        return list(dx)
+
+    def set_state(self, b: int, xb: Any) -> None:
+        if self.external[b]:
+            self.X[(b, "h")] = xb
+        else:
+            for j, v in enumerate(xb):
+                self.X[(b, j)] = v
+
+    def emit_monolithic(self, t: Sym, h: float) -> None:
+        """One step of ``coupling: monolithic``: the interpreter's
+        :meth:`~cosim.engine.master.Master._monolithic_step`, on the environment."""
+        mono = self.m.mono
+        before = {b: self.state_of(b) for b in mono.sampled}
+        for b in mono.sampled:
+            self.emit_step(b, t, h)
+        after = {b: self.state_of(b) for b in mono.sampled}
+        for b in mono.sampled:
+            if b not in mono.held:  # a discrete block's state before its sample, over the stages
+                self.set_state(b, before[b])
+        joined = mono.joined
+
+        t1 = self.sym("t1")  # the stage's time, named as the sweep's of cosimulation
+
+        def stage(ti: Any, xs: list, first: bool) -> list:
+            P = self.P
+            for text in [k for k in P.cse if T1_RE.search(k)]:  # t1 is a new time now
+                del P.cse[text]
+            P.line(f"t1 = {P.fmt(ti)}")
+            for b, xb in zip(joined, xs):
+                self.set_state(b, xb)
+            if not first:
+                self.pass_phase = "step"
+                self.output_pass(t1, mono.stage_schedule)
+                self.pass_phase = "output"
+            return [self.emit_derivative(b, t1) for b in joined]
+
+        xs = rk4_monolithic(t, h, mono.substeps, [self.state_of(b) for b in joined], stage)
+        for b, xb in zip(joined, xs):
+            self.set_state(b, xb)
+        for b in mono.sampled:
+            self.set_state(b, after[b])
+
     # -- algebraic loops -----------------------------------------------------------------------
     def emit_loop(self, li: int, loop, t: Sym) -> None:
         """The loop's iteration, unrolled (:func:`cosim.compiled.loop_code.emit_loop`)."""
@@ -246,7 +313,7 @@ class Generator:
             if isinstance(item, Loop):
                 self.emit_loop(self.c.loops.index(item), item, t)
             else:
-                self.emit_output(item, t, "output")
+                self.emit_output(item, t, self.pass_phase)
 
     def emit_record(self, t: Sym) -> None:
         P = self.P
@@ -347,6 +414,7 @@ class Generator:
         # one iteration per communication point: output pass, record, then the step to the
         # next point (so that the step reuses what the pass computed). A source the sweep
         # re-evaluates at t + h is evaluated once before the first point, not in the pass.
+        gs = gs and m.mono is None  # the algorithm orders only cosimulation's steps
         swept = {b for b, _, reeval, _ in c.gs_order if reeval} if gs else set()
         schedule = [
             it
@@ -397,7 +465,9 @@ class Generator:
             L("if _progress_every and k % _progress_every == 0:")
             L("_progress(t)", 4)
             captured = [self.Y[src] for src, _ in self.delayed]
-            if gs:
+            if m.mono is not None:
+                self.emit_monolithic(tsym, h)
+            elif gs:
                 L(f"t1 = {t0!r} + (k + 1) * {h!r}")
                 for b, st, reeval, part in c.gs_order:
                     if st:

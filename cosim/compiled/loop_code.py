@@ -65,7 +65,7 @@ def emit_loop(gen, li: int, loop, t: Sym) -> None:
     for j in range(len(loop.torn)):
         set_torn(j)
     for b, pins in loop.sequence:
-        gen.emit_output(b, t, "output")
+        gen.emit_output(b, t, gen.pass_phase)
         for j in pins:
             set_torn(j)
     g = [P.fmt(gen.Y[e]) for e in elems]
@@ -183,3 +183,14 @@ def emit_loop(gen, li: int, loop, t: Sym) -> None:
     L(f"{pre}nh += 1")
     for st in after:
         P.items.append((base, st))
+    # the loop's variables are the same names at every emission of the loop (monolithic
+    # coupling solves it at each RK stage): what depends on them is not shared with a later one
+    for text in [k for k, v in P.cse.items() if _region(v) >= rid]:
+        del P.cse[text]
+
+
+def _region(v) -> int:
+    """The region of a value the tracer shares (a symbol, or the symbols of a call)."""
+    if isinstance(v, list | tuple):
+        return max((e.region for e in v), default=0)
+    return v.region

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from cosim.engine.block import Block, ExternalStateBlock, Params, ParamValueError, Port
+from cosim.engine.coupling import held_in_loop
 from cosim.engine.registry import close_matches, lookup
 from cosim.engine.spec import ConnectionSpec, Scenario, SignalRef
 from cosim.errors import AlgebraicLoopError, Location, Problem, ScenarioError
@@ -193,6 +194,20 @@ def build_diagram(sc: Scenario) -> Diagram:
     dg.loops = loops
     if loops and sc.solver.loops.mode == "error":
         raise AlgebraicLoopError([_loop_problem(dg, loop) for loop in loops])
+    held = held_in_loop(dg) if getattr(sc.solver, "coupling", "auto") == "monolithic" else []
+    if held:
+        raise ScenarioError(
+            [
+                Problem(
+                    "solver",
+                    "solver.coupling: monolithic holds an FMU's outputs over the step, but "
+                    f"{', '.join(repr(n) for n in held)} {'is' if len(held) == 1 else 'are'} "
+                    "in an algebraic loop; use coupling: cosimulation (or auto), or break "
+                    "the loop with a delayed connection",
+                    sc.solver.where("coupling"),
+                )
+            ]
+        )
     return dg
 
 

@@ -41,7 +41,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from cosim.engine import coupling as _coupling
 from cosim.engine.block import ExternalStateBlock
+from cosim.engine.culprits import find_culprit, own_error, raise_nonfinite
 from cosim.engine.diagram import Diagram
 from cosim.engine.interrupts import InterruptGuard, describe_interrupt
 from cosim.engine.linalg import broyden_update, solve_inverse
@@ -51,7 +53,6 @@ from cosim.errors import (
     BlockRuntimeError,
     CosimError,
     LoopConvergenceError,
-    NonFiniteError,
     RunInterrupted,
 )
 
@@ -89,6 +90,7 @@ class RunResult:
     loop_stats: list[dict] = field(default_factory=list)
     engine: str = "interpreted"  # compiled | interpreted: which engine ran
     engine_note: str = ""  # why a compiled run was interpreted
+    coupling: str = "cosimulation"  # monolithic | cosimulation (cosim.engine.coupling)
 
     @property
     def rows(self) -> int:
@@ -109,6 +111,13 @@ class Master:
         self.algorithm = s.algorithm
         self.loop_cfg = s.loops
         self.engine = getattr(s, "engine", "compiled")
+        c = self.c
+        self.coupling = _coupling.resolve(getattr(s, "coupling", "auto"), c.blocks)
+        self.mono = (
+            _coupling.plan(c.blocks, c.params, c.stepping, c.schedule)
+            if self.coupling == "monolithic"
+            else None
+        )
         self.compiled = None  # the generated run function (cosim.compiled), made on first run
         self.engine_used = "interpreted"
         self.engine_note = ""
@@ -347,7 +356,8 @@ class Master:
         chunks: list[bytes] = []
         flush_every = max(1, 2000 // ncol) * ncol
         record_every = self.record_every
-        gs = self.algorithm == "gauss-seidel"
+        mono = self.mono
+        gs = self.algorithm == "gauss-seidel" and mono is None
         gs_order = c.gs_order
         schedule = c.schedule
         if gs:
@@ -370,6 +380,7 @@ class Master:
         op = "setup"
         started = [False] * len(blocks)
         self.error = None
+        self._cur = None  # the block a monolithic step is at (for an error's culprit)
 
         def flush() -> None:
             """Move the pending rows to the results and the sink, never half-way: a Ctrl-C
@@ -436,7 +447,9 @@ class Master:
                 op = "step"
                 if delayed:
                     captured = self._capture_delayed()
-                if gs:
+                if mono is not None:
+                    self._monolithic_step(t, X, mono)
+                elif gs:
                     t1 = t0 + (k + 1) * h  # the next point exactly as the next pass sees it
                     for b, st, reeval, part in gs_order:
                         cur = b
@@ -500,6 +513,13 @@ class Master:
                 t = loc.get("t", t)
                 where = "" if owner is None else where
                 own = self._own_error(culprit, loc.get("t1", t) if op == "step" else t)
+            elif op == "step" and mono is not None:  # a block's derivative, or a stage's pass
+                b = self._cur
+                culprit = (
+                    c.names[b]
+                    if b is not None
+                    else find_culprit(c, "output", self._stage_t, X, self.h)
+                )
             elif op == "step" and cur is not None:
                 culprit = c.names[cur]
             else:
@@ -555,8 +575,18 @@ class Master:
             ],
             self.engine_used,
             self.engine_note,
+            self.coupling,
         )
         return result
+
+    def _monolithic_step(self, t: float, X: list, mono: _coupling.MonolithicPlan) -> None:
+        """One step of ``coupling: monolithic`` (:func:`cosim.engine.coupling.step`)."""
+
+        def at(b: int | None, ti: float) -> None:
+            self._cur, self._stage_t = b, ti
+
+        _coupling.step(self.c, self.h, t, X, mono, self.output_pass, at)
+        self._cur = None
 
     def _capture_delayed(self) -> tuple[list, list]:
         c = self.c
@@ -573,21 +603,7 @@ class Master:
             tgt[i] = build()
 
     def _own_error(self, name: str, t: float) -> CosimError | None:
-        """The error a source block raises itself at ``t`` (an ExpressionError naming its
-        expression), where generated code raised a bare arithmetic error for it."""
-        c = self.c
-        if name not in c.names:
-            return None
-        b = c.names.index(name)
-        if c.blocks[b].kind != "source":
-            return None
-        try:
-            c.blocks[b].output(t, c.x0[b], [], c.params[b])
-        except CosimError as e:
-            return e
-        except Exception:
-            return None
-        return None
+        return own_error(self.c, name, t)
 
     def _not_real(self, t: float, X: list) -> tuple[str, str, int, Any] | None:
         """(block, port, element, value) of the first output that is not a real number (a
@@ -608,32 +624,7 @@ class Master:
         return None
 
     def _culprit(self, op: str, t: float, X: list) -> str:
-        """Find which block raises, re-running the phase block by block (slow path)."""
-        c = self.c
-        for b in range(len(c.blocks)):
-            try:
-                ys = c.blocks[b].output(t, X[b], c.U[b], c.params[b])
-                if op == "step" and c.blocks[b].has_state:
-                    c.blocks[b].step(t, self.h, X[b], c.U[b], c.params[b])
-                del ys
-            except Exception:
-                return c.names[b]
-        return "<unknown>"
+        return find_culprit(self.c, op, t, X, self.h)
 
     def _raise_nonfinite(self, t: float, X: list, Y: Any = None) -> None:
-        c = self.c
-        Y = c.Y if Y is None else Y
-        for b, name in enumerate(c.names):
-            blk = c.blocks[b]
-            if not isinstance(blk, ExternalStateBlock) and blk.has_state:
-                for s, start, n in blk.state_layout(c.params[b]):
-                    for j in range(n):
-                        v = X[b][start + j]
-                        if not math.isfinite(v):
-                            raise NonFiniteError(name, f"state {s.name}[{j}]", t, v)
-        for b, name in enumerate(c.names):
-            for o, port in enumerate(c.blocks[b].outputs):
-                for j, v in enumerate(Y[b][o]):
-                    if not math.isfinite(v):
-                        raise NonFiniteError(name, f"output {port.name}[{j}]", t, v)
-        # the sum overflowed but every value is finite: nothing to stop for
+        raise_nonfinite(self.c, t, X, Y)

@@ -17,6 +17,9 @@ from cosim.errors import Location
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
 ENGINES = ("compiled", "python", "interpreted")
+#: how continuous native blocks are integrated over a step (:mod:`cosim.engine.coupling`):
+#: auto = monolithic where no block is an FMU, else cosimulation
+COUPLINGS = ("auto", "monolithic", "cosimulation")
 MAX_OUTPUT_BYTES = 2e9  # default solver.max_output_bytes: the recorded CSV a run may write
 
 _REF = re.compile(
@@ -100,6 +103,7 @@ class SolverSpec:
     start: float = 0.0
     algorithm: str = "gauss-seidel"
     engine: str = "compiled"  # compiled (cosim.compiled) | interpreted (cosim.engine.master)
+    coupling: str = "auto"  # one of COUPLINGS; the master resolves auto
     record_every: int = 1
     loops: LoopSettings = field(default_factory=LoopSettings)
     loc: Location = field(default_factory=Location)

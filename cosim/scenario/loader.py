@@ -33,6 +33,7 @@ from pathlib import Path
 
 from cosim.engine.spec import (
     ALGORITHMS,
+    COUPLINGS,
     ENGINES,
     MAX_OUTPUT_BYTES,
     BlockSpec,
@@ -66,6 +67,7 @@ SOLVER_KEYS = (
     "start",
     "algorithm",
     "engine",
+    "coupling",
     "record_every",
     "loops",
     "max_output_bytes",
@@ -336,7 +338,11 @@ def _parse_solver(raw: YMap, problems: list[Problem]) -> SolverSpec:
                     node.where("stop"),
                 )
             )
-    for key, allowed in (("algorithm", ALGORITHMS), ("engine", ENGINES)):
+    for key, allowed in (
+        ("algorithm", ALGORITHMS),
+        ("engine", ENGINES),
+        ("coupling", COUPLINGS),
+    ):
         value = node.get(key, getattr(s, key))
         if value not in allowed:
             problems.append(

@@ -1,14 +1,16 @@
 """transfer_function and state_space: against python-control's responses and closed-form
 solutions, their parameter checks, their feedthrough, and the three engines bit for bit.
 
-The engine holds each block's input over a communication step (zero-order hold) and integrates
-with RK4. Against the ZOH discretization of the same system (exact for a held input) only
-RK4's error is left: O(h^4) globally, about ``t (|lambda| h)^4 / 120`` for the fastest pole
-``lambda``; at h = 1 ms and |lambda| <= 4 that is below 1e-10, so 1e-9 is the tolerance.
+Under ``coupling: cosimulation`` the engine holds each block's input over a communication step
+(zero-order hold) and integrates with RK4. Against the ZOH discretization of the same system
+(exact for a held input) only RK4's error is left: O(h^4) globally, about
+``t (|lambda| h)^4 / 120`` for the fastest pole ``lambda``; at h = 1 ms and |lambda| <= 4 that
+is below 1e-10, so 1e-9 is the tolerance.
 The input held over ``[t_k, t_k + h]`` is the source's ``u(t_k)`` under ``jacobi`` and, under
 ``gauss-seidel``, ``u(t_k + h)`` (the source advances first and the block sees its fresh
 output). Against the continuous response of a varying input the hold itself differs by about
-``h/2 max|u'| |G|``.
+``h/2 max|u'| |G|``. Under ``coupling: monolithic`` (the default for native blocks) the block
+sees the input along the step: its response is the continuous one, to RK4's error.
 """
 
 from __future__ import annotations
@@ -63,7 +65,10 @@ def test_siso_step_response_is_python_controls():
 @pytest.mark.parametrize("algorithm, held", [("jacobi", 0.0), ("gauss-seidel", H)])
 def test_siso_sine_response_is_python_controls(algorithm, held):
     num, den = [1.0, 2.0], [1.0, 0.8, 4.0]
-    res = run_tf(num, den, '"sin(3*t) + 0.5"', 6.0, overrides=[f"solver.algorithm={algorithm}"])
+    cosim = "solver.coupling=cosimulation"
+    res = run_tf(
+        num, den, '"sin(3*t) + 0.5"', 6.0, overrides=[f"solver.algorithm={algorithm}", cosim]
+    )
     T = res.time
     G = control.tf(num, den)
     U_held = np.sin(3.0 * (T + held)) + 0.5  # what the block holds over [t_k, t_k + h]
@@ -74,6 +79,19 @@ def test_siso_sine_response_is_python_controls(algorithm, held):
     assert np.max(np.abs(res["G.y[0]"] - smooth)) < 3.0 * H / 2 * 2.0
 
 
+def test_siso_sine_response_under_monolithic_coupling_is_the_continuous_one():
+    """The input followed along the step: python-control's continuous response (its input
+    interpolated linearly) on a grid 20 times finer, whose interpolation error (h'^2/8
+    max|u''| |G|, about 3e-8) and RK4's leave well below 1e-6; the held input of
+    cosimulation is off by about 1e-3 (``test_siso_sine_response_is_python_controls``)."""
+    num, den = [1.0, 2.0], [1.0, 0.8, 4.0]
+    res = run_tf(num, den, '"sin(3*t) + 0.5"', 6.0, overrides=["solver.coupling=monolithic"])
+    assert res.run["coupling"] == "monolithic"
+    fine = np.linspace(0.0, 6.0, 20 * 6000 + 1)
+    ref = control.forced_response(control.tf(num, den), fine, np.sin(3.0 * fine) + 0.5).outputs
+    assert np.max(np.abs(res["G.y[0]"] - ref[::20])) < 1e-6
+
+
 # G_00 = 1/(s+2), G_01 = (s+1)/(s+3) (biproper: D != 0), G_10 = (2s+1)/(s^2+s+1), G_11 = 1/(s+4)
 MIMO_NUM = [[[1], [1, 1]], [[2, 1], [1]]]
 MIMO_DEN = [[[1, 2], [1, 3]], [[1, 1, 1], [1, 4]]]
@@ -82,7 +100,8 @@ MIMO_DEN = [[[1, 2], [1, 3]], [[1, 1, 1], [1, 4]]]
 def test_mimo_response_is_the_sum_of_python_controls_siso_responses():
     """``y_i = sum_j G_ij u_j``, each ``G_ij`` simulated alone by python-control."""
     expr = '["sin(2*t)", "1 + 0.5*cos(t)"]'
-    res = run_tf(MIMO_NUM, MIMO_DEN, expr, 5.0, overrides=["solver.algorithm=jacobi"])
+    cosim = ["solver.algorithm=jacobi", "solver.coupling=cosimulation"]
+    res = run_tf(MIMO_NUM, MIMO_DEN, expr, 5.0, overrides=cosim)
     T = res.time
     U = [np.sin(2.0 * T), 1.0 + 0.5 * np.cos(T)]
     for i in range(2):

@@ -172,10 +172,11 @@ def test_an_untraceable_branch_is_called_not_traced():
     res_i = api.run(scenario(STEP_SOURCE, overrides=["solver.engine=interpreted"]))
     res_c = api.run(scenario(STEP_SOURCE))
     assert same_bits(res_i.data, res_c.data)
-    dg = api.validate(scenario(STEP_SOURCE))
-    m = Master(dg)
-    m._compile()
-    assert "s.output" in m.compiled.called and "i.step" in m.compiled.traced
+    for coupling, method in (("monolithic", "i.derivative"), ("cosimulation", "i.step")):
+        dg = api.validate(scenario(STEP_SOURCE, overrides=[f"solver.coupling={coupling}"]))
+        m = Master(dg)
+        m._compile()
+        assert "s.output" in m.compiled.called and method in m.compiled.traced
 
 
 STEP_SOURCE = """\

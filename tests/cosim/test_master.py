@@ -89,7 +89,14 @@ def test_linear_loop_converges_at_first_order(algorithm):
     hs = [0.004, 0.002, 0.001]
     for h in hs:
         res = api.run(
-            scenario(MSD_PD, overrides=[f"solver.step={h}", f"solver.algorithm={algorithm}"])
+            scenario(
+                MSD_PD,
+                overrides=[
+                    f"solver.step={h}",
+                    f"solver.algorithm={algorithm}",
+                    "solver.coupling=cosimulation",
+                ],
+            )
         )
         assert res.status == "complete"
         q = res["plant.q[0]"]
@@ -101,12 +108,14 @@ def test_linear_loop_converges_at_first_order(algorithm):
 
 
 def test_gauss_seidel_and_jacobi_differ_but_agree_in_the_limit():
-    a = api.run(scenario(MSD_PD, overrides=["solver.algorithm=gauss-seidel"]))
-    b = api.run(scenario(MSD_PD, overrides=["solver.algorithm=jacobi"]))
+    cosim = "solver.coupling=cosimulation"
+    a = api.run(scenario(MSD_PD, overrides=["solver.algorithm=gauss-seidel", cosim]))
+    b = api.run(scenario(MSD_PD, overrides=["solver.algorithm=jacobi", cosim]))
     d = np.max(np.abs(a["plant.q[0]"] - b["plant.q[0]"]))
     assert d > 1e-6  # they really are different schemes
-    a2 = api.run(scenario(MSD_PD, overrides=["solver.algorithm=gauss-seidel", "solver.step=0.001"]))
-    b2 = api.run(scenario(MSD_PD, overrides=["solver.algorithm=jacobi", "solver.step=0.001"]))
+    fine = [cosim, "solver.step=0.001"]
+    a2 = api.run(scenario(MSD_PD, overrides=["solver.algorithm=gauss-seidel", *fine]))
+    b2 = api.run(scenario(MSD_PD, overrides=["solver.algorithm=jacobi", *fine]))
     d2 = np.max(np.abs(a2["plant.q[0]"] - b2["plant.q[0]"]))
     assert d2 < d / 5
 
@@ -171,8 +180,13 @@ class UnusedDivision(StaticBlock):
     [
         (  # two operations that can fail in one expression: the first one is reported
             "blocks: {c: {type: chirp, params: {f0: 1.0e308, f1: 1.0e308, duration: 10.0}}}\n"
-            "solver: {step: 1.0, stop: 3.0}\n",
+            "solver: {step: 1.0, stop: 3.0, coupling: cosimulation}\n",
             "block 'c' failed in output at t=1 s: ValueError: math domain error",
+        ),
+        (  # ... in an RK stage of a monolithic step: named with its phase and the step
+            "blocks: {c: {type: chirp, params: {f0: 1.0e308, f1: 1.0e308, duration: 10.0}}}\n"
+            "solver: {step: 1.0, stop: 3.0, coupling: monolithic}\n",
+            "block 'c' failed in step at t=0 s: ValueError: math domain error",
         ),
         (  # an expression that fails names itself, also when compiled
             "blocks: {c: {type: expression, params: {expr: 'sin(1e309 + t)'}}}\n"
@@ -283,7 +297,7 @@ blocks:
   i: {type: integrator, initial: {x: 1.0}}
   g: {type: gain, params: {k: 1.0e5}}
 connections: [i.y -> g.u, g.y -> i.u]
-solver: {step: 0.01, stop: 10.0}
+solver: {step: 0.01, stop: 10.0, coupling: cosimulation}
 """
     res = api.run(scenario(text), out_dir=tmp_path)
     assert res.status == "failed"
@@ -334,7 +348,7 @@ blocks:
   s: {type: expression, params: {expr: "t"}}
   b: {type: test_buggy}
 connections: [s.y -> b.u]
-solver: {step: 0.1, stop: 1.0}
+solver: {step: 0.1, stop: 1.0, coupling: cosimulation}
 """),
         out_dir=tmp_path,
     )
@@ -394,7 +408,7 @@ def test_gauss_seidel_does_not_depend_on_the_order_blocks_are_listed(order):
             "blocks:",
             *(CHAIN[b] for b in order),
             "connections: [c.y -> i1.u, i1.y -> i2.u]",
-            "solver: {step: 0.1, stop: 0.3}",
+            "solver: {step: 0.1, stop: 0.3, coupling: cosimulation}",
             "",
         ]
     )
@@ -416,7 +430,7 @@ blocks:
   g: {type: gain, params: {k: 0.5}}
   i2: {type: integrator}
 connections: [c.y -> i1.u, i1.y -> s.u0, s.y -> g.u, g.y -> s.u1, s.y -> i2.u]
-solver: {step: 0.1, stop: 0.5, loops: {mode: iterate}}
+solver: {step: 0.1, stop: 0.5, loops: {mode: iterate}, coupling: cosimulation}
 """)
     )
     assert np.allclose(res["s.y[0]"], 2 * res["i1.y[0]"], rtol=1e-9, atol=1e-12)
@@ -442,7 +456,7 @@ blocks:
   odd: {type: test_complex}
   p: {type: integrator}
 connections: [s.y -> odd.u, odd.y -> p.u]
-solver: {step: 0.05, stop: 1.0, algorithm: jacobi}
+solver: {step: 0.05, stop: 1.0, algorithm: jacobi, coupling: cosimulation}
 """)
     )
     assert res.status == "failed"

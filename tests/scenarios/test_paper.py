@@ -115,10 +115,12 @@ def test_noise_runs_reproducible_for_a_fixed_seed():
 @pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
 @pytest.mark.parametrize("name", ["proposed", "conventional"])
 def test_fmu_plants_give_the_python_plants_metrics(name):
+    """Under the same coupling: an FMU is co-simulated (auto), the native twin as well."""
     over = ["solver.stop=5.0"]
-    py = api.run(api.load(PAPER / f"{name}.yaml", over))
+    py = api.run(api.load(PAPER / f"{name}.yaml", [*over, "solver.coupling=cosimulation"]))
     fmu = api.run(api.load(PAPER / f"{name}_fmu.yaml", over))
     assert py.status == fmu.status == "complete"
+    assert py.run["coupling"] == fmu.run["coupling"] == "cosimulation"
     for m in METRICS:
         assert fmu.metrics[m] == pytest.approx(py.metrics[m], rel=1e-6)
 

@@ -1,0 +1,165 @@
+"""How one communication step advances the blocks: ``solver.coupling``.
+
+``cosimulation``
+    Every block advances on its own with its inputs held over the step (FMI co-simulation
+    semantics), in the order of ``solver.algorithm``. Each continuous block integrates with
+    RK4, but the diagram as a whole is first order in the step ``h``: a block's inputs are
+    its neighbours' outputs at ``t_k``, not along the step.
+
+``monolithic``
+    The native continuous blocks are integrated together as one ODE by classic RK4 over each
+    step. Each RK stage sets their states to the stage's values and evaluates the output pass
+    (algebraic loops solved) at the stage's time, so their inputs follow the stage: the
+    diagram of native blocks reaches RK4's fourth order, as Simulink or python-control
+    integrate a block diagram. The substep count is the largest ``substeps`` of the joined
+    blocks. What does not join:
+
+    * **discrete (sampled) blocks** take their sample at ``t_k`` with the inputs of ``t_k``
+      (as under both algorithms of ``cosimulation``); over the step, their outputs are
+      evaluated at every stage with the state held from before the sample, so a unit delay
+      holds ``u(t_{k-1})`` over ``[t_k, t_{k+1})`` and a noise block adds its held sample to
+      an input that follows the stage (``y = u(t) + w``);
+    * **FMUs** (:class:`~cosim.engine.block.ExternalStateBlock`) step from ``t_k`` with the
+      inputs of ``t_k`` (whichever ``algorithm``), and their outputs are held at their
+      ``t_k`` values over the stages. An FMU inside an algebraic loop cannot be held so, and
+      ``monolithic`` is refused for such a diagram.
+
+``auto`` (the default)
+    ``monolithic`` where no block is an FMU, ``cosimulation`` otherwise.
+
+Both engines call :func:`rk4_monolithic`, the interpreter with floats and the code generator
+with symbols, so the generated code performs the interpreter's operations in its order.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from cosim.engine.block import ContinuousBlock, ExternalStateBlock
+
+
+def resolve(requested: str, blocks: Sequence[Any]) -> str:
+    """The coupling a run uses: ``requested``, with ``auto`` resolved for ``blocks``."""
+    if requested != "auto":
+        return requested
+    external = any(isinstance(b, ExternalStateBlock) for b in blocks)
+    return "cosimulation" if external else "monolithic"
+
+
+@dataclass
+class MonolithicPlan:
+    """Which blocks do what in a monolithic step (block indices of the compiled diagram)."""
+
+    joined: list[int]  # continuous native blocks: one ODE, integrated by RK4 together
+    sampled: list[int]  # discrete blocks and FMUs: step at t_k with the inputs of t_k
+    held: set[int]  # FMUs: outputs held over the stages (not evaluated in them)
+    stage_schedule: list[Any]  # the output pass at a stage: the schedule without ``held``
+    substeps: int  # RK4 substeps per communication step
+
+
+def plan(
+    blocks: Sequence[Any], params: Sequence[Any], stepping: Sequence[int], schedule
+) -> MonolithicPlan:
+    """The monolithic plan of a compiled diagram (``stepping``: the blocks with a state, in
+    the interpreter's order; ``schedule``: the output pass)."""
+    joined = [b for b in stepping if isinstance(blocks[b], ContinuousBlock)]
+    sampled = [b for b in stepping if b not in joined]  # discrete blocks, FMUs
+    held = {b for b in sampled if isinstance(blocks[b], ExternalStateBlock)}
+    stage_schedule = [it for it in schedule if not (it.__class__ is int and it in held)]
+    substeps = max((int(getattr(params[b], "substeps", 1)) for b in joined), default=1)
+    return MonolithicPlan(joined, sampled, held, stage_schedule, substeps)
+
+
+def held_in_loop(dg) -> list[str]:
+    """Names of the FMUs inside algebraic loops of diagram ``dg`` (monolithic cannot hold
+    them)."""
+    out = []
+    for loop in dg.loops:
+        for name, _ in loop:
+            if isinstance(dg.nodes[name].block, ExternalStateBlock) and name not in out:
+                out.append(name)
+    return out
+
+
+Stage = Callable[[Any, list, bool], list]
+
+
+def step(
+    c,
+    h: float,
+    t: float,
+    X: list,
+    mono: MonolithicPlan,
+    output_pass: Callable[[float, list, list], None],
+    at: Callable[[int | None, float], None],
+) -> None:
+    """One monolithic step of the compiled diagram ``c`` from ``t`` to ``t + h`` (s), on the
+    states ``X`` in place (the interpreter's; the code generator emits the same): the sampled
+    blocks step with the inputs of ``t``; the joined blocks advance together by RK4, each
+    stage evaluating ``output_pass`` with the stage's states (the discrete blocks' states
+    held from before their sample, the FMUs' outputs held). ``at(b)`` is told which block is
+    being computed (None: the stage's output pass), for an error's culprit."""
+    blocks, params, U = c.blocks, c.params, c.U
+    after = {}
+    for b in mono.sampled:
+        at(b, t)
+        after[b] = blocks[b].step(t, h, X[b], U[b], params[b])
+    for b in mono.held:  # an FMU's handle: its state has moved on inside it
+        X[b] = after[b]
+    joined = mono.joined
+    derivs = [blocks[b].derivative for b in joined]
+    stage_schedule = mono.stage_schedule
+
+    def stage(ti: float, xs: list, first: bool) -> list:
+        for b, xb in zip(joined, xs):
+            X[b] = xb
+        if not first:
+            at(None, ti)
+            output_pass(ti, X, stage_schedule)
+        out = []
+        for b, f in zip(joined, derivs):
+            at(b, ti)
+            out.append(f(ti, X[b], U[b], params[b]))
+        return out
+
+    xs = rk4_monolithic(t, h, mono.substeps, [X[b] for b in joined], stage)
+    for b, xb in zip(joined, xs):
+        X[b] = xb
+    for b in mono.sampled:
+        X[b] = after[b]
+
+
+def rk4_monolithic(t: Any, h: float, n: int, x: list, stage: Stage) -> list:
+    """Classic RK4 of the joined blocks' ODE over ``[t, t + h]`` in ``n`` substeps.
+
+    ``x``: per joined block its state (a list of floats, or of symbols when the code
+    generator calls this). ``stage(ti, xs, first)`` makes ``xs`` the joined blocks' states,
+    evaluates the diagram's output pass at time ``ti`` (except where ``first``: the output
+    pass of ``t`` has been evaluated with these states already) and returns per joined block
+    its derivative. Returns the states at ``t + h``. The same operations in the same order as
+    :func:`cosim.engine.block.rk4`, applied to every joined block at once.
+    """
+    dt = h / n
+    half = 0.5 * dt
+    sixth = dt / 6.0
+    for i in range(n):
+        ti = t + i * dt
+        k1 = stage(ti, x, i == 0)
+        k2 = stage(ti + half, _axpy(x, half, k1), False)
+        k3 = stage(ti + half, _axpy(x, half, k2), False)
+        k4 = stage(ti + dt, _axpy(x, dt, k3), False)
+        x = [
+            [
+                a + sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+                for a, b1, b2, b3, b4 in zip(xb, k1b, k2b, k3b, k4b)
+            ]
+            for xb, k1b, k2b, k3b, k4b in zip(x, k1, k2, k3, k4)
+        ]
+    return x
+
+
+def _axpy(x: list, a: float, k: list) -> list:
+    """``x + a k`` per block (RK4's stage states)."""
+    return [[xi + a * ki for xi, ki in zip(xb, kb)] for xb, kb in zip(x, k)]
