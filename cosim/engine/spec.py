@@ -121,6 +121,7 @@ class MetricSpec:
     kind: str
     signals: list[SignalRef]
     loc: Location
+    band: tuple[float, float] | None = None  # fraction_outside: [lo, hi] (signal's units)
 
 
 @dataclass

@@ -7,12 +7,14 @@ import io
 import json
 import math
 import platform
+import re
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from cosim.engine.spec import MetricSpec, PlotSpec, SignalRef
+from cosim.errors import CosimError
 from cosim.results.rundir import CsvWriter, write_atomic
 
 
@@ -91,10 +93,41 @@ class CsvSink:
         self.writer.close()
 
 
+def fraction_outside(t: np.ndarray, x: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """Per column of ``x`` (rows, n): the fraction of the run's time, ``t[0]`` to ``t[-1]``,
+    during which the signal lies strictly outside ``[lo, hi]`` (``x < lo`` or ``x > hi``).
+
+    Time-weighted on the recorded grid by the trapezoid rule applied to the indicator
+    "outside": sample ``i`` weighs half of each interval beside it, ``(t[i+1] - t[i-1]) / 2``,
+    the first and the last sample half of their one interval, so the weights sum to the
+    run's duration and a grid refined or thinned (``record_every``) or uneven weighs each
+    sample by the time it stands for. A crossing of the band is placed to within half a
+    recorded interval. With one row (or no elapsed time) the fraction of the samples.
+    A NaN sample makes the value NaN (null in ``metrics.json``), as it does for ``rmse``;
+    an infinite one is outside."""
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float).reshape(len(t), -1)
+    dt = np.diff(t)
+    if len(t) < 2 or not np.sum(dt) > 0:
+        w = np.ones(len(t))
+    else:
+        w = np.zeros(len(t))
+        w[:-1] += dt / 2
+        w[1:] += dt / 2
+    total = np.sum(w)
+    outside = (x < lo) | (x > hi)
+    # column by column, each summed as w itself is: all outside gives exactly 1
+    frac = np.array([np.sum(np.where(outside[:, j], w, 0.0)) / total for j in range(x.shape[1])])
+    frac[np.isnan(x).any(axis=0)] = np.nan
+    return frac
+
+
 def compute_metrics(specs: list[MetricSpec], res: Results) -> dict[str, float]:
     """Per element (``name`` for one element, else ``name[i]``), over the recorded samples:
     ``rmse`` of the difference of two signals, ``max_abs`` of one signal or of a difference,
-    and ``min``, ``max``, ``final`` (the last value) of one signal."""
+    ``min``, ``max``, ``final`` (the last value) of one signal, and ``fraction_outside`` (the
+    time-weighted fraction of the run a signal spends strictly outside a band,
+    :func:`fraction_outside`)."""
     out: dict[str, float] = {}
     for m in specs:
         try:
@@ -114,6 +147,9 @@ def compute_metrics(specs: list[MetricSpec], res: Results) -> dict[str, float]:
                 vals = np.min(d, axis=0)
             elif m.kind == "max":
                 vals = np.max(d, axis=0)
+            elif m.kind == "fraction_outside":
+                lo, hi = m.band
+                vals = fraction_outside(res.time, d, lo, hi)
             else:  # final: the last recorded value
                 vals = d[-1]
         if len(vals) == 1:
@@ -122,6 +158,33 @@ def compute_metrics(specs: list[MetricSpec], res: Results) -> dict[str, float]:
             for i, v in enumerate(vals):
                 out[f"{m.name}[{i}]"] = float(v)
     return out
+
+
+#: metric kinds where a lower value is better (``cosim report`` ranks runs by these)
+LOWER_IS_BETTER = ("rmse", "max_abs")
+
+
+def metric_kinds(d: Path) -> dict[str, str]:
+    """Metric name -> kind (``rmse_q1 -> rmse``), from the run's ``scenario.resolved.yaml``;
+    empty where that file is missing or unreadable."""
+    from cosim.scenario.yamlio import load_yaml_file
+
+    try:
+        raw = load_yaml_file(d / "scenario.resolved.yaml")
+    except (CosimError, OSError):
+        return {}
+    node = raw.get("metrics") if isinstance(raw, dict) else None
+    if not isinstance(node, dict):
+        return {}
+    return {str(k): str(next(iter(v))) for k, v in node.items() if isinstance(v, dict) and v}
+
+
+def lower_is_better(name: str, kinds: dict[str, str]) -> bool:
+    """Whether metric ``name`` ranks lower-is-better: its kind (from :func:`metric_kinds`) is
+    one of :data:`LOWER_IS_BETTER`; of unknown kind, its name begins ``rmse``."""
+    base = re.sub(r"\[\d+\]$", "", name)  # rmse_q[0] is an element of metric rmse_q
+    kind = kinds.get(name, kinds.get(base))
+    return kind in LOWER_IS_BETTER if kind is not None else name.startswith("rmse")
 
 
 def versions() -> dict[str, str]:

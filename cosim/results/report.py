@@ -1,6 +1,8 @@
 """``cosim report RUN_DIR...``: the metrics of several runs side by side, beside the paper's
-Table 3 (which is for the runs with measurement noise); with ``--plots DIR``, the signals the
-runs share overlaid, one figure per ``block.port`` (:func:`plot_runs`)."""
+Table 3 (which is for the runs with measurement noise), and for the paper's runs which scheme
+wins each metric (:func:`comparison`); with ``--plots DIR``, the signals the runs share
+overlaid, one figure per ``block.port`` (:func:`plot_runs`), and for the paper's runs its
+Figs 3-10 (:mod:`cosim.results.paper_figures`)."""
 
 from __future__ import annotations
 
@@ -16,6 +18,20 @@ from pathlib import Path
 import numpy as np
 
 from cosim.errors import CosimError
+from cosim.results.paper_figures import (
+    CONTROLLERS,
+    FIGURES,
+    PAIRS,
+    PaperFigure,
+    PaperRuns,
+    columns_needed,
+    find_paper_runs,
+    paper_figure,
+    plan_figures,
+    run_notes,
+    scenario_name,
+)
+from cosim.results.records import lower_is_better, metric_kinds
 from cosim.results.rundir import OutputWriteError, write_atomic
 
 # Table 3 of the paper ("MSE", evidently RMSE: eqs 36-37), with measurement noise
@@ -66,16 +82,26 @@ def _when(run: dict) -> str:
     return f"{t:.6g} s" if isinstance(t, int | float) else "an unknown time"
 
 
+def fmt_value(v: float | None) -> str:
+    """A metric as the table prints it (also what "equal to print precision" means)."""
+    if v is None:
+        return ""
+    return f"{v:.4f}" if v == 0 or 1e-3 <= abs(v) < 1e6 else f"{v:.3g}"  # tiny: 5e-11
+
+
 def report(dirs: list[Path], *, paper: bool = True, markdown: bool = False) -> str:
     """The table as text (or markdown); with ``paper``, Table 3's columns beside the runs when
-    one of them is of a scenario in ``scenarios/paper/``."""
+    one of them is of a scenario in ``scenarios/paper/``, then which scheme wins each metric
+    for the paper's runs given (:func:`comparison`) and which of its four runs are missing."""
     cols: list[tuple[str, dict[str, float]]] = []
     notes = []
     of_paper = False
+    runs: list[dict] = []
     for d in dirs:
         name, metrics, run = load_run(d)
         label = name if name not in [c for c, _ in cols] else f"{name} ({d})"
         cols.append((label, metrics))
+        runs.append(run)
         of_paper |= "paper" in Path(str(run.get("scenario", ""))).parts
         if run.get("status") != "complete":
             notes.append(f"{label}: {run.get('status')} at t = {_when(run)}")
@@ -88,10 +114,7 @@ def report(dirs: list[Path], *, paper: bool = True, markdown: bool = False) -> s
         rows = list(TABLE3_ROWS)
 
     def cell(m, r):
-        v = m.get(r)
-        if v is None:
-            return ""
-        return f"{v:.4f}" if v == 0 or 1e-3 <= abs(v) < 1e6 else f"{v:.3g}"  # tiny: 5e-11
+        return fmt_value(m.get(r))
 
     if markdown:
         lines = [
@@ -114,8 +137,112 @@ def report(dirs: list[Path], *, paper: bool = True, markdown: bool = False) -> s
             "paper columns: Table 3, runs with measurement noise; see "
             "docs/paper-notes.md for why the numbers differ"
         )
+        found = find_paper_runs(runs)
+        if found:
+            labels = [c for c, _ in cols]
+            used = set(found.runs.values())
+            kinds = [metric_kinds(d) if i in used else {} for i, d in enumerate(dirs)]
+            lines += ["", *comparison(found, cols, kinds, runs, markdown=markdown)]
+            lines += run_notes(found, labels)
     lines += notes
     return "\n".join(lines)
+
+
+# --- which scheme wins: the paper's runs, proposed vs conventional --------------------------
+#
+# Choices:
+# - **Pairs.** Without noise, ``proposed`` vs ``conventional``; with measurement noise,
+#   ``proposed_noise`` vs ``conventional_noise`` (which run is which:
+#   :mod:`cosim.results.paper_figures`). A pair is compared when both of its runs are given.
+# - **Which metrics.** Those of kind ``rmse`` or ``max_abs`` (lower is better), the kind read
+#   from the run's ``scenario.resolved.yaml``; where that file cannot tell, a name beginning
+#   ``rmse``. Other kinds (``min``, ``max``, ``final``, ``fraction_outside``, ...) have no
+#   better direction and are listed as not ranked.
+# - **Verdict.** The lower value wins; the difference is relative to the loser's value,
+#   ``(loser - winner) / loser``, "proposed, 45.8% lower". Values that print the same in the
+#   table (4 decimals, or 3 significant digits for tiny and huge ones) are a "tie". A value
+#   that is null (not finite) or absent gives no winner.
+# - **The paper.** Its Table 3 verdict (with noise) is shown beside, for its four rows.
+
+
+def verdict(proposed: float | None, conventional: float | None) -> str:
+    """Which is lower, by how much relative to the other (see the choices above)."""
+    if proposed is None or conventional is None or not np.isfinite([proposed, conventional]).all():
+        vals = {"proposed": proposed, "conventional": conventional}
+        bad = [k for k, v in vals.items() if v is None or not np.isfinite(v)]
+        return f"no winner ({', '.join(bad)}: null)"
+    if fmt_value(proposed) == fmt_value(conventional):
+        return "tie"
+    winner, w, loser = (
+        ("proposed", proposed, conventional)
+        if proposed < conventional
+        else ("conventional", conventional, proposed)
+    )
+    if loser <= 0:
+        return winner
+    return f"{winner}, {100.0 * (loser - w) / loser:.3g}% lower"
+
+
+def comparison(
+    found: PaperRuns,
+    cols: list[tuple[str, dict[str, float]]],
+    kinds: list[dict[str, str]],
+    runs: list[dict],
+    *,
+    markdown: bool = False,
+) -> list[str]:
+    """Lines: per metric, the winner of each pair given and the paper's (Table 3); where a
+    run of a pair did not complete, or the two end at different times, a line saying so
+    (their metrics then cover different spans)."""
+    pairs = []
+    for noise, title in PAIRS:
+        ids = [found.runs.get((c, noise)) for c in ("proposed", "conventional")]
+        if None not in ids:
+            pairs.append((title, ids))
+    if not pairs:
+        return ["proposed vs conventional: no pair of the paper's runs given (see below)"]
+    names: set[str] = set()
+    unranked: set[str] = set()
+    for _, ids in pairs:
+        for i in ids:
+            for k in cols[i][1]:
+                (names if lower_is_better(k, kinds[i]) else unranked).add(k)
+    unranked -= names
+    rows = [r for r in TABLE3_ROWS if r in names] + sorted(names - set(TABLE3_ROWS))
+    paper_p, paper_c = PAPER_TABLE3["paper proposed"], PAPER_TABLE3["paper conventional"]
+    header = ["metric", *(t for t, _ in pairs), "paper, with noise (Table 3)"]
+    table = []
+    for r in rows:
+        cells = [r]
+        for _, (ip, ic) in pairs:
+            mp, mc = cols[ip][1], cols[ic][1]
+            cells.append(verdict(mp.get(r), mc.get(r)) if r in mp and r in mc else "")
+        cells.append(verdict(paper_p[r], paper_c[r]) if r in paper_p else "")
+        table.append(cells)
+    head = (
+        "proposed vs conventional, lower is better (rmse, max_abs); the difference is "
+        "relative to the loser's value:"
+    )
+    if markdown:
+        lines = [head, "", "| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
+        lines += ["| " + " | ".join(c) + " |" for c in table]
+    else:
+        ws = [max(len(x) for x in col) for col in zip(header, *table)]
+        lines = [head, "  ".join(f"{h:<{w}}" for h, w in zip(header, ws)).rstrip()]
+        lines.append("-" * len(lines[-1]))
+        lines += ["  ".join(f"{c:<{w}}" for c, w in zip(cells, ws)).rstrip() for cells in table]
+    if not rows:
+        lines.append("(no rmse or max_abs metric in these runs)")
+    if unranked:
+        lines.append(f"not ranked (no better direction): {', '.join(sorted(unranked))}")
+    for title, ids in pairs:
+        ends = {runs[i].get("t_end") for i in ids}
+        if len(ends) > 1 or any(runs[i].get("status") != "complete" for i in ids):
+            said = ", ".join(
+                f"{cols[i][0]} {runs[i].get('status')} at {_when(runs[i])}" for i in ids
+            )
+            lines.append(f"caution, {title}: {said}; the metrics cover different spans")
+    return lines
 
 
 # --- overlaid plots of the signals the runs share (``cosim report ... --plots DIR``) ---------
@@ -170,6 +297,8 @@ class PlotPlan:
     runs: list[RunSignals]
     groups: dict[str, list[str]]
     unshared: dict[str, list[str]] = field(default_factory=dict)
+    #: which runs are the paper's (drawn also as its Figs 3-10)
+    paper: PaperRuns = field(default_factory=PaperRuns)
 
 
 @dataclass
@@ -265,7 +394,7 @@ def plan_plots(dirs: list[Path]) -> PlotPlan:
             f"no signal is recorded in all {len(runs)} runs, nothing to plot ({have}); "
             "record the same signals (`record:` in the scenarios) to overlay them"
         )
-    return PlotPlan(runs, groups, unshared)
+    return PlotPlan(runs, groups, unshared, find_paper_runs(infos))
 
 
 def _some(names: list[str], n: int = 6) -> str:
@@ -342,7 +471,12 @@ def _cell(text: object) -> str:
     return str(text).replace("\\", "\\\\").replace("|", "\\|").replace("\n", " ")
 
 
-def _index(plan: PlotPlan, made: list[OverlayPlot], data: list[dict[str, np.ndarray]]) -> str:
+def _index(
+    plan: PlotPlan,
+    made: list[OverlayPlot],
+    data: list[dict[str, np.ndarray]],
+    paper: list[tuple[PaperFigure | None, OverlayPlot | None]],
+) -> str:
     lines = [
         "# Signals of the runs, overlaid",
         "",
@@ -369,42 +503,114 @@ def _index(plan: PlotPlan, made: list[OverlayPlot], data: list[dict[str, np.ndar
         lines += ["| column | recorded in |", "|---|---|"]
         for c, who in plan.unshared.items():
             lines.append(f"| {_cell(c)} | {_cell(', '.join(who))} |")
+    if paper:
+        lines += _paper_index(paper)
     return "\n".join(lines) + "\n"
+
+
+def _paper_index(paper: list[tuple[PaperFigure | None, OverlayPlot | None]]) -> list[str]:
+    lines = [
+        "",
+        "The paper's figures (conventional left, proposed right; rows share their y-limits):",
+        "",
+        "| file | paper's figures | runs drawn | left out |",
+        "|---|---|---|---|",
+    ]
+    for spec, (plan, made) in zip(FIGURES, paper):
+        figs = ", ".join(f"Fig. {n} ({c})" for c, n in zip(CONTROLLERS, spec.numbers)) + (
+            " (with noise)" if spec.noise else ""
+        )
+        if plan is None or made is None:
+            names = " or ".join(scenario_name(c, spec.noise) for c in CONTROLLERS)
+            lines.append(f"| {spec.file} | {figs} | none | not drawn: no run of {names} given |")
+            continue
+        link = f"[{spec.file}]({spec.file})" if made.error is None else spec.file
+        runs = ", ".join(f"{p.label} ({p.controller})" for p in plan.panels)
+        left = list(plan.left_out) + ([f"not drawn: {made.error}"] if made.error else [])
+        lines.append(f"| {link} | {figs} | {_cell(runs)} | {_cell('; '.join(left) or 'nothing')} |")
+    return lines
+
+
+def _render(make) -> tuple[bytes | None, object, str | None]:
+    """PNG bytes, the figure and no error; or no bytes, no figure and why matplotlib could
+    not draw it (values near the float limits, a diverging run, defeat its axes)."""
+    buf = io.BytesIO()
+    try:
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            fig = make()
+            fig.savefig(buf, dpi=110, format="png")
+    except (ValueError, OverflowError, FloatingPointError, MemoryError) as e:
+        return None, None, f"{type(e).__name__}: {e}"
+    return buf.getvalue(), fig, None
+
+
+def _lines_of(fig) -> dict[str, list[tuple[str, np.ndarray, np.ndarray]]]:
+    return {
+        ax.get_title(): [(ln.get_label(), ln.get_xdata(), ln.get_ydata()) for ln in ax.lines]
+        for ax in fig.axes
+        if ax.get_visible()
+    }
 
 
 def write_overlay_plots(plan: PlotPlan, out_dir: Path) -> list[OverlayPlot]:
     """One PNG per shared signal in ``out_dir`` (created if missing) and ``index.md``, each
-    written atomically; returns what each figure holds. A figure matplotlib cannot draw
-    (values near the float limits) is left out with its ``error``, said in ``index.md``."""
+    written atomically; where the paper's runs are among them, also its Figs 3-10
+    (:mod:`cosim.results.paper_figures`, after the overlays in the list). Returns what each
+    figure holds. A figure matplotlib cannot draw (values near the float limits) is left out
+    with its ``error``, said in ``index.md``."""
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise OutputWriteError(out_dir, e) from None
     wanted = [c for cols in plan.groups.values() for c in cols]
-    data = [read_columns(r.csv, r.columns, wanted) for r in plan.runs]
-    taken: set[str] = set()
+    of_paper = set(plan.paper.runs.values())
+    data = [
+        read_columns(
+            r.csv,
+            r.columns,
+            list(dict.fromkeys(wanted + (columns_needed(r.columns) if i in of_paper else []))),
+        )
+        for i, r in enumerate(plan.runs)
+    ]
+    taken: set[str] = {f.file for f in FIGURES} if of_paper else set()
     made = []
     for signal, cols in plan.groups.items():
         series = [(r.label, d["time"], d) for r, d in zip(plan.runs, data)]
         path = out_dir / _file_name(signal, taken)
-        buf = io.BytesIO()
-        try:  # values near the float limits (a diverging run) defeat matplotlib's axes
-            with np.errstate(all="ignore"), warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)
-                fig = overlay_figure(signal, cols, series)
-                fig.savefig(buf, dpi=110, format="png")
-        except (ValueError, OverflowError, FloatingPointError, MemoryError) as e:
-            made.append(OverlayPlot(signal, path, {}, error=f"{type(e).__name__}: {e}"))
+        png, fig, error = _render(lambda: overlay_figure(signal, cols, series))  # noqa: B023
+        if png is None:
+            made.append(OverlayPlot(signal, path, {}, error=error))
             continue
-        panels = {
-            ax.get_title(): [(ln.get_label(), ln.get_xdata(), ln.get_ydata()) for ln in ax.lines]
-            for ax in fig.axes
-            if ax.get_visible()
-        }
-        write_atomic(path, buf.getvalue())
-        made.append(OverlayPlot(signal, path, panels))
-    write_atomic(out_dir / INDEX_NAME, _index(plan, made, data))
-    return made
+        write_atomic(path, png)
+        made.append(OverlayPlot(signal, path, _lines_of(fig)))
+    paper = _write_paper_figures(plan, data, out_dir) if of_paper else []
+    write_atomic(out_dir / INDEX_NAME, _index(plan, made, data, paper))
+    return made + [p for _, p in paper if p is not None]
+
+
+def _write_paper_figures(
+    plan: PlotPlan, data: list[dict[str, np.ndarray]], out_dir: Path
+) -> list[tuple[PaperFigure | None, OverlayPlot | None]]:
+    """Per entry of :data:`~cosim.results.paper_figures.FIGURES`, its plan and what was
+    drawn, or (None, None) where neither run of its pair is there."""
+    planned = plan_figures(plan.paper, [(r.label, r.columns) for r in plan.runs], list(data))
+    by_file = {f.spec.file: f for f in planned}
+    out: list[tuple[PaperFigure | None, OverlayPlot | None]] = []
+    for spec in FIGURES:
+        f = by_file.get(spec.file)
+        if f is None:
+            out.append((None, None))
+            continue
+        path = out_dir / spec.file
+        png, fig, error = _render(lambda: paper_figure(f))  # noqa: B023
+        name = Path(spec.file).stem
+        if png is None:
+            out.append((f, OverlayPlot(name, path, {}, error=error)))
+            continue
+        write_atomic(path, png)
+        out.append((f, OverlayPlot(name, path, _lines_of(fig))))
+    return out
 
 
 def plot_runs(dirs: list[Path], out_dir: Path) -> list[OverlayPlot]:

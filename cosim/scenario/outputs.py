@@ -16,14 +16,17 @@ from cosim.engine.spec import (
 )
 from cosim.errors import Problem
 from cosim.scenario.checks import is_number, signal_ref, unknown_keys
-from cosim.scenario.yamlio import YList, YMap
+from cosim.scenario.yamlio import YList, YMap, ymap
 
 PLOT_KEYS = ("signals", "error", "title", "ylabel")
 
 
-METRIC_KINDS = ("rmse", "max_abs", "min", "max", "final")
+METRIC_KINDS = ("rmse", "max_abs", "min", "max", "final", "fraction_outside")
 # kinds of one signal (or the difference of two): min, max, final value, max_abs
 SINGLE_SIGNAL_KINDS = ("max_abs", "min", "max", "final")
+# kinds of one signal against a band [lo, hi]: {signal: a, band: [lo, hi]}
+BAND_KINDS = ("fraction_outside",)
+BAND_KEYS = ("signal", "band")
 
 
 def parse_record(raw: YMap, problems: list[Problem]):
@@ -74,12 +77,19 @@ def parse_metrics(raw: YMap, problems: list[Problem]) -> list[MetricSpec]:
                 Problem(
                     "metric",
                     f"metric '{name}': expected one of rmse: [a, b], max_abs: [a, b] or a, "
-                    "min: a, max: a, final: a (a, b signals)",
+                    "min: a, max: a, final: a, fraction_outside: {signal: a, band: [lo, hi]} "
+                    "(a, b signals)",
                     loc,
                 )
             )
             continue
         kind, sigs = next(iter(spec.items()))
+        if kind in BAND_KINDS:
+            kloc = spec.where(kind) if isinstance(spec, YMap) else loc
+            band_metric = _band_metric(str(name), kind, sigs, kloc, problems)
+            if band_metric is not None:
+                out.append(band_metric)
+            continue
         if kind in SINGLE_SIGNAL_KINDS and not isinstance(sigs, list):
             sigs = [sigs]
         two = kind in ("rmse",) or (kind == "max_abs" and isinstance(sigs, list) and len(sigs) == 2)
@@ -93,6 +103,54 @@ def parse_metrics(raw: YMap, problems: list[Problem]) -> list[MetricSpec]:
         if all(refs):
             out.append(MetricSpec(str(name), kind, refs, loc))
     return out
+
+
+def _band_metric(name: str, kind: str, body, loc, problems: list[Problem]) -> MetricSpec | None:
+    """``kind: {signal: a, band: [lo, hi]}`` with finite numbers lo <= hi; every problem is
+    reported, each at the line of the key it is about."""
+    usage = f"{kind} takes {{signal: a, band: [lo, hi]}} (lo <= hi, finite numbers)"
+    if isinstance(body, dict) and not isinstance(body, YMap):
+        body = ymap(body, loc)  # built in code, not read from a file
+    if not isinstance(body, YMap):
+        problems.append(
+            Problem("metric", f"metric '{name}': {usage}, got {reprlib.repr(body)}", loc)
+        )
+        return None
+    n_before = len(problems)
+    unknown_keys(body, BAND_KEYS, f"metric '{name}'", problems)
+    for key in BAND_KEYS:
+        if key not in body:
+            problems.append(Problem("metric", f"metric '{name}': '{key}' is missing; {usage}", loc))
+    ref = None
+    if "signal" in body:
+        ref = signal_ref(body["signal"], body.where("signal"), f"metric '{name}' signal", problems)
+    band = body.get("band")
+    if "band" in body:
+        if (
+            not isinstance(band, list)
+            or len(band) != 2
+            or not all(is_number(v) and math.isfinite(v) for v in band)
+        ):
+            problems.append(
+                Problem(
+                    "metric",
+                    f"metric '{name}': 'band' must be [lo, hi], two finite numbers, got "
+                    f"{reprlib.repr(band)}",
+                    body.where("band"),
+                )
+            )
+        elif band[0] > band[1]:
+            problems.append(
+                Problem(
+                    "metric",
+                    f"metric '{name}': 'band' [lo, hi] needs lo <= hi, got {list(band)} "
+                    f"(write [{band[1]}, {band[0]}])",
+                    body.where("band"),
+                )
+            )
+    if len(problems) > n_before or ref is None:
+        return None
+    return MetricSpec(name, kind, [ref], loc, (float(band[0]), float(band[1])))
 
 
 TRANSPARENCY_KEYS = (

@@ -4,6 +4,8 @@ signals overlaid."""
 from __future__ import annotations
 
 import json
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,6 +13,7 @@ import pytest
 from cosim import api
 from cosim.cli import main
 from cosim.results import report as report_mod
+from cosim.results.paper_figures import columns_needed, paper_figure, plan_figures
 
 
 def fake_run(d, scenario, metrics, status="complete"):
@@ -238,3 +241,252 @@ def test_table_3_only_beside_runs_of_the_papers_scenarios(tmp_path, capsys):
     assert main(["report", str(a)]) == 0
     out = capsys.readouterr().out
     assert "paper" not in out.splitlines()[0] and "Table 3" not in out
+
+
+# --- the paper's four runs: which scheme wins, and Figs 3-10 ----------------------------------
+
+SIGNALS = ("master.q", "slave.q", "operator.tau", "environment.tau")
+
+
+def paper_run(d, name, metrics, *, scale=1.0, status="complete", t_end=1.0, kinds=None):
+    """A synthetic run of ``scenarios/paper/NAME.yaml``: metrics.json, run.json and the paper's
+    signals, q_m = sin(t + j), q_s = q_m - 0.1 (j + 1) scale, tau_h = scale cos(t + j),
+    tau_e = tau_h - 0.01 scale, on t = 0 .. t_end (11 rows); ``kinds`` as
+    scenario.resolved.yaml's metrics section (name -> kind)."""
+    fake_run(d, f"scenarios/paper/{name}.yaml", metrics, status=status)
+    run = json.loads((d / "run.json").read_text())
+    (d / "run.json").write_text(json.dumps({**run, "t_end": t_end}))
+    t = np.linspace(0.0, t_end, 11)
+    cols = {"time": t}
+    for j in range(2):
+        qm = np.sin(t + j)
+        cols[f"master.q[{j}]"] = qm
+        cols[f"slave.q[{j}]"] = qm - 0.1 * (j + 1) * scale
+        cols[f"operator.tau[{j}]"] = scale * np.cos(t + j)
+        cols[f"environment.tau[{j}]"] = scale * np.cos(t + j) - 0.01 * scale
+    rows = [",".join(cols)] + [
+        ",".join(repr(float(v[i])) for v in cols.values()) for i in range(11)
+    ]
+    (d / "signals.csv").write_text("\n".join(rows) + "\n")
+    if kinds:
+        body = "".join(f"  {k}: {{{v}: [master.q, slave.q]}}\n" for k, v in kinds.items())
+        (d / "scenario.resolved.yaml").write_text("metrics:\n" + body)
+    return d
+
+
+def other_run(d):
+    """A run of another scenario that shares one column with the paper's runs (so ``--plots``
+    overlays one figure, and the paper's figures come from the paper's runs only)."""
+    fake_run(d, "x/other.yaml", {"rmse_q1": 9.0})
+    (d / "signals.csv").write_text("time,master.q[0]\n0.0,0.0\n1.0,1.0\n")
+    return d
+
+
+def verdict_rows(out: str) -> dict[str, list[str]]:
+    """The comparison table's rows: metric -> its cells (split at two or more spaces)."""
+    lines = out.splitlines()
+    start = next(i for i, ln in enumerate(lines) if ln.startswith("proposed vs conventional"))
+    rows = {}
+    for ln in lines[start + 3 :]:
+        if not ln.strip() or not ln[0].isalnum() or ln.startswith(("not ranked", "paper runs")):
+            break
+        cells = re.split(r"\s{2,}", ln.strip())
+        rows[cells[0]] = cells[1:]
+    return rows
+
+
+FOUR = {
+    "proposed": {"rmse_q1": 0.1, "rmse_q2": 0.2, "rmse_tau1": 0.30001, "peak": 1.0, "dz": 0.2},
+    "conventional": {"rmse_q1": 0.2, "rmse_q2": 0.1, "rmse_tau1": 0.30004, "peak": 4.0, "dz": 0.5},
+    "proposed_noise": {"rmse_q1": 0.1286, "rmse_q2": 0.3, "rmse_tau2": 0.2},
+    "conventional_noise": {"rmse_q1": 0.2373, "rmse_q2": 0.3, "rmse_tau2": None},
+}
+KINDS = {"rmse_q1": "rmse", "rmse_q2": "rmse", "rmse_tau1": "rmse", "peak": "max_abs"}
+
+
+def four_runs(tmp_path, **kw):
+    return [
+        paper_run(
+            tmp_path / n, n, m, scale=2.0 if n.startswith("conv") else 1.0,
+            kinds={**KINDS, "dz": "fraction_outside"}, **kw,
+        )
+        for n, m in FOUR.items()
+    ]  # fmt: skip
+
+
+def test_report_says_which_scheme_wins_each_metric_with_and_without_noise(tmp_path, capsys):
+    dirs = four_runs(tmp_path)
+    assert main(["report", *map(str, dirs)]) == 0
+    out = capsys.readouterr().out
+    assert out.splitlines()[0].split()[1:5] == list(FOUR)  # the table as before
+    rows = verdict_rows(out)
+    assert rows == {
+        "rmse_q1": ["proposed, 50% lower", "proposed, 45.8% lower", "proposed, 45.8% lower"],
+        "rmse_q2": ["conventional, 50% lower", "tie", "proposed, 27.5% lower"],
+        "rmse_tau1": ["tie", "proposed, 57% lower"],  # 0.3000 both to print precision
+        "rmse_tau2": ["no winner (conventional: null)", "proposed, 64.9% lower"],
+        "peak": ["proposed, 75% lower"],  # max_abs (scenario.resolved.yaml): lower is better
+    }
+    lines = out.splitlines()
+    header = lines[lines.index(next(ln for ln in lines if ln.startswith("proposed vs"))) + 1]
+    assert re.split(r"\s{2,}", header) == [
+        "metric", "without noise", "with noise", "paper, with noise (Table 3)",
+    ]  # fmt: skip
+    assert "not ranked (no better direction): dz" in out  # fraction_outside has no direction
+    assert "paper runs given: conventional (conventional), proposed (proposed), " in out
+    assert "missing" not in out and "caution" not in out
+
+
+def test_rmse_is_ranked_by_name_where_the_run_has_no_resolved_scenario(tmp_path, capsys):
+    a = paper_run(tmp_path / "p", "proposed", {"rmse_x": 1.0, "final_y": 2.0})
+    b = paper_run(tmp_path / "c", "conventional", {"rmse_x": 3.0, "final_y": 1.0})
+    assert main(["report", str(a), str(b), "--markdown"]) == 0
+    out = capsys.readouterr().out
+    assert "| rmse_x | conventional, 66.7% lower |" not in out
+    assert "| rmse_x | proposed, 66.7% lower |  |" in out
+    assert "not ranked (no better direction): final_y" in out
+    assert main(["report", str(a), str(b), "--no-paper"]) == 0  # no paper, no verdicts
+    assert "proposed vs conventional" not in capsys.readouterr().out
+
+
+def test_missing_failed_and_repeated_paper_runs_are_said(tmp_path, capsys):
+    p = paper_run(tmp_path / "p", "proposed", {"rmse_q1": 0.1})
+    cn = paper_run(tmp_path / "cn", "conventional_noise", {"rmse_q1": 0.2}, status="failed")
+    pn = paper_run(tmp_path / "pn", "proposed_noise", {"rmse_q1": 0.1}, t_end=0.5)
+    fmu = paper_run(tmp_path / "fmu", "proposed_fmu", {"rmse_q1": 0.3})
+    assert main(["report", str(p), str(cn), str(pn), str(fmu)]) == 0
+    out = capsys.readouterr().out
+    assert "missing: conventional (scenarios/paper/): no comparison without noise; --plots " in out
+    assert "leaves out Figs 3 and 5" in out
+    assert (
+        "proposed_fmu: another run of proposed, not compared (the first given, proposed, is)" in out
+    )
+    assert (
+        "caution, with noise: proposed_noise complete at 0.5 s, conventional_noise failed at "
+        "1 s; the metrics cover different spans" in out
+    )
+    assert verdict_rows(out)["rmse_q1"] == ["proposed, 50% lower", "proposed, 45.8% lower"]
+    q = tmp_path / "q"
+    only = paper_run(q, "conventional", {"rmse_q1": 0.1})
+    assert main(["report", str(only)]) == 0
+    out = capsys.readouterr().out
+    assert "proposed vs conventional: no pair of the paper's runs given" in out
+    assert (
+        "missing: conventional_noise and proposed_noise (scenarios/paper/): no comparison " in out
+    )
+    assert "--plots leaves out Figs 4 and 6" in out and "Figs 7, 8, 9 and 10" in out
+
+
+@pytest.fixture
+def spy_paper(monkeypatch):
+    """The paper figures the report draws, by file."""
+    figs = {}
+    draw = report_mod.paper_figure
+
+    def spy(plan):
+        figs[plan.spec.file] = fig = draw(plan)
+        return fig
+
+    monkeypatch.setattr(report_mod, "paper_figure", spy)
+    return figs
+
+
+def test_plots_of_the_four_runs_draw_figs_3_to_10_side_by_side(tmp_path, capsys, spy_paper):
+    dirs = four_runs(tmp_path)
+    out = tmp_path / "figs"
+    other = other_run(tmp_path / "other")
+    assert main(["report", *map(str, dirs), str(other), "--plots", str(out)]) == 0
+    assert "wrote 5 figures" in capsys.readouterr().err
+    files = ["fig3_4_positions.png", "fig5_6_torques.png", "fig7_8_positions_noise.png"]
+    files.append("fig9_10_torques_noise.png")
+    assert sorted(spy_paper) == sorted(files)
+    for f in files:
+        assert (out / f).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "master.q.png" in {p.name for p in out.iterdir()}  # the overlay as before
+    fig = spy_paper["fig3_4_positions.png"]
+    assert fig._suptitle.get_text().startswith(
+        "fig3_4_positions.png: the paper's Fig. 3 (conventional) and Fig. 4 (proposed), positions"
+    )
+    grid = np.array(fig.axes).reshape(4, 2)
+    titles = [[ax.get_title() for ax in row] for row in grid]
+    assert titles[0] == [
+        "Fig. 3(a) conventional: position of joint 1", "Fig. 4(a) proposed: position of joint 1",
+    ]  # fmt: skip
+    assert titles[3][1] == "Fig. 4(d) proposed: position error of joint 2"
+    conv = report_mod.read_columns(
+        dirs[1] / "signals.csv", report_mod.read_header(dirs[1] / "signals.csv"), []
+    )
+    t = conv["time"]
+    (qm, qs) = grid[1][0].lines  # Fig. 3(b): joint 2 of the conventional run
+    np.testing.assert_allclose(qm.get_ydata(), np.sin(t + 1))
+    np.testing.assert_allclose(qs.get_ydata(), np.sin(t + 1) - 0.4)  # scale 2
+    (err,) = grid[3][0].lines
+    assert err.get_label() == "q_m - q_s"
+    np.testing.assert_allclose(err.get_ydata(), 0.4)
+    for row in grid:  # each row of the two schemes on the same y-limits (their errors differ)
+        assert row[0].get_ylim() == row[1].get_ylim()
+    noisy = spy_paper["fig9_10_torques_noise.png"]
+    assert [ax.get_title() for ax in noisy.axes] == [
+        "Fig. 9(a) conventional: torque of joint 1", "Fig. 10(a) proposed: torque of joint 1",
+        "Fig. 9(b) conventional: torque of joint 2", "Fig. 10(b) proposed: torque of joint 2",
+    ]  # fmt: skip
+    assert [ln.get_label() for ln in noisy.axes[0].lines] == ["tau_h", "tau_e"]
+    index = (out / "index.md").read_text()
+    assert "| [fig5_6_torques.png](fig5_6_torques.png) | Fig. 5 (conventional), Fig. 6" in index
+
+
+def test_plots_of_some_paper_runs_draw_what_is_there(tmp_path, capsys, spy_paper):
+    p = paper_run(tmp_path / "p", "proposed", {"rmse_q1": 0.1})
+    cn = paper_run(tmp_path / "cn", "conventional_noise", {"rmse_q1": 0.2}, status="failed")
+    out = tmp_path / "figs"
+    other = other_run(tmp_path / "other")
+    assert main(["report", str(p), str(cn), str(other), "--plots", str(out)]) == 0
+    capsys.readouterr()
+    assert sorted(spy_paper) == [
+        "fig3_4_positions.png", "fig5_6_torques.png",
+        "fig7_8_positions_noise.png", "fig9_10_torques_noise.png",
+    ]  # fmt: skip
+    one = spy_paper["fig3_4_positions.png"]
+    assert [ax.get_title() for ax in one.axes][:2] == [
+        "Fig. 4(a) proposed: position of joint 1", "Fig. 4(b) proposed: position of joint 2",
+    ]  # fmt: skip
+    assert len(one.axes) == 4  # one column
+    assert "Fig. 3 not drawn: no run of conventional given" in one._suptitle.get_text()
+    noisy = spy_paper["fig7_8_positions_noise.png"]
+    assert "conventional: run cn (failed)" in noisy._suptitle.get_text()
+    assert len(noisy.axes) == 2
+    index = (out / "index.md").read_text()
+    assert "Fig. 8 not drawn: no run of proposed_noise given" in index
+    # a run that did not record the signals counts as missing for those figures
+    (p / "signals.csv").write_text("time,master.q[0]\n0.0,1.0\n1.0,2.0\n")
+    plan = report_mod.plan_plots([p, cn])
+    data = [report_mod.read_columns(r.csv, r.columns, ["master.q[0]"]) for r in plan.runs]
+    figs = plan_figures(plan.paper, [(r.label, r.columns) for r in plan.runs], data)
+    assert [f.spec.file for f in figs] == [
+        "fig7_8_positions_noise.png",
+        "fig9_10_torques_noise.png",
+    ]
+    assert figs[0].left_out == ["Fig. 8 not drawn: no run of proposed_noise given"]
+
+
+def test_short_real_paper_runs_give_the_figures(tmp_path, capsys):
+    root = Path(__file__).resolve().parents[2]
+    dirs = []
+    for name in ("proposed", "conventional"):
+        sc = api.load(root / "scenarios" / "paper" / f"{name}.yaml", ["solver.stop=0.02"])
+        api.run(sc, out_dir=tmp_path / name, plots=False)
+        dirs.append(tmp_path / name)
+    assert main(["report", *map(str, dirs)]) == 0
+    assert set(verdict_rows(capsys.readouterr().out)) >= set(report_mod.TABLE3_ROWS)
+    plan = report_mod.plan_plots(dirs)
+    assert set(SIGNALS) <= set(plan.groups)  # the signals the figures draw are recorded
+    data = [report_mod.read_columns(r.csv, r.columns, columns_needed(r.columns)) for r in plan.runs]
+    figs = plan_figures(plan.paper, [(r.label, r.columns) for r in plan.runs], data)
+    assert [f.spec.file for f in figs] == ["fig3_4_positions.png", "fig5_6_torques.png"]
+    assert [(p.controller, p.label, p.joints) for p in figs[0].panels] == [
+        ("conventional", "conventional", 2), ("proposed", "proposed", 2),
+    ]  # fmt: skip
+    fig = paper_figure(figs[0])
+    ax = next(a for a in fig.axes if a.get_title() == "Fig. 4(a) proposed: position of joint 1")
+    q_m, q_s = ax.lines
+    assert q_m.get_ydata()[0] == 0.5 and q_s.get_ydata()[0] == 1.0  # q_m(0), q_s(0), Section 5
