@@ -51,8 +51,16 @@ def optimization_flag(n_steps: int) -> str:
     return os.environ.get("TELEOP_COSIM_COPT") or ("-O2" if n_steps >= O2_FROM_STEPS else "-O0")
 
 
+#: gcc runs this process made (a cached library is not a build): what a sweep counts
+BUILDS = [0]
+
+
 def build(source: str, opt: str = "-O0") -> tuple[ctypes.CDLL, float]:
-    """Compile ``source`` to a shared library (cached); returns it and the build seconds."""
+    """Compile ``source`` to a shared library (cached); returns it and the build seconds.
+
+    The source holds no parameter values (they are run-time constants, ``KD``/``KU``), so a
+    diagram's structure builds once and every run of it with other numbers loads the same
+    library."""
     from fmus.build import _compiler_identity, find_compiler
 
     cc = find_compiler()
@@ -73,6 +81,7 @@ def build(source: str, opt: str = "-O0") -> tuple[ctypes.CDLL, float]:
             src_tmp.write_text(source, encoding="utf-8")
             os.replace(src_tmp, src)
             tmp = d / f"run_{key}.{uniq}.so"
+            BUILDS[0] += 1
             r = subprocess.run(
                 [*cc, *flags, "-o", str(tmp), str(src), "-lm"],
                 capture_output=True,
@@ -110,6 +119,8 @@ class CRunner:
             P(ctypes.c_long),
             P(ctypes.c_double),
             P(ctypes.c_long),
+            P(ctypes.c_double),
+            P(ctypes.c_uint64),
         ]
         self.fn.restype = ctypes.c_int
         self.init = compile(ast.Module(init, []), "<cosim-c-init>", "exec")
@@ -134,13 +145,15 @@ class CRunner:
         E = (ctypes.c_double * E_SIZE)()
         EI = (ctypes.c_long * 4)()
         ki = tr.longs.index("k") + 2 if "k" in tr.longs else None
+        KD = (ctypes.c_double * max(1, len(tr.kd)))(*tr.kd)  # the run's numbers
+        KU = (ctypes.c_uint64 * max(1, len(tr.ku)))(*tr.ku)
         next_progress = 0
         self.t = master.t0
         try:
             while True:
                 nrows.value = 0
                 with guard:  # a Ctrl-C waits until this chunk's rows are delivered
-                    status = self.fn(S, SI, R, cap, ctypes.byref(nrows), E, EI)
+                    status = self.fn(S, SI, R, cap, ctypes.byref(nrows), E, EI, KD, KU)
                     if ki is not None:
                         self.k = SI[ki]
                         self.t = master.t0 + self.k * master.h

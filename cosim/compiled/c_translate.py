@@ -34,6 +34,9 @@ E_SIZE = 8192  # doubles for the values of a failure (states and outputs)
 LONG_NAMES = ("col", "it", "nh", "nev", "njac", "hasJ", "prev")
 # error kinds returned in EI[0]
 ERR_OP, ERR_NONFINITE, ERR_STATES, ERR_LOOP_FAIL, ERR_LOOP_SINGULAR = 1, 2, 3, 4, 5
+#: integer literals from here up (the noise seeds' 64-bit hashes) are run-time constants;
+#: below, an integer is structure (a size, a step count, an index) and stays in the source
+BIG_INT = 2**31
 
 
 class NotTranslatable(Exception):
@@ -187,6 +190,10 @@ class Translation:
     ops: dict[int, tuple[Any, int]] = field(default_factory=dict)
     # shapes of the tuples handed to the failure helpers, by error kind
     shapes: dict[int, Any] = field(default_factory=dict)
+    # the values of the source's run-time constants KD[i] (floats) and KU[i] (64-bit
+    # integers): not in the source, so one structure builds once whatever its numbers
+    kd: list[float] = field(default_factory=list)
+    ku: list[int] = field(default_factory=list)
 
 
 class _Translator:
@@ -202,6 +209,8 @@ class _Translator:
         self.tmp = 0
         self.loop_sizes: dict[str, int] = {}
         self.tree = tree
+        self.kd: list[float] = []  # run-time constants, by index (Translation.kd)
+        self.ku: list[int] = []
 
     # -- expressions ------------------------------------------------------------------------
     def expr(self, node: ast.AST, owned: int | None) -> str:
@@ -211,11 +220,15 @@ class _Translator:
             if isinstance(v, bool):
                 return "1" if v else "0"
             if isinstance(v, int):
-                return f"{v}ULL" if v > 2**62 else (f"{v}L" if v >= 0 else f"({v}L)")
+                if v >= BIG_INT:  # a seed's hash: a run-time constant
+                    return f"KU[{self._constant(self.ku, v)}]"
+                return f"{v}L" if v >= 0 else f"({v}L)"
             if isinstance(v, float):
                 if not math.isfinite(v):
                     raise NotTranslatable("a non-finite literal")
-                return repr(v)
+                # every float a run-time constant: a parameter's value, an initial state, the
+                # step, a tolerance; KD[i] holds the literal's double (its sign bit too)
+                return f"KD[{self._constant(self.kd, v)}]"
             raise NotTranslatable(f"constant {v!r}")
         if isinstance(node, ast.Name):
             if node.id == "_inf":
@@ -267,6 +280,13 @@ class _Translator:
         if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and not node.keywords:
             return self.call(node, owned)
         raise NotTranslatable(f"expression {ast.dump(node)[:60]}")
+
+    @staticmethod
+    def _constant(values: list, v) -> int:
+        """The index of a new run-time constant ``v`` in ``values``: one per occurrence, not
+        per distinct value, so that which numbers happen to be equal changes nothing."""
+        values.append(v)
+        return len(values) - 1
 
     def op_id(self, line: int, fn, nargs: int) -> int:
         """An id for one operation that can raise: (the Python function that repeats it, its
@@ -566,8 +586,9 @@ def translate(source: str, glb: dict, owners: dict, ncol: int, loop_sizes: dict)
     out.append("#define SAVE do { " + " ".join(save) + " } while (0)")
     out.append(
         "int run_chunk(double *S, long *SI, double *R, long cap, long *nrows, double *E, "
-        "long *EI) {"
+        "long *EI, const double *KD, const uint64_t *KU) {"
     )
+    out.append("    (void)KD; (void)KU;")
     if doubles:
         out.append("    double " + ", ".join(doubles) + ";")
     if longs:
@@ -593,7 +614,9 @@ def translate(source: str, glb: dict, owners: dict, ncol: int, loop_sizes: dict)
     out.append("    }")
     out.append("    SAVE; return 2;")
     out.append("}")
-    t = Translation("\n".join(out) + "\n", doubles, longs, ncol, tr.ops, tr.shapes)
+    t = Translation(
+        "\n".join(out) + "\n", doubles, longs, ncol, tr.ops, tr.shapes, tr.kd, tr.ku
+    )
     return t, init, [*try_.finalbody]
 
 

@@ -27,6 +27,15 @@ IDENT_RE = re.compile(r"\b[A-Za-z_][A-Za-z0-9_]*\b")
 MAX_NEST = 40  # parenthesis depth up to which single-use values are written into their use
 
 
+def _substitute_once(text: str, name: str, value: str) -> str:
+    """``text`` with its first use of the value name ``name`` (``v12``) replaced by ``value``
+    (no regular expression built per name: the optimizer does this thousands of times)."""
+    for m in NAME_RE.finditer(text):
+        if m.group() == name:
+            return text[: m.start()] + value + text[m.end() :]
+    return text
+
+
 class Stmt:
     """``targets = text``: one generated statement."""
 
@@ -265,7 +274,7 @@ class Program(Tracer):
             tgt = items[j][1]
             if not ok or tgt.owner != it.owner or it.depth >= MAX_NEST:
                 continue
-            tgt.text = re.sub(rf"\b{nm}\b", lambda _m, s=f"({it.text})": s, tgt.text, count=1)
+            tgt.text = _substitute_once(tgt.text, nm, f"({it.text})")
             tgt.depth = max(tgt.depth, it.depth + 1)
             drop.add(k)
         self.items = [x for k, x in enumerate(items) if k not in drop]

@@ -341,7 +341,12 @@ def test_c_library_is_cached_and_rebuilt_when_the_code_changes(tmp_path, monkeyp
             == "c"
         )
     assert len(list((tmp_path / "codegen").glob("*.so"))) == 1
+    # another seed is a run-time constant: the same library
     api.run(scenario(NOISE.replace("SEED_A", "1").replace("SEED_B", "3")))
+    assert len(list((tmp_path / "codegen").glob("*.so"))) == 1
+    # other code (every second point recorded): another library
+    text = NOISE.replace("SEED_A", "1").replace("SEED_B", "3")
+    api.run(scenario(text, overrides=["solver.record_every=2"]))
     assert len(list((tmp_path / "codegen").glob("*.so"))) == 2
 
 
@@ -449,3 +454,32 @@ solver: {step: 0.01, stop: 0.5}
     m, rc = runs["compiled"]
     assert m.engine_used == "c", m.engine_note  # the C was '!isfinite(0.0) && !()' before
     assert same_bits(np.frombuffer(runs["interpreted"][1].data), np.frombuffer(rc.data))
+
+
+def test_numbers_are_run_time_constants_so_a_structure_builds_once(tmp_path, monkeypatch):
+    """Seeds, gains, initial states, the step and the loop tolerance changed: the C source
+    holds none of them (KD/KU arrays passed at run time), so one gcc build serves every run,
+    each still the interpreter's bit for bit."""
+    from cosim.compiled import c_runner
+
+    monkeypatch.setenv("TELEOP_COSIM_CACHE", str(tmp_path))
+    path = ROOT / "scenarios/paper/proposed_noise.yaml"
+    changes = [
+        [],
+        ["tau_h_sensor.seed=7", "tau_e_sensor.seed=123456"],
+        ["slave_ctrl.K_s=12.5", "master_ctrl.Gamma_m=0.3"],
+        ["master.initial.q=[0.4, 1.4]", "deadzone.b_r=9.0"],
+        ["solver.loops.tolerance=1e-9", "tau_h_sensor.sigma=[0.2, 0.05]"],
+    ]
+    before = c_runner.BUILDS[0]
+    for change in changes:
+        sc = api.load(path, ["solver.stop=0.3", *change])
+        runs = run_both(sc, ("interpreted", "compiled"))
+        (mc, rc), (_, ri) = runs["compiled"], runs["interpreted"]
+        assert mc.engine_used == "c", (change, mc.engine_note)
+        assert same_bits(ri.data, rc.data), change
+    assert c_runner.BUILDS[0] - before == 1
+    assert len(list((tmp_path / "codegen").glob("run_*.so"))) == 1
+    # a structural change (recording every second point) is another program
+    api.run(api.load(path, ["solver.stop=0.3", "solver.record_every=2"]))
+    assert c_runner.BUILDS[0] - before == 2
