@@ -122,6 +122,7 @@ class MetricSpec:
     signals: list[SignalRef]
     loc: Location
     band: tuple[float, float] | None = None  # fraction_outside: [lo, hi] (signal's units)
+    window: tuple[float, float] | None = None  # s: the recorded rows with t0 <= t <= t1
 
 
 @dataclass

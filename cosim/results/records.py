@@ -127,7 +127,8 @@ def compute_metrics(specs: list[MetricSpec], res: Results) -> dict[str, float]:
     ``rmse`` of the difference of two signals, ``max_abs`` of one signal or of a difference,
     ``min``, ``max``, ``final`` (the last value) of one signal, and ``fraction_outside`` (the
     time-weighted fraction of the run a signal spends strictly outside a band,
-    :func:`fraction_outside`)."""
+    :func:`fraction_outside`). A metric with a ``window`` [t0, t1] (s) is over the rows with
+    t0 <= t <= t1 only (none recorded there: no value)."""
     out: dict[str, float] = {}
     for m in specs:
         try:
@@ -135,6 +136,11 @@ def compute_metrics(specs: list[MetricSpec], res: Results) -> dict[str, float]:
             b = res.signal(m.signals[1]) if len(m.signals) == 2 else None
         except KeyError:
             continue
+        time = res.time
+        if m.window is not None:
+            keep = (time >= m.window[0]) & (time <= m.window[1])
+            a, time = a[keep], time[keep]
+            b = b[keep] if b is not None else None
         if len(a) == 0:
             continue
         with np.errstate(over="ignore", invalid="ignore"):  # huge signals give inf (null)
@@ -149,7 +155,7 @@ def compute_metrics(specs: list[MetricSpec], res: Results) -> dict[str, float]:
                 vals = np.max(d, axis=0)
             elif m.kind == "fraction_outside":
                 lo, hi = m.band
-                vals = fraction_outside(res.time, d, lo, hi)
+                vals = fraction_outside(time, d, lo, hi)
             else:  # final: the last recorded value
                 vals = d[-1]
         if len(vals) == 1:
@@ -176,7 +182,12 @@ def metric_kinds(d: Path) -> dict[str, str]:
     node = raw.get("metrics") if isinstance(raw, dict) else None
     if not isinstance(node, dict):
         return {}
-    return {str(k): str(next(iter(v))) for k, v in node.items() if isinstance(v, dict) and v}
+    out = {}
+    for k, v in node.items():
+        kinds = [key for key in v if key != "window"] if isinstance(v, dict) else []
+        if kinds:
+            out[str(k)] = str(kinds[0])
+    return out
 
 
 def lower_is_better(name: str, kinds: dict[str, str]) -> bool:

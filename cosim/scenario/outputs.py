@@ -72,22 +72,31 @@ def parse_metrics(raw: YMap, problems: list[Problem]) -> list[MetricSpec]:
                 )
             )
             continue
-        if not isinstance(spec, dict) or len(spec) != 1 or next(iter(spec)) not in METRIC_KINDS:
+        window = None
+        if isinstance(spec, dict) and "window" in spec:
+            window = _window(str(name), spec, loc, problems)
+            kinds = {k: v for k, v in spec.items() if k != "window"}
+            if window is None:
+                continue
+        else:
+            kinds = spec
+        if not isinstance(spec, dict) or len(kinds) != 1 or next(iter(kinds)) not in METRIC_KINDS:
             problems.append(
                 Problem(
                     "metric",
                     f"metric '{name}': expected one of rmse: [a, b], max_abs: [a, b] or a, "
                     "min: a, max: a, final: a, fraction_outside: {signal: a, band: [lo, hi]} "
-                    "(a, b signals)",
+                    "(a, b signals), and optionally window: [t0, t1] (s)",
                     loc,
                 )
             )
             continue
-        kind, sigs = next(iter(spec.items()))
+        kind, sigs = next(iter(kinds.items()))
         if kind in BAND_KINDS:
             kloc = spec.where(kind) if isinstance(spec, YMap) else loc
             band_metric = _band_metric(str(name), kind, sigs, kloc, problems)
             if band_metric is not None:
+                band_metric.window = window
                 out.append(band_metric)
             continue
         if kind in SINGLE_SIGNAL_KINDS and not isinstance(sigs, list):
@@ -101,8 +110,30 @@ def parse_metrics(raw: YMap, problems: list[Problem]) -> list[MetricSpec]:
             continue
         refs = [signal_ref(v, loc, f"metric '{name}' signal", problems) for v in sigs]
         if all(refs):
-            out.append(MetricSpec(str(name), kind, refs, loc))
+            out.append(MetricSpec(str(name), kind, refs, loc, window=window))
     return out
+
+
+def _window(name: str, spec, loc, problems: list[Problem]) -> tuple[float, float] | None:
+    """A metric's ``window: [t0, t1]`` (s, finite, t0 < t1), or None with a problem."""
+    w = spec["window"]
+    wloc = spec.where("window") if isinstance(spec, YMap) else loc
+    if (
+        not isinstance(w, list)
+        or len(w) != 2
+        or not all(is_number(v) and math.isfinite(v) for v in w)
+        or not w[0] < w[1]
+    ):
+        problems.append(
+            Problem(
+                "metric",
+                f"metric '{name}': 'window' must be [t0, t1], two finite times in s with "
+                f"t0 < t1 (the part of the run the metric is over), got {reprlib.repr(w)}",
+                wloc,
+            )
+        )
+        return None
+    return (float(w[0]), float(w[1]))
 
 
 def _band_metric(name: str, kind: str, body, loc, problems: list[Problem]) -> MetricSpec | None:

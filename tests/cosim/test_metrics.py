@@ -140,3 +140,39 @@ def test_a_bad_band_on_its_own_line_is_reported_there_by_the_cli(tmp_path, capsy
     assert f"{f}:9: metric: metric 'dz': 'band' [lo, hi] needs lo <= hi, got [1, -1]" in err
     assert f"{f}:10: metric: metric 'other': 'band' is missing" in err  # every problem at once
     assert "Traceback" not in err
+
+
+WINDOWED = """\
+blocks:
+  r: {type: expression, params: {expr: "t"}}
+  s: {type: expression, params: {expr: "sin(t)"}}
+solver: {step: 0.001, stop: 4.0}
+metrics:
+  whole: {max: r.y}
+  later: {min: r.y, window: [1.0, 3.0]}
+  later_max: {max: r.y, window: [1.0, 3.0]}
+  later_final: {final: r.y, window: [1.0, 3.0]}
+  rms_sine: {rmse: [s.y, r.y], window: [0.0, 0.0005]}
+  dz_late: {fraction_outside: {signal: s.y, band: [-0.5, 0.5]}, window: [3.0, 4.0]}
+"""
+
+
+def test_a_window_restricts_a_metric_to_a_part_of_the_run():
+    """t over [1, 3]: min 1, max 3, final 3; sin(t) on [3, 4] is below -0.5 from
+    pi + asin(0.5) = 3.665 s on, 0.335 of that second; a window holding only t = 0 gives the
+    value there."""
+    m = api.run(api.loads(WINDOWED)).metrics
+    assert m["whole"] == pytest.approx(4.0)
+    assert m["later"] == pytest.approx(1.0) and m["later_max"] == pytest.approx(3.0)
+    assert m["later_final"] == pytest.approx(3.0)
+    assert m["rms_sine"] == 0.0  # one row, t = 0: sin 0 - 0
+    assert m["dz_late"] == pytest.approx(4.0 - (math.pi + math.asin(0.5)), abs=1e-3)
+
+
+@pytest.mark.parametrize("window", ["[3.0, 1.0]", "[1.0]", "[0, .inf]", "'soon'"])
+def test_a_bad_window_is_a_clear_error_with_its_line(window):
+    text = WINDOWED.replace("window: [1.0, 3.0]}\n  later_max", f"window: {window}}}\n  later_max")
+    with pytest.raises(ScenarioError) as e:
+        api.loads(text, filename="w.yaml")
+    msg = str(e.value)
+    assert "metric 'later'" in msg and "'window' must be [t0, t1]" in msg and "w.yaml:" in msg
