@@ -1,9 +1,12 @@
 """scenarios/delay/: the position-force scheme over a delayed network, plain, with wave
-variables and with a passivity controller. Every scenario validates and runs; without delay
-the wiring is architectures/dfr.yaml's run bit for bit; with delay the plain scheme generates
-energy (and at 100 ms oscillates in a bounded limit cycle), the wave-variable one does not;
-the passivity controller keeps its own port passive and shrinks what the two-port generates;
-the README's table is these runs' metrics."""
+variables, with a passivity controller and with a two-port controller, under the default
+coupling (monolithic). Every scenario validates and runs; without delay the wiring is
+architectures/dfr.yaml's run bit for bit; with delay the plain scheme generates energy (and at
+100 ms oscillates in a bounded limit cycle), the wave-variable one does not; the passivity
+controller keeps its own port passive and shrinks what the two-port generates (at 20 ms some
+is left, at 100 ms none over the 12 s), but the network behind it still gives out energy; the
+two-port controller keeps the teleoperator passive and tracks at 20 ms, and at 100 ms holds
+the slave in free motion for seconds; the README's table is these runs' metrics."""
 
 from __future__ import annotations
 
@@ -147,18 +150,46 @@ def test_wave_variables_keep_the_teleoperator_passive_and_bounded(runs, name):
     assert m["rmse_position"] < 0.01 and m["rmse_force"] < 1.0
 
 
+def network_energy(res) -> np.ndarray:
+    """The energy (J) into the network of the passivity controller, the channels and the
+    slave's PD through its two ports, per sample: the master's, where the master feels
+    -f_out, and the slave's, where the slave feels tau_s."""
+    f_out, v_m = res.signal("pc.f_out")[:, 0], res.signal("master.qd")[:, 0]
+    tau_s, v_s = res.signal("channels.y")[:, 1], res.signal("slave.qd")[:, 0]
+    return np.cumsum((f_out * v_m - tau_s * v_s) * H)
+
+
 @pytest.mark.parametrize("name, plain", [("pc_20ms", "dfr_20ms"), ("pc_100ms", "dfr_100ms")])
 def test_the_passivity_controller_keeps_the_master_port_passive(runs, name, plain):
     """Its own port's energy never goes below 0, the slave stays bounded and the two-port's
-    deficit shrinks; what is left is the slave side's (README.md: the position channel puts
-    energy into the slave that no one-port controller at the master sees)."""
+    deficit shrinks; the network behind the port still gives out energy (README.md: the
+    position channel puts energy into the slave that no one-port controller at the master
+    sees)."""
     m, p = runs[name].metrics, runs[plain].metrics
     assert m["pc_energy_min"] > -1e-9  # J
     assert m["position_peak"] < 0.053
     assert m["energy_min"] > 5 * p["energy_min"]  # at least 5 times less generated
-    assert m["energy_min"] < -1e-4  # the limit the README states (a one-port controller)
     late = runs[name].time > 8.0
     assert np.ptp(runs[name].signal("slave.q")[late, 0]) < 0.002  # no limit cycle
+    assert network_energy(runs[name]).min() < -0.01  # J: 0.045 at 20 ms, 0.021 at 100 ms
+
+
+def test_at_20ms_the_one_port_controller_leaves_a_deficit(runs):
+    """A tenth of plain DFR's, and not the coupling's (README.md: about 0.008 J as the step
+    shrinks, under either coupling)."""
+    assert runs["pc_20ms"].metrics["energy_min"] < -0.005  # J: -0.0127 (dfr_20ms: -0.128)
+
+
+def test_at_100ms_the_devices_cover_the_deficit_over_12s_only(runs):
+    """No energy generated over the 12 s, with the two-port's energy falling towards 0; taken
+    on to 30 s the run generates some (README.md)."""
+    res = runs["pc_100ms"]
+    E = res.signal("energy.E")[:, 0]
+    assert res.metrics["energy_min"] > -1e-9
+    assert E[-1] < 0.5 * E[np.searchsorted(res.time, 2.0)]  # J: 0.0015 at 12 s, 0.0060 at 2 s
+    longer = api.run(DELAY / "pc_100ms.yaml", overrides=["solver.stop=30"])
+    assert longer.status == "complete", longer.run["error"]
+    assert longer.metrics["energy_min"] < -1e-3  # J: -0.0043, below 0 from 16 s
 
 
 def readme_table() -> dict[str, dict[str, float | None]]:
@@ -190,10 +221,41 @@ def test_the_readme_table_is_these_runs(runs):
 
 @pytest.mark.parametrize("name, plain", [("tdpn_20ms", "dfr_20ms"), ("tdpn_100ms", "dfr_100ms")])
 def test_the_two_port_controller_keeps_the_teleoperator_passive(runs, name, plain):
-    """Ryu, Artigas and Preusche's network: no energy generated at any delay, bounded, and the
-    slave still follows (it is not frozen by the dampers)."""
+    """Ryu, Artigas and Preusche's network: no energy generated at any delay, bounded, the
+    slave in contact at the end, and both ports' dampers acting."""
     m, p = runs[name].metrics, runs[plain].metrics
     assert p["energy_min"] < -0.01 and m["energy_min"] > -1e-9
     assert m["position_peak"] < 0.053
-    assert m["rmse_position"] < 0.006 and m["rmse_force"] < p["rmse_force"]
+    assert m["rmse_force"] < p["rmse_force"]
     assert m["alpha_peak_m"] > 0 and m["alpha_peak_s"] > 0  # both ports' dampers acted
+    res = runs[name]
+    late = res.time > 8.0
+    xs, xm = res.signal("slave.q")[late, 0], res.signal("master.q")[late, 0]
+    assert np.all(xs > 0.05)  # m: against the wall from 8 s on
+    assert np.sqrt(np.mean((xm - xs) ** 2)) < 0.005  # m: and tracking there (4.4, 4.6 mm)
+
+
+def test_at_20ms_the_two_port_controller_tracks(runs):
+    """Position tracking near DFR's without delay, force tracking better than the one-port
+    controller's, the slave at the wall within 1.1 s."""
+    res, m = runs["tdpn_20ms"], runs["tdpn_20ms"].metrics
+    assert m["rmse_position"] < 1.2 * runs["dfr_0ms"].metrics["rmse_position"]  # 4.2, 3.8 mm
+    assert m["rmse_force"] < runs["pc_20ms"].metrics["rmse_force"]  # 0.75 against 0.89 N
+    assert res.time[np.argmax(res.signal("slave.q")[:, 0] > 0.05)] < 1.1  # s: 1.07
+
+
+def test_at_100ms_the_two_port_controller_holds_the_slave_in_free_motion(runs):
+    """README.md: from 2 to 6 s the slave's damper has spent the energy the master's port
+    took in and cancels the PD's force; the slave stands still 1.3 to 1.4 cm short of the
+    wall, the master feels no force and sits at the hand's target, and the slave first touches
+    the wall at 7 s."""
+    res, m = runs["tdpn_100ms"], runs["tdpn_100ms"].metrics
+    t = res.time
+    xs, xm = res.signal("slave.q")[:, 0], res.signal("master.q")[:, 0]
+    held = (t >= 2.0) & (t <= 6.0)
+    assert np.all((xs[held] > 0.035) & (xs[held] < 0.04))  # m: 3.60 to 3.72 cm
+    assert np.ptp(xs[held]) < 0.002  # m: standing still
+    assert np.all(xm[held] > 0.055)  # m: the master at the hand's target (6 cm)
+    assert np.abs(res.signal("backward.y")[held, 0]).mean() < 0.01  # N: nothing reflected
+    assert 6.5 < t[np.argmax(xs > 0.05)] < 7.5  # s: first contact at 7.0
+    assert m["rmse_position"] > 3 * runs["tdpn_20ms"].metrics["rmse_position"]  # 18, 4.2 mm
