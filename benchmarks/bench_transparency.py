@@ -1,5 +1,5 @@
-"""Linearize the paper's 2-DOF proposed scheme (scenarios/paper/proposed.yaml: both robots, the
-adaptive controllers, the dead-zone, the force channels, the algebraic loop through the
+"""Linearize the paper's 2-DOF proposed scheme (scenarios/paper/printed/proposed.yaml: both
+robots, the adaptive controllers, the dead-zone, the force channels, the algebraic loop through the
 accelerations) and compute Z_t, Z_e and the hybrid matrix over 200 frequencies.
 
 Run by hand: ``python benchmarks/bench_transparency.py [--repeat 5]``. Target: under 1 s.
@@ -40,7 +40,7 @@ def main() -> None:
     best = {}
     for _ in range(args.repeat):
         t0 = time.perf_counter()
-        sc = api.load(ROOT / "scenarios" / "paper" / "proposed.yaml")
+        sc = api.load(ROOT / "scenarios" / "paper" / "printed" / "proposed.yaml")
         dg = api.validate(sc)
         t1 = time.perf_counter()
         sc.transparency = spec()

@@ -1,10 +1,10 @@
 """Run every decision the paper leaves open, default vs alternatives, and tabulate the outcome.
 
 For each decision documented in docs/paper-notes.md this script runs the default (as in
-scenarios/paper/proposed.yaml and the scenarios extending it) and the alternative(s), on the
-proposed and conventional schemes and their noisy versions, in parallel, and writes
-docs/paper-variants.md: one table per decision with the metrics, the run status and a few
-diagnostic numbers that explain the outcome.
+scenarios/paper/printed/proposed.yaml, the printed reading, and the scenarios extending it)
+and the alternative(s), on the proposed and conventional schemes and their noisy versions, in
+parallel, and writes docs/paper-variants.md: one table per decision with the metrics, the run
+status and a few diagnostic numbers that explain the outcome.
 
 Alternatives are ``--set`` overrides or small YAML diffs generated into a temporary directory
 (``extends:`` with the absolute path of the scenario); scenarios/paper/*.yaml are not touched.
@@ -34,10 +34,10 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 SCENARIOS = {
-    "P": ROOT / "scenarios/paper/proposed.yaml",
-    "C": ROOT / "scenarios/paper/conventional.yaml",
-    "PN": ROOT / "scenarios/paper/proposed_noise.yaml",
-    "CN": ROOT / "scenarios/paper/conventional_noise.yaml",
+    "P": ROOT / "scenarios/paper/printed/proposed.yaml",
+    "C": ROOT / "scenarios/paper/printed/conventional.yaml",
+    "PN": ROOT / "scenarios/paper/printed/proposed_noise.yaml",
+    "CN": ROOT / "scenarios/paper/printed/conventional_noise.yaml",
 }
 SCENARIO_NAMES = {
     "P": "proposed",

@@ -614,9 +614,7 @@ def translate(source: str, glb: dict, owners: dict, ncol: int, loop_sizes: dict)
     out.append("    }")
     out.append("    SAVE; return 2;")
     out.append("}")
-    t = Translation(
-        "\n".join(out) + "\n", doubles, longs, ncol, tr.ops, tr.shapes, tr.kd, tr.ku
-    )
+    t = Translation("\n".join(out) + "\n", doubles, longs, ncol, tr.ops, tr.shapes, tr.kd, tr.ku)
     return t, init, [*try_.finalbody]
 
 

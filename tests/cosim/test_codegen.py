@@ -75,7 +75,7 @@ def test_every_shipped_scenario_compiles_to_the_interpreters_bits(path):
 def test_the_loops_invariant_work_is_hoisted_out_of_the_iteration():
     """The robots' and controllers' sin/cos depend on the states only: none is left inside
     the Newton iteration of the paper's loop, which holds only what depends on its unknowns."""
-    dg = api.validate(api.load(ROOT / "scenarios/paper/proposed_noise.yaml"))
+    dg = api.validate(api.load(ROOT / "scenarios/paper/printed/proposed_noise.yaml"))
     m = Master(dg)
     m._compile()
     lines = m.compiled.source.splitlines()

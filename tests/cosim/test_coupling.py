@@ -202,7 +202,7 @@ def test_every_shipped_native_scenario_is_bit_identical_under_cosimulation_too()
 
 @pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
 def test_an_fmu_makes_auto_cosimulation_and_cannot_be_held_in_a_loop():
-    path = ROOT / "scenarios/paper/proposed_fmu.yaml"
+    path = ROOT / "scenarios/paper/printed/proposed_fmu.yaml"
     res = api.run(api.load(path, ["solver.stop=0.01"]))
     assert res.run["coupling"] == "cosimulation"
     with pytest.raises(ScenarioError) as e:

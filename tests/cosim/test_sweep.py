@@ -65,7 +65,9 @@ def test_a_dask_cluster_gives_the_local_results(scen, tmp_path):
     ) as cluster:  # fmt: skip
         remote = sweep.execute(specs, tmp_path / "dask", scheduler=cluster.scheduler_address)
     by_key = {r["key"]: r["metrics"] for r in local.rows}
-    assert remote.ran == 4 and all(r["metrics"] == by_key[r["key"]] for r in remote.rows)
+    assert remote.ran == 4
+    for r in remote.rows:
+        assert r["metrics"] == by_key[r["key"]], (r["status"], r["error"], r["metrics"])
 
 
 def test_an_interrupted_sweep_resumes_without_running_anything_twice(scen, tmp_path):

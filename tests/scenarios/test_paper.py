@@ -12,8 +12,12 @@ import pytest
 from cosim import api
 
 PAPER = Path(__file__).resolve().parents[2] / "scenarios" / "paper"
-SCENARIOS = sorted(p.name for p in PAPER.glob("*.yaml"))
+PRINTED = PAPER / "printed"  # the reading closest to the printed text (paper-notes 17)
+SCENARIOS = sorted(
+    str(p.relative_to(PAPER)) for p in [*PAPER.glob("*.yaml"), *PRINTED.glob("*.yaml")]
+)
 METRICS = ("rmse_q1", "rmse_q2", "rmse_tau1", "rmse_tau2")
+ACTIVE = ("deadzone_active1", "deadzone_active2")
 
 
 @pytest.mark.parametrize("name", SCENARIOS)
@@ -22,14 +26,46 @@ def test_every_paper_scenario_validates_with_the_table3_metrics(name):
         pytest.skip("needs gcc")
     sc = api.load(PAPER / name)
     dg = api.validate(sc)
-    assert {m.name for m in sc.metrics} >= set(METRICS)
+    assert {m.name for m in sc.metrics} >= {*METRICS, *ACTIVE}
     assert sc.solver.step == 1e-3 and sc.solver.stop == 20.0
-    assert len(dg.loops) == 1  # the loop through both controllers' accelerations
+    # printed: the loop through both controllers' accelerations; the flagship has none
+    assert len(dg.loops) == (1 if name.startswith("printed") else 0)
+
+
+@pytest.fixture(scope="module")
+def flagship():
+    runs = {n: api.run(PAPER / f"{n}.yaml") for n in ("proposed", "conventional")}
+    assert all(r.status == "complete" for r in runs.values())
+    return runs
+
+
+def test_in_the_flagship_the_deadzone_acts_and_the_schemes_differ(flagship):
+    """The flagship's reading exists for this: the slave's command leaves the band on both
+    joints, under both schemes, and the proposed compensation changes the result: its
+    position errors are a fraction of the conventional ones, and so are its torque errors
+    once the start-up transient is over (from 1 s on)."""
+    p, c = flagship["proposed"].metrics, flagship["conventional"].metrics
+    for m in ACTIVE:
+        assert p[m] > 0.1 and c[m] > 0.005, (m, p[m], c[m])
+    assert p["rmse_q1"] < c["rmse_q1"] / 5 and p["rmse_q2"] < c["rmse_q2"] / 2
+    for j in ("1", "2"):
+        assert p[f"rmse_tau{j}_after_1s"] < 0.7 * c[f"rmse_tau{j}_after_1s"]
+    assert all(p[m] != c[m] for m in METRICS)
+
+
+def test_in_the_printed_reading_the_deadzone_never_acts():
+    """Why the flagship is not the printed reading: the slave's command stays inside the
+    band, and without noise the two schemes give the same metrics to 4 digits."""
+    over = ["solver.stop=5.0"]
+    p = api.run(api.load(PRINTED / "proposed.yaml", over)).metrics
+    c = api.run(api.load(PRINTED / "conventional.yaml", over)).metrics
+    assert all(p[m] == 0.0 == c[m] for m in ACTIVE)
+    assert all(p[m] == pytest.approx(c[m], rel=1e-4) for m in METRICS)
 
 
 def with_lyapunov(stop: float):
     text = f"""\
-extends: {PAPER / "proposed.yaml"}
+extends: {PRINTED / "proposed.yaml"}
 blocks:
   V: {{type: lyapunov}}
 connections:
@@ -90,16 +126,53 @@ def test_position_error_converges(lyap_run):
     assert np.max(dq[t > 18.0]) < 0.03 * dq[0]
 
 
-def test_metrics_converge_as_the_step_shrinks():
-    vals = []
-    for h in (0.002, 0.001, 0.0005):
-        res = api.run(api.load(PAPER / "proposed.yaml", [f"solver.step={h}", "solver.stop=4.0"]))
-        assert res.status == "complete", res.run["error"]
-        vals.append(np.array([res.metrics[m] for m in METRICS]))
-    d1 = np.max(np.abs(vals[0] - vals[1]))
-    d2 = np.max(np.abs(vals[1] - vals[2]))
-    assert d2 < 0.7 * d1  # converging (first order: d1/d2 ~ 2)
-    assert d2 < 1e-3 * np.max(np.abs(vals[2]))
+def paper_metrics(path: Path, h: float, coupling: str) -> np.ndarray:
+    """The four metrics of a 4 s run at step ``h`` recorded on a 4 ms grid (a metric over
+    samples carries an O(h) quadrature term of its own when the grid refines with h)."""
+    res = api.run(
+        api.load(
+            path,
+            [
+                f"solver.step={h}",
+                "solver.stop=4.0",
+                f"solver.coupling={coupling}",
+                f"solver.record_every={round(0.004 / h)}",
+            ],
+        )
+    )
+    assert res.status == "complete", res.run["error"]
+    return np.array([res.metrics[m] for m in METRICS])
+
+
+@pytest.mark.parametrize(
+    ("coupling", "low", "high"), [("monolithic", 3.5, 4.6), ("cosimulation", 0.8, 1.3)]
+)
+def test_the_paper_metrics_converge_at_the_couplings_order(coupling, low, high):
+    """The printed reading (its algebraic loop solved at every stage under monolithic):
+    fourth order against a run at 0.125 ms, first order under cosimulation, in the largest
+    relative error of the four (docs/paper-notes.md, section 16, has the table)."""
+    path = PRINTED / "proposed.yaml"
+    ref = paper_metrics(path, 1.25e-4, "monolithic")
+    errs = [
+        np.max(np.abs(paper_metrics(path, h, coupling) - ref) / ref) for h in (0.004, 0.002, 0.001)
+    ]
+    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all((orders > low) & (orders < high)), (errs, orders)
+
+
+def test_the_flagship_needs_the_monolithic_coupling_at_1_ms():
+    """Its stiff start (the springs' 500-1500 N m at t = 0 on the robots with the hand's and
+    the environment's masses) diverges under the first-order coupling at 1 ms; monolithic
+    runs it, and agrees with a run at a quarter of the step to 1e-4."""
+    over = ["solver.stop=2.0"]
+    co = api.run(api.load(PAPER / "proposed.yaml", [*over, "solver.coupling=cosimulation"]))
+    assert co.status == "failed" and "non-finite" in co.run["error"]
+    a = api.run(api.load(PAPER / "proposed.yaml", [*over, "solver.record_every=4"]))
+    b = api.run(
+        api.load(PAPER / "proposed.yaml", [*over, "solver.step=0.00025", "solver.record_every=16"])
+    )
+    for m in ("rmse_q1", "rmse_q2", "rmse_tau1", "rmse_tau2"):
+        assert a.metrics[m] == pytest.approx(b.metrics[m], rel=1e-4), m
 
 
 def test_noise_runs_reproducible_for_a_fixed_seed():
@@ -117,8 +190,8 @@ def test_noise_runs_reproducible_for_a_fixed_seed():
 def test_fmu_plants_give_the_python_plants_metrics(name):
     """Under the same coupling: an FMU is co-simulated (auto), the native twin as well."""
     over = ["solver.stop=5.0"]
-    py = api.run(api.load(PAPER / f"{name}.yaml", [*over, "solver.coupling=cosimulation"]))
-    fmu = api.run(api.load(PAPER / f"{name}_fmu.yaml", over))
+    py = api.run(api.load(PRINTED / f"{name}.yaml", [*over, "solver.coupling=cosimulation"]))
+    fmu = api.run(api.load(PRINTED / f"{name}_fmu.yaml", over))
     assert py.status == fmu.status == "complete"
     assert py.run["coupling"] == fmu.run["coupling"] == "cosimulation"
     for m in METRICS:
@@ -129,4 +202,4 @@ def test_printed_adaptation_regressor_needs_the_master_acceleration_wired():
     from cosim.errors import ScenarioError
 
     with pytest.raises(ScenarioError, match=r"input 'master_ctrl.qdd_m' .* not connected"):
-        api.validate(api.load(PAPER / "proposed.yaml", ["master_ctrl.adaptation_regressor=Y_m"]))
+        api.validate(api.load(PRINTED / "proposed.yaml", ["master_ctrl.adaptation_regressor=Y_m"]))

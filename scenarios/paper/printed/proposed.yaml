@@ -2,7 +2,12 @@ description: >
   The paper's proposed scheme (Fig. 2): adaptive master controller (eqs 8, 11, 12) and
   adaptive slave controller with dead-zone compensation (eqs 14-22) in the 4-channel
   architecture, 2-DOF rehabilitation robots, dead-zone +-15 on the slave, Section 5 values
-  (Tables 1 and 2). Choices the paper leaves open are documented in docs/paper-notes.md.
+  (Tables 1 and 2), read as closely to the printed text as it allows (printed Lambda_ts and
+  K_s* = 10 I, spring rest positions where the robots start, the impedances' masses in the
+  sensed torques, the cross accelerations in both controllers). Choices the paper leaves
+  open are documented in docs/paper-notes.md. In this reading the slave's command never
+  leaves the dead band (deadzone_active = 0): the flagship, ../proposed.yaml, is the
+  reading in which it does (paper-notes 17).
 
 blocks:
   # exogenous torques (Section 5); sin(t), not the printed sin(0.1 t): see paper-notes
@@ -108,6 +113,9 @@ solver:
 record: all
 
 metrics:
+  # how much the dead-zone acts: the fraction of the run the slave's command is outside it
+  deadzone_active1: {fraction_outside: {signal: "slave_ctrl.v[0]", band: [-15, 15]}}
+  deadzone_active2: {fraction_outside: {signal: "slave_ctrl.v[1]", band: [-15, 15]}}
   rmse_q1: {rmse: ["master.q[0]", "slave.q[0]"]}
   rmse_q2: {rmse: ["master.q[1]", "slave.q[1]"]}
   rmse_tau1: {rmse: ["operator.tau[0]", "environment.tau[0]"]}

@@ -1,2 +1,2 @@
 description: The proposed scheme with noisy force measurements (Figs. 8, 10; Table 3).
-extends: [proposed.yaml, fragments/force_noise.yaml]
+extends: [proposed.yaml, ../fragments/force_noise.yaml]
