@@ -174,7 +174,7 @@ _FALLIBLE = ("py_div(", "py_sin(", "py_cos(", "py_tan(", "c_sample_index(", "c_o
 
 
 def _is_long(name: str) -> bool:
-    if name == "k":
+    if name in ("k", "_sub"):
         return True
     head, _, tail = name.partition("_")
     return head[:1] == "L" and head[1:].isdigit() and tail in LONG_NAMES
@@ -523,6 +523,13 @@ class _Translator:
             return
         if isinstance(st, ast.While):
             E("while (1) {", depth)
+            self.block(st.body, depth + 1)
+            E("}", depth)
+            return
+        if isinstance(st, ast.For) and st.target.id != "k":  # the monolithic substeps
+            a, b = (self.expr(x, None) for x in st.iter.args)
+            self.names.add(st.target.id)
+            E(f"for ({st.target.id} = {a}; {st.target.id} < {b}; {st.target.id}++) {{", depth)
             self.block(st.body, depth + 1)
             E("}", depth)
             return

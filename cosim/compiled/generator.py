@@ -38,7 +38,7 @@ from typing import Any
 from cosim.compiled.loop_code import emit_loop
 from cosim.compiled.program import IDENT_RE, Program, Stmt
 from cosim.engine.block import ExternalStateBlock
-from cosim.engine.coupling import rk4_monolithic
+from cosim.engine.coupling import rk4_monolithic, rk4_substep
 from cosim.engine.linalg import solve_inverse
 from cosim.engine.master import NotCompilable
 from cosim.engine.schedule import Loop
@@ -296,11 +296,40 @@ class Generator:
                 self.pass_phase = "output"
             return [self.emit_derivative(b, t1) for b in joined]
 
-        xs = rk4_monolithic(t, h, mono.substeps, [self.state_of(b) for b in joined], stage)
+        x0 = [self.state_of(b) for b in joined]
+        n = mono.substeps
+        if n == 1:
+            xs = rk4_monolithic(t, h, 1, x0, stage)
+        else:  # the first substep (no output pass at its start), then a loop over the others
+            dt = h / n
+            xs = rk4_substep(t + 0 * dt, dt, x0, stage, True)
+            xs = self._substep_loop(joined, xs, dt, n, stage)
         for b, xb in zip(joined, xs):
             self.set_state(b, xb)
         for b in mono.sampled:
             self.set_state(b, after[b])
+
+    def _substep_loop(self, joined: list[int], xs: list, dt: float, n: int, stage) -> list:
+        """Substeps 1 to n - 1 of a monolithic step as one loop in the generated code (not
+        unrolled: n copies of every stage's output pass would make the code n times larger).
+        The joined states travel in named variables ``cs<b>_<j>``; what the tracer shared
+        inside the loop is forgotten after it (its names hold the last substep's values)."""
+        P = self.P
+        names = [[f"cs{b}_{j}" for j in range(len(xb))] for b, xb in zip(joined, xs)]
+        flat = [nm for row in names for nm in row]
+        vals = [P.fmt(v) for row in xs for v in row]
+        P.line(f"{', '.join(flat)}, = {', '.join(vals)},")
+        sym = [[self.sym(nm) for nm in row] for row in names]
+        mark = P.mark()
+        P.line(f"for _sub in range(1, {n}):")
+        P.indent += 1
+        ti = P.let(f"t + _sub * {dt!r}", 0)  # the interpreter's t + i * dt
+        new = rk4_substep(ti, dt, sym, stage, False)
+        P.line(f"{', '.join(flat)}, = {', '.join(P.fmt(v) for row in new for v in row)},")
+        P.indent -= 1
+        for text in P.undo[mark[1] :]:
+            P.cse.pop(text, None)
+        return sym
 
     # -- algebraic loops -----------------------------------------------------------------------
     def emit_loop(self, li: int, loop, t: Sym) -> None:

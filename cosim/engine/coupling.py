@@ -142,22 +142,27 @@ def rk4_monolithic(t: Any, h: float, n: int, x: list, stage: Stage) -> list:
     :func:`cosim.engine.block.rk4`, applied to every joined block at once.
     """
     dt = h / n
+    for i in range(n):
+        x = rk4_substep(t + i * dt, dt, x, stage, i == 0)
+    return x
+
+
+def rk4_substep(ti: Any, dt: float, x: list, stage: Stage, first: bool) -> list:
+    """One RK4 step of ``dt`` from ``ti`` (s) of :func:`rk4_monolithic`: the generator emits
+    its substeps after the first as a loop over this one."""
     half = 0.5 * dt
     sixth = dt / 6.0
-    for i in range(n):
-        ti = t + i * dt
-        k1 = stage(ti, x, i == 0)
-        k2 = stage(ti + half, _axpy(x, half, k1), False)
-        k3 = stage(ti + half, _axpy(x, half, k2), False)
-        k4 = stage(ti + dt, _axpy(x, dt, k3), False)
-        x = [
-            [
-                a + sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-                for a, b1, b2, b3, b4 in zip(xb, k1b, k2b, k3b, k4b)
-            ]
-            for xb, k1b, k2b, k3b, k4b in zip(x, k1, k2, k3, k4)
+    k1 = stage(ti, x, first)
+    k2 = stage(ti + half, _axpy(x, half, k1), False)
+    k3 = stage(ti + half, _axpy(x, half, k2), False)
+    k4 = stage(ti + dt, _axpy(x, dt, k3), False)
+    return [
+        [
+            a + sixth * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+            for a, b1, b2, b3, b4 in zip(xb, k1b, k2b, k3b, k4b)
         ]
-    return x
+        for xb, k1b, k2b, k3b, k4b in zip(x, k1, k2, k3, k4)
+    ]
 
 
 def _axpy(x: list, a: float, k: list) -> list:

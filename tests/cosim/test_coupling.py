@@ -223,3 +223,24 @@ def test_a_native_diagram_defaults_to_monolithic_and_run_json_says_so(tmp_path):
 def test_an_unknown_coupling_is_a_clear_error():
     with pytest.raises(ScenarioError, match=r"solver.coupling must be one of auto, monolithic, "):
         api.validate(scenario(CHAIN, overrides=["solver.coupling=implicit"]))
+
+
+def test_substeps_are_a_loop_in_the_generated_code_and_keep_the_bits():
+    """The substeps after the first are one loop, not unrolled: the code of 10 substeps is
+    the code of 2, and all three engines give the same bits with a loop solved inside it."""
+    from cosim.engine.master import Master
+
+    sizes = []
+    for n in (2, 10):
+        m = Master(api.validate(scenario(CHAIN, overrides=[f"a.substeps={n}"])))
+        m._compile()
+        sizes.append(len(m.compiled.source.splitlines()))
+    assert sizes[0] == sizes[1]
+    path = ROOT / "scenarios/paper/printed/proposed.yaml"  # its loop, at every stage
+    runs = run_both(api.load(path, ["solver.stop=0.2", "slave_ctrl.substeps=3"]), ENGINES)
+    a = np.frombuffer(runs["interpreted"][1].data)
+    for engine in ("python", "compiled"):
+        b = np.frombuffer(runs[engine][1].data)
+        assert np.array_equal(a.view(np.int64), b.view(np.int64)), engine
+        assert runs[engine][1].loop_stats == runs["interpreted"][1].loop_stats
+    assert runs["compiled"][0].engine_used == "c"
