@@ -31,20 +31,18 @@ from __future__ import annotations
 
 import linecache
 import math
-import re
 from dataclasses import dataclass, field
 from typing import Any
 
 from cosim.compiled.loop_code import emit_loop
 from cosim.compiled.program import IDENT_RE, Program, Stmt
+from cosim.compiled.rk4_code import emit_monolithic_step
 from cosim.engine.block import ExternalStateBlock
-from cosim.engine.coupling import rk4_monolithic, rk4_substep
 from cosim.engine.linalg import solve_inverse
 from cosim.engine.master import NotCompilable
 from cosim.engine.schedule import Loop
 from cosim.engine.symbolic import Sym, TracingError
 
-T1_RE = re.compile(r"\bt1\b")
 CHUNK = 200  # terms per statement of a long sum in generated code
 MAX_UNKNOWNS = 12  # loops with more torn scalars are left to the interpreter
 
@@ -64,6 +62,7 @@ class CompiledRun:
     called: list[str] = field(default_factory=list)  # ... called as methods
     c: Any = None  # the C backend's runner (cosim.compiled.c_translate), where the code translates
     c_note: str = ""  # why not
+    make_fn: Any = None  # compiles ``fn`` (left None where C runs the code)
 
     def locate(self, tb) -> tuple[tuple[str, str] | None, dict]:
         """(block, phase) of the generated line a traceback passes through, and that frame's
@@ -121,6 +120,7 @@ class Generator:
                     self.U[(b, i, j)] = c.U[b][i][j]
         self.regions = 0
         self.pass_phase = "output"  # "step" in the RK stages of coupling: monolithic
+        self._t1_from = 0  # P.undo's entries from here on may name the stage time t1
 
     # -- small helpers ------------------------------------------------------------------------
     def sym(self, name: str, region: int = 0) -> Sym:
@@ -269,67 +269,8 @@ class Generator:
                 self.X[(b, j)] = v
 
     def emit_monolithic(self, t: Sym, h: float) -> None:
-        """One step of ``coupling: monolithic``: the interpreter's
-        :meth:`~cosim.engine.master.Master._monolithic_step`, on the environment."""
-        mono = self.m.mono
-        before = {b: self.state_of(b) for b in mono.sampled}
-        for b in mono.sampled:
-            self.emit_step(b, t, h)
-        after = {b: self.state_of(b) for b in mono.sampled}
-        for b in mono.sampled:
-            if b not in mono.held:  # a discrete block's state before its sample, over the stages
-                self.set_state(b, before[b])
-        joined = mono.joined
-
-        t1 = self.sym("t1")  # the stage's time, named as the sweep's of cosimulation
-
-        def stage(ti: Any, xs: list, first: bool) -> list:
-            P = self.P
-            for text in [k for k in P.cse if T1_RE.search(k)]:  # t1 is a new time now
-                del P.cse[text]
-            P.line(f"t1 = {P.fmt(ti)}")
-            for b, xb in zip(joined, xs):
-                self.set_state(b, xb)
-            if not first:
-                self.pass_phase = "step"
-                self.output_pass(t1, mono.stage_schedule)
-                self.pass_phase = "output"
-            return [self.emit_derivative(b, t1) for b in joined]
-
-        x0 = [self.state_of(b) for b in joined]
-        n = mono.substeps
-        if n == 1:
-            xs = rk4_monolithic(t, h, 1, x0, stage)
-        else:  # the first substep (no output pass at its start), then a loop over the others
-            dt = h / n
-            xs = rk4_substep(t + 0 * dt, dt, x0, stage, True)
-            xs = self._substep_loop(joined, xs, dt, n, stage)
-        for b, xb in zip(joined, xs):
-            self.set_state(b, xb)
-        for b in mono.sampled:
-            self.set_state(b, after[b])
-
-    def _substep_loop(self, joined: list[int], xs: list, dt: float, n: int, stage) -> list:
-        """Substeps 1 to n - 1 of a monolithic step as one loop in the generated code (not
-        unrolled: n copies of every stage's output pass would make the code n times larger).
-        The joined states travel in named variables ``cs<b>_<j>``; what the tracer shared
-        inside the loop is forgotten after it (its names hold the last substep's values)."""
-        P = self.P
-        names = [[f"cs{b}_{j}" for j in range(len(xb))] for b, xb in zip(joined, xs)]
-        flat = [nm for row in names for nm in row]
-        vals = [P.fmt(v) for row in xs for v in row]
-        P.line(f"{', '.join(flat)}, = {', '.join(vals)},")
-        sym = [[self.sym(nm) for nm in row] for row in names]
-        mark = P.mark()
-        P.line(f"for _sub in range(1, {n}):")
-        P.indent += 1
-        ti = P.let(f"t + _sub * {dt!r}", 0)  # the interpreter's t + i * dt
-        new = rk4_substep(ti, dt, sym, stage, False)
-        P.line(f"{', '.join(flat)}, = {', '.join(P.fmt(v) for row in new for v in row)},")
-        P.indent -= 1
-        for text in P.undo[mark[1] :]:
-            P.cse.pop(text, None)
-        return sym
+        """One step of ``coupling: monolithic`` (:mod:`cosim.compiled.rk4_code`)."""
+        emit_monolithic_step(self, t, h)
 
     # -- algebraic loops -----------------------------------------------------------------------
     def emit_loop(self, li: int, loop, t: Sym) -> None:
@@ -614,13 +555,16 @@ class Generator:
             _nonfinite=m._nonfinite_from,
             _check_states=m._check_states_from,
         )
-        code = compile(src, filename, "exec")
         linecache.cache[filename] = (len(src), None, src.splitlines(True), filename)
-        ns: dict[str, Any] = {}
-        exec(code, glb, ns)
-        run = CompiledRun(
-            ns["_run"], src, filename, owners, sorted(self.traced), sorted(self.called)
-        )
+
+        def python_function():
+            """The generated Python, compiled where it runs (not where C runs it)."""
+            ns: dict[str, Any] = {}
+            exec(compile(src, filename, "exec"), glb, ns)
+            return ns["_run"]
+
+        run = CompiledRun(None, src, filename, owners, sorted(self.traced), sorted(self.called))
+        run.make_fn = python_function
         if m.engine == "compiled":  # the same code in C, where it translates
             from cosim.compiled.c_runner import make_runner
             from cosim.compiled.c_translate import NotTranslatable
@@ -633,6 +577,8 @@ class Generator:
                 )
             except (NotTranslatable, CompilerNotFoundError) as e:
                 run.c_note = str(e)
+        if run.c is None:
+            run.fn = python_function()
         return run
 
 
