@@ -216,50 +216,40 @@ class Generator:
 
     def emit_step(self, b: int, t: Sym, h: float) -> None:
         c, P = self.c, self.P
-        blk, p, name = c.blocks[b], c.params[b], c.names[b]
-        P.owner = (name, "step")
-        x = self.state_of(b)
         if self.external[b]:  # an FMU: its state is a handle the method returns
-            self.X[(b, "h")] = self._method_call(b, "step", t, x, h)
+            P.owner = (c.names[b], "step")
+            self.X[(b, "h")] = self._method_call(b, "step", t, self.state_of(b), h)
             P.owner = None
             return
-        n = len(x)
-        xn = None
-        if blk.traceable(p):
-            xn = self._traced(
-                name,
-                "step",
-                lambda: blk.traced_step(t, h, x, self.inputs_of(b), p),
-                lambda v: self._valid([v], [n]),
-            )
-        if xn is None:
-            r = self._method_call(b, "step", t, x, h)
-            xn = [P.let(f"{r.text}[{j}]", r.region) for j in range(n)]
-        for j in range(n):
-            self.X[(b, j)] = xn[j]
-        P.owner = None
+        blk, p = c.blocks[b], c.params[b]
+        xn = self._state_vector(b, "step", t, h, lambda x, u: blk.traced_step(t, h, x, u, p))
+        for j, v in enumerate(xn):
+            self.X[(b, j)] = v
 
     def emit_derivative(self, b: int, t: Any) -> list[Any]:
         """The joined block ``b``'s derivative at ``t`` with the environment's states and
         inputs (a stage of ``coupling: monolithic``)."""
+        blk, p = self.c.blocks[b], self.c.params[b]
+        return self._state_vector(b, "derivative", t, None, lambda x, u: blk.derivative(t, x, u, p))
+
+    def _state_vector(self, b: int, what: str, t: Any, h: float | None, traced) -> list[Any]:
+        """Block ``b``'s ``what`` (``step`` or ``derivative``: one value per state) traced
+        with the environment's states and inputs, or called as a method where it cannot be."""
         c, P = self.c, self.P
         blk, p, name = c.blocks[b], c.params[b], c.names[b]
         P.owner = (name, "step")
         x = self.state_of(b)
         n = len(x)
-        dx = None
+        vals = None
         if blk.traceable(p):
-            dx = self._traced(
-                name,
-                "derivative",
-                lambda: blk.derivative(t, x, self.inputs_of(b), p),
-                lambda v: self._valid([v], [n]),
+            vals = self._traced(
+                name, what, lambda: traced(x, self.inputs_of(b)), lambda v: self._valid([v], [n])
             )
-        if dx is None:
-            r = self._method_call(b, "derivative", t, x)
-            dx = [P.let(f"{r.text}[{j}]", r.region) for j in range(n)]
+        if vals is None:
+            r = self._method_call(b, what, t, x, h)
+            vals = [P.let(f"{r.text}[{j}]", r.region) for j in range(n)]
         P.owner = None
-        return list(dx)
+        return list(vals)
 
     def set_state(self, b: int, xb: Any) -> None:
         if self.external[b]:
