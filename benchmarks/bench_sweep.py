@@ -37,10 +37,27 @@ def one(label: str, seeds: int, **kw) -> dict:
             "per_run": work / seeds}  # fmt: skip
 
 
+def simulation_only(repeat: int = 5) -> float:
+    """Seconds of the simulation itself in one run (the C loop, from a warm cache): the run's
+    ``sim_wall_s`` less its code generation, the best of ``repeat``; what a run costs beyond
+    it is the sweep's per-run overhead (loading, validating, generating, writing)."""
+    from cosim import api
+    from cosim.engine.master import Master
+
+    best = float("inf")
+    for seed in range(repeat):
+        dg = api.validate(api.load(SCENARIO, [f"tau_h_sensor.seed={seed}"]))
+        m = Master(dg)
+        rr, _ = api.simulate(dg, master=m)
+        best = min(best, rr.sim_wall_s - m.codegen_s)
+    return best
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=100)
     args = ap.parse_args()
+    sim = simulation_only()
     results = [one("local, 1 worker", args.seeds, workers=1)]
     results.append(one("local, 2 workers", args.seeds, workers=2))
     try:
@@ -60,14 +77,16 @@ def main() -> None:
             )
     base = results[0]["total"]
     print(f"{args.seeds} runs of proposed_noise.yaml (20 s, h = 1 ms)")
+    print(f"the simulation itself: {sim:.3f} s per run (C loop, warm cache)")
     print(
-        f"{'executor':<32} {'total s':>8} {'runs/s':>7} {'builds':>6} {'s/run':>6} {'speed-up':>8}"
+        f"{'executor':<32} {'total s':>8} {'runs/s':>7} {'builds':>6} {'s/run':>6} "
+        f"{'beyond sim':>10} {'speed-up':>8}"
     )
     for r in results:
         builds = "-" if r["label"].startswith("Dask") else str(r["builds"])  # workers' own cache
         print(
             f"{r['label']:<32} {r['total']:8.2f} {r['rate']:7.2f} {builds:>6} "
-            f"{r['per_run']:6.3f} {base / r['total']:8.2f}"
+            f"{r['per_run']:6.3f} {r['per_run'] - sim:10.3f} {base / r['total']:8.2f}"
         )
 
 
