@@ -108,6 +108,10 @@ class Noise(DiscreteBlock):
         p, problems = super().resolve_params(given)
         return p.replace(seed_hash=splitmix64(p.seed & _MASK64)), problems
 
+    def key_params(self, p: Params) -> dict:
+        """The seed enters the code as its hash, a run-time number: not structure."""
+        return {k: v for k, v in p.as_dict().items() if k != "seed"}
+
     def _sample(self, k: int, p: Params) -> list[float]:
         return noise_values(p.seed_hash, k, p.mean, p.sigma)
 

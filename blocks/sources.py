@@ -78,6 +78,10 @@ class Expression(SourceBlock):
             safe = all(cannot_fail(e) for e in p.expr)
         return p.replace(n=len(p.expr), fns=tuple(fns), cannot_fail=safe), problems
 
+    def key_params(self, p: Params) -> dict:
+        """``fns`` are compiled from ``expr``: the expressions name the structure."""
+        return {k: v for k, v in p.as_dict().items() if k != "fns"}
+
     def traceable(self, p: Params) -> bool:
         """Only expressions that cannot fail are traced: in traced arithmetic an error would
         lose the ExpressionError that names the expression (the method is called instead)."""

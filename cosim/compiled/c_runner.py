@@ -96,6 +96,12 @@ def build(source: str, opt: str = "-O0") -> tuple[ctypes.CDLL, float]:
         raise NotTranslatable(f"cannot build the C code: {e}") from e
 
 
+def _signed(v: int) -> int:
+    """A 64-bit value as C's long holds it (a seed's hash from 2^63 up wraps, and C gives it
+    back to the noise as the same unsigned bits)."""
+    return v - 2**64 if v >= 2**63 else v
+
+
 def _rebuild(shape, it):
     if shape is None:
         return None
@@ -138,7 +144,9 @@ class CRunner:
         S = (ctypes.c_double * max(1, len(tr.doubles)))(
             *[float(ns.get(n, 0.0)) for n in tr.doubles]
         )
-        SI = (ctypes.c_long * (2 + len(tr.longs)))(0, 0, *[int(ns.get(n, 0)) for n in tr.longs])
+        SI = (ctypes.c_long * (2 + len(tr.longs)))(
+            0, 0, *[_signed(int(ns.get(n, 0))) for n in tr.longs]
+        )
         cap = self.rows
         R = (ctypes.c_double * (cap * tr.ncol))()
         nrows = ctypes.c_long(0)
@@ -226,4 +234,5 @@ def make_runner(
     lib, build_s = build(tr.source, optimization_flag(n_steps))
     runner = CRunner(tr, lib, init, final, glb, owners, rows)
     runner.build_s = build_s
+    runner.parts = (tr, lib, init, final, rows)  # what a kept program's next run reuses
     return runner

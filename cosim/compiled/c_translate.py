@@ -174,7 +174,7 @@ _FALLIBLE = ("py_div(", "py_sin(", "py_cos(", "py_tan(", "c_sample_index(", "c_o
 
 
 def _is_long(name: str) -> bool:
-    if name in ("k", "_sub"):
+    if name in ("k", "_sub") or (name[:2] == "_u" and name[2:].isdigit()):
         return True
     head, _, tail = name.partition("_")
     return head[:1] == "L" and head[1:].isdigit() and tail in LONG_NAMES

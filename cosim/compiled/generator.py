@@ -36,6 +36,7 @@ from typing import Any
 
 from cosim.compiled.loop_code import emit_loop
 from cosim.compiled.program import IDENT_RE, Program, Stmt
+from cosim.compiled.reuse import keep, lookup, structure_key, symbolic_params
 from cosim.compiled.rk4_code import emit_monolithic_step
 from cosim.engine.block import ExternalStateBlock
 from cosim.engine.linalg import solve_inverse
@@ -63,6 +64,7 @@ class CompiledRun:
     c: Any = None  # the C backend's runner (cosim.compiled.c_translate), where the code translates
     c_note: str = ""  # why not
     make_fn: Any = None  # compiles ``fn`` (left None where C runs the code)
+    glb: dict = field(default_factory=dict)  # the code's globals
 
     def locate(self, tb) -> tuple[tuple[str, str] | None, dict]:
         """(block, phase) of the generated line a traceback passes through, and that frame's
@@ -120,6 +122,10 @@ class Generator:
                     self.U[(b, i, j)] = c.U[b][i][j]
         self.regions = 0
         self.pass_phase = "output"  # "step" in the RK stages of coupling: monolithic
+        # the blocks' numbers as symbols (cosim.compiled.reuse); a block whose trace needs
+        # its values is traced with them (``concrete``)
+        self.psym, self.slots = symbolic_params(c.blocks, c.params, self.P)
+        self.concrete: set[int] = set()
         self._t1_from = 0  # P.undo's entries from here on may name the stage time t1
 
     # -- small helpers ------------------------------------------------------------------------
@@ -178,6 +184,17 @@ class Generator:
         self.traced.add(f"{name}.{what}")
         return vals
 
+    def _traced_params(self, b: int, what: str, fn, valid) -> Any:
+        """:meth:`_traced` of ``fn(p)`` with block ``b``'s numbers as symbols, else (its trace
+        needs their values) with the values, the block then counted as ``concrete``."""
+        ps = self.psym[b]
+        if ps is not None and b not in self.concrete:
+            vals = self._traced(self.c.names[b], what, lambda: fn(ps), valid)
+            if vals is not None:
+                return vals
+            self.concrete.add(b)
+        return self._traced(self.c.names[b], what, lambda: fn(self.c.params[b]), valid)
+
     def _method_call(self, b: int, what: str, t: Sym, x: Any, h: float | None = None) -> Sym:
         """The generated code calls ``block.<what>(...)``: the result, as one value."""
         c, P = self.c, self.P
@@ -196,13 +213,14 @@ class Generator:
         sizes = self.out_sizes[b]
         ys = None
         if not self.external[b] and blk.traceable(p):
-            ys = self._traced(
-                name,
+            ys = self._traced_params(
+                b,
                 "output",
-                lambda: blk.output(t, x, self.inputs_of(b), p),
+                lambda pp: blk.output(t, x, self.inputs_of(b), pp),
                 lambda v: self._valid(v, sizes),
             )
         if ys is None:
+            self.concrete.add(b)
             r = self._method_call(b, "output", t, x)
             ys = [
                 [P.let(f"{r.text}[{o}][{k}]", r.region) for k in range(n)]
@@ -221,16 +239,18 @@ class Generator:
             self.X[(b, "h")] = self._method_call(b, "step", t, self.state_of(b), h)
             P.owner = None
             return
-        blk, p = c.blocks[b], c.params[b]
-        xn = self._state_vector(b, "step", t, h, lambda x, u: blk.traced_step(t, h, x, u, p))
+        blk = c.blocks[b]
+        xn = self._state_vector(b, "step", t, h, lambda x, u, pp: blk.traced_step(t, h, x, u, pp))
         for j, v in enumerate(xn):
             self.X[(b, j)] = v
 
     def emit_derivative(self, b: int, t: Any) -> list[Any]:
         """The joined block ``b``'s derivative at ``t`` with the environment's states and
         inputs (a stage of ``coupling: monolithic``)."""
-        blk, p = self.c.blocks[b], self.c.params[b]
-        return self._state_vector(b, "derivative", t, None, lambda x, u: blk.derivative(t, x, u, p))
+        blk = self.c.blocks[b]
+        return self._state_vector(
+            b, "derivative", t, None, lambda x, u, pp: blk.derivative(t, x, u, pp)
+        )
 
     def _state_vector(self, b: int, what: str, t: Any, h: float | None, traced) -> list[Any]:
         """Block ``b``'s ``what`` (``step`` or ``derivative``: one value per state) traced
@@ -242,10 +262,14 @@ class Generator:
         n = len(x)
         vals = None
         if blk.traceable(p):
-            vals = self._traced(
-                name, what, lambda: traced(x, self.inputs_of(b)), lambda v: self._valid([v], [n])
+            vals = self._traced_params(
+                b,
+                what,
+                lambda pp: traced(x, self.inputs_of(b), pp),
+                lambda v: self._valid([v], [n]),
             )
         if vals is None:
+            self.concrete.add(b)
             r = self._method_call(b, what, t, x, h)
             vals = [P.let(f"{r.text}[{j}]", r.region) for j in range(n)]
         P.owner = None
@@ -366,6 +390,10 @@ class Generator:
                     [*(f"{pre}pr{i}" for i in range(n)), *(f"{pre}pd{i}" for i in range(n)), "0.0"]
                 )
             )
+        for i in range(len(self.slots.floats)):  # the run's numbers (cosim.compiled.reuse)
+            L(f"_p{i} = _RT[{i}]")
+        for i in range(len(self.slots.ints)):
+            L(f"_u{i} = _RTU[{i}]")
         L("k = 0")
         L("t = " + repr(t0))
         L("try:")
@@ -545,6 +573,7 @@ class Generator:
             _nonfinite=m._nonfinite_from,
             _check_states=m._check_states_from,
         )
+        glb["_RT"], glb["_RTU"] = self.slots.values(c.params)
         linecache.cache[filename] = (len(src), None, src.splitlines(True), filename)
 
         def python_function():
@@ -555,6 +584,7 @@ class Generator:
 
         run = CompiledRun(None, src, filename, owners, sorted(self.traced), sorted(self.called))
         run.make_fn = python_function
+        run.glb = glb
         if m.engine == "compiled":  # the same code in C, where it translates
             from cosim.compiled.c_runner import make_runner
             from cosim.compiled.c_translate import NotTranslatable
@@ -573,9 +603,18 @@ class Generator:
 
 
 def generate(master) -> CompiledRun:
-    """The run function for ``master``; raises :class:`NotCompilable` if it needs the
-    interpreter."""
-    return Generator(master).generate()
+    """The run function for ``master``: the program this process keeps for the diagram's
+    structure with the run's numbers bound in, or a new one (:mod:`cosim.compiled.reuse`);
+    raises :class:`NotCompilable` if it needs the interpreter."""
+    key = structure_key(master)
+    run = lookup(key, master)
+    if run is not None:
+        return run
+    gen = Generator(master)
+    run = gen.generate()
+    if key is not None:
+        keep(key, master, gen.concrete, run, gen.slots)
+    return run
 
 
 # -- one block on its own (cosim.testing.traced_block) -------------------------------------------

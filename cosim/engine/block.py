@@ -219,6 +219,9 @@ class Block:
     outputs: ClassVar[tuple[Port, ...]] = ()
     params: ClassVar[tuple[Param, ...]] = ()
     states: ClassVar[tuple[State, ...]] = ()
+    #: parameters the traced maths branch on (a sample period): traced with their values,
+    #: so part of the generated program's structure (cosim.compiled.reuse)
+    structural_params: ClassVar[tuple[str, ...]] = ()
 
     # -- the maths (pure) -------------------------------------------------------------------
     def output(self, t: float, x: list[float], u: Sequence[Sequence[float]], p: Params) -> tuple:
@@ -245,6 +248,13 @@ class Block:
         :meth:`step`, for a block whose step has a fixed sequence of them (the default: step
         itself); :class:`~cosim.engine.symbolic.TracingError` where it has none."""
         return self.step(t, h, x, u, p)
+
+    def key_params(self, p: Params) -> dict[str, Any]:
+        """The parameters the generated code of this block depends on, for keeping one
+        program per diagram structure (:mod:`cosim.compiled.reuse`): by default all of them;
+        a block drops a value derived from others that has no value's ``repr`` (a compiled
+        function of an expression string, which stays)."""
+        return p.as_dict()
 
     # -- declarations resolved for given parameters ------------------------------------------
     def param_specs(self) -> dict[str, Param]:
@@ -413,6 +423,7 @@ class DiscreteBlock(Block):
     """
 
     kind = "discrete"
+    structural_params = ("sample_time",)  # how many samples a step holds
 
     def update(
         self, t: float, x: list[float], u: Sequence[Sequence[float]], p: Params

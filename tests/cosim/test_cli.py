@@ -165,7 +165,10 @@ def test_unwritable_output_is_a_clear_error(tmp_path, capsys):
 
 
 def test_cache_reports_and_clears_the_compiled_runs(tmp_path, monkeypatch, capsys):
+    from cosim.compiled import reuse
+
     monkeypatch.setenv("TELEOP_COSIM_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setattr(reuse, "_KEPT", type(reuse._KEPT)())  # not a program kept in memory
     assert main(["run", str(DEMO), "--out", str(tmp_path / "o"), "--no-plots"]) == 0
     capsys.readouterr()
     assert main(["cache"]) == 0

@@ -334,7 +334,10 @@ def test_c_noise_draws_the_interpreters_numbers(seeds, tmp_path, monkeypatch):
 
 
 def test_c_library_is_cached_and_rebuilt_when_the_code_changes(tmp_path, monkeypatch):
+    from cosim.compiled import reuse
+
     monkeypatch.setenv("TELEOP_COSIM_CACHE", str(tmp_path))
+    monkeypatch.setattr(reuse, "_KEPT", type(reuse._KEPT)())  # the disk cache, not memory
     for _ in range(2):
         assert (
             api.run(scenario(NOISE.replace("SEED_A", "1").replace("SEED_B", "2"))).run["engine"]
@@ -352,7 +355,10 @@ def test_c_library_is_cached_and_rebuilt_when_the_code_changes(tmp_path, monkeyp
 
 def test_without_a_c_compiler_the_generated_python_runs(monkeypatch):
     import fmus.build
+    from cosim.compiled import reuse
     from fmus.build import CompilerNotFoundError
+
+    monkeypatch.setattr(reuse, "_KEPT", type(reuse._KEPT)())  # no C program kept in memory
 
     def none():
         raise CompilerNotFoundError("no C compiler here")
@@ -460,9 +466,10 @@ def test_numbers_are_run_time_constants_so_a_structure_builds_once(tmp_path, mon
     """Seeds, gains, initial states, the step and the loop tolerance changed: the C source
     holds none of them (KD/KU arrays passed at run time), so one gcc build serves every run,
     each still the interpreter's bit for bit."""
-    from cosim.compiled import c_runner
+    from cosim.compiled import c_runner, reuse
 
     monkeypatch.setenv("TELEOP_COSIM_CACHE", str(tmp_path))
+    monkeypatch.setattr(reuse, "_KEPT", type(reuse._KEPT)())
     path = ROOT / "scenarios/paper/proposed_noise.yaml"
     changes = [
         [],
@@ -483,3 +490,56 @@ def test_numbers_are_run_time_constants_so_a_structure_builds_once(tmp_path, mon
     # a structural change (recording every second point) is another program
     api.run(api.load(path, ["solver.stop=0.3", "solver.record_every=2"]))
     assert c_runner.BUILDS[0] - before == 2
+
+
+@register("test_branch_on_gain")
+class BranchOnGain(StaticBlock):
+    """Branches on a parameter's value: traced with its values (structure), not symbols."""
+
+    params = (Param("gain", 0.5, "a gain (1)"),)
+    inputs = (Port("u", 1),)
+    outputs = (Port("y", 1, feedthrough=("u",)),)
+
+    def output(self, t, x, u, p):
+        return ((u[0][0] * 2.0,) if p.gain > 1.0 else (u[0][0] * 3.0,),)
+
+
+def test_a_process_keeps_one_program_per_structure(monkeypatch):
+    """A run of a structure already generated reuses its program with the run's numbers: no
+    tracing again, the interpreter's bits; a structural change, or a change of a value a
+    block's trace branches on, generates anew."""
+    from cosim.compiled import generator, reuse
+
+    made = []
+    generate = generator.Generator.generate
+    monkeypatch.setattr(generator.Generator, "generate", lambda g: made.append(1) or generate(g))
+    monkeypatch.setattr(reuse, "_KEPT", type(reuse._KEPT)())
+    path = ROOT / "scenarios/paper/proposed_noise.yaml"
+    changes = [
+        [],
+        ["tau_h_sensor.seed=7", "tau_e_sensor.seed=123456"],
+        ["slave_ctrl.K_s=12.5", "master_ctrl.Gamma_m=0.3", "master.initial.q=[0.4, 1.4]"],
+        ["tau_h_sensor.sigma=[0.2, 0.05]", "deadzone.b_r=9.0", "operator.k=[800, 900]"],
+    ]
+    for change in changes:
+        runs = run_both(api.load(path, ["solver.stop=0.2", *change]), ("interpreted", "compiled"))
+        assert runs["compiled"][0].engine_used == "c"
+        assert same_bits(runs["interpreted"][1].data, runs["compiled"][1].data), change
+    assert len(made) == 1
+    api.run(api.load(path, ["solver.stop=0.2", "solver.record_every=2"]))
+    assert len(made) == 2
+    text = """\
+blocks:
+  s: {type: expression, params: {expr: "t"}}
+  b: {type: test_branch_on_gain, params: {gain: GAIN}}
+connections: [s.y -> b.u]
+solver: {step: 0.1, stop: 0.5}
+"""
+    ys = {}
+    for gain in ("0.5", "2.0", "0.7"):
+        res = api.run(scenario(text.replace("GAIN", gain)))
+        ref = api.run(scenario(text.replace("GAIN", gain), overrides=["solver.engine=interpreted"]))
+        assert same_bits(res.data, ref.data)
+        ys[gain] = res["b.y[0]"][-1]
+    assert ys["0.5"] == ys["0.7"] == pytest.approx(1.5) and ys["2.0"] == pytest.approx(1.0)
+    assert len(made) == 5  # the gain is this block's structure: each value generates
