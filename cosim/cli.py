@@ -358,6 +358,10 @@ def build_parser() -> argparse.ArgumentParser:
     i = fsub.add_parser("inspect", help="variables, FMI version and capabilities of an FMU")
     i.add_argument("fmu")
     i.set_defaults(fn=cmd_fmu_inspect)
+    c = fsub.add_parser("compile", help="build a source FMU's binary for this platform (fmpy)")
+    c.add_argument("fmu")
+    c.add_argument("--out", help="FMU file to write (default: replace the given one)")
+    c.set_defaults(fn=cmd_fmu_compile)
     p = sub.add_parser("cache", help="the build caches (FMUs, compiled runs): size, or clear")
     p.add_argument("--clear", action="store_true", help="delete the compiled runs' libraries")
     p.set_defaults(fn=cmd_cache)
@@ -586,6 +590,14 @@ def cmd_fmu_inspect(args) -> int:
     from cosim.fmi.model import inspect_fmu
 
     print(terminal_safe(inspect_fmu(Path(args.fmu))))
+    return 0
+
+
+def cmd_fmu_compile(args) -> int:
+    from cosim.fmi.model import compile_fmu
+
+    out = compile_fmu(Path(args.fmu), Path(args.out) if args.out else None)
+    print(terminal_safe(f"{out}  (binary built for this platform with fmpy)"))
     return 0
 
 

@@ -5,7 +5,12 @@ state lives inside the FMU and ``x`` is a handle. Ports come from the model desc
 inputs and outputs by causality, vector ports grouped from names like ``q[1]``, ``q[2]`` or
 ``q_1``, ``q_2`` (element order by index), or named explicitly with ``ports: {tau: [tau1,
 tau2]}``. Feedthrough comes from ``<ModelStructure>`` output dependencies where the FMU gives
-them, else every output depends on every input (the safe default).
+them, else every output depends on every input (the safe default); ``feedthrough:`` overrides
+or supplies them per output port.
+
+Start time: the FMU is initialized (``fmi2SetupExperiment``/``fmi3EnterInitializationMode``
+with its start values set in Initialization Mode) at the time of the first call the master
+makes on it, ``solver.start``, so it is stepped from where it was initialized.
 
 Parameters::
 
@@ -13,6 +18,7 @@ Parameters::
     fmu:  {plant: robot2dof, fmi_version: 3}      # a built-in plant, built on first use
           parameters: {alpha1: 0.07, b: [0, 0]}   # start values (vectors fill q[1], q[2], ...)
           ports: {tau: [tau1, tau2]}              # explicit port map
+          feedthrough: {q: [], qdd: [tau]}        # output port -> input ports it depends on
     initial: {q: [0.5, 1.5]}                      # start values by port name
 
 Every FMI call goes through fmpy's checked functions; a non-OK status raises
@@ -40,7 +46,13 @@ from typing import Any
 from cosim.engine.block import ExternalStateBlock, Param, Params, Port
 from cosim.engine.registry import register
 from cosim.errors import FMUError
-from cosim.fmi.model import INDEXED_NAMES, FMUInfo, check_start_values, read_fmu
+from cosim.fmi.model import (
+    INDEXED_NAMES,
+    FMUInfo,
+    apply_feedthrough,
+    check_start_values,
+    read_fmu,
+)
 
 _EXTRACTED: dict[str, list[Any]] = {}  # content hash -> [folder, instances using it]
 
@@ -154,23 +166,13 @@ class FMUHandle:
             f.instantiate(callbacks=cb, loggingOn=True)
         self.instantiated = True
         try:
-            t0 = p.start_time
-            starts = self._start_values(p, initial)
-            if v3:
-                f.enterInitializationMode(startTime=t0)
-            else:
-                f.setupExperiment(startTime=t0)
-                f.enterInitializationMode()
-            for vr, val, typ in starts:
-                self._set_start(vr, val, typ)
-            f.exitInitializationMode()
+            self._starts = self._start_values(p, initial)
         except FMUError:
             self.close()
             raise
-        except Exception as e:
-            err = _fmu_error(self, "initialization", e)
-            self.close()
-            raise err from None
+        # initialized at its first communication point (solver.start), see initialize()
+        self.pending = True
+        self.t_start: float | None = None
         # value-reference and value buffers, built once
         in_vars = [v for _, vs in info.inputs for v in vs]
         out_vars = [v for _, vs in info.outputs for v in vs]
@@ -216,6 +218,26 @@ class FMUHandle:
         else:
             do2 = _checked("fmi2DoStep", fns["fmi2DoStep"])
             self._do_step = lambda t, h: do2(comp, t, h, 1)
+
+    def initialize(self, t0: float) -> None:
+        """Enter and leave Initialization Mode at the start time ``t0``, the time of the first
+        call the master makes (``solver.start``), with the start values set in between."""
+        self.pending = False
+        f, v3 = self.fmu, self.info.fmi_version == 3
+        try:
+            if v3:
+                f.enterInitializationMode(startTime=t0)
+            else:
+                f.setupExperiment(startTime=t0)
+                f.enterInitializationMode()
+            for vr, val, typ in self._starts:
+                self._set_start(vr, val, typ)
+            f.exitInitializationMode()
+        except FMUError:
+            raise
+        except Exception as e:
+            raise _fmu_error(self, f"initialization at t={t0:.6g} s", e) from None
+        self.t_start = t0
 
     def _log(self, status, category, message) -> None:
         def s(b):
@@ -328,7 +350,10 @@ class FMUBlock(ExternalStateBlock):
     Give ``path`` (relative to the scenario file) or ``plant`` (a built-in plant, built with
     gcc on first use; ``fmi_version`` 2 or 3). ``parameters`` sets start values by variable
     name (a list fills ``name[1]``, ``name[2]``, ...); ``ports`` maps port names to variable
-    lists. ``initial`` (beside ``params`` in the scenario) sets start values by port name.
+    lists; ``feedthrough`` gives, per output port, the input ports it depends on (``[]`` for
+    none), for FMUs whose model description leaves them out or gets them wrong. ``initial``
+    (beside ``params`` in the scenario) sets start values by port name. The FMU starts at
+    ``solver.start``.
     """
 
     params = (
@@ -339,7 +364,13 @@ class FMUBlock(ExternalStateBlock):
         Param("fmi_version", 2, "FMI version of the built-in plant (2 or 3)", "int"),
         Param("parameters", None, "start values by variable name (mapping)", "any"),
         Param("ports", None, "explicit port map {port: [variable, ...]}", "any"),
-        Param("start_time", 0.0, "start time passed to the FMU (s)"),
+        Param(
+            "feedthrough",
+            None,
+            "per output port, the input ports it depends on ([] for none); overrides or "
+            "supplies the model description's dependencies (mapping)",
+            "any",
+        ),
     )
 
     def __init__(self) -> None:
@@ -365,6 +396,11 @@ class FMUBlock(ExternalStateBlock):
             )
         ):
             out.append("parameter 'ports': expected a mapping {port: [variable, ...]}")
+        if p.feedthrough is not None and not isinstance(p.feedthrough, dict):
+            out.append(
+                "parameter 'feedthrough': expected a mapping {output: [input, ...]} "
+                "([] for an output that depends on no input)"
+            )
         return out
 
     def configure(self, name: str, p: Params, base_dir: str) -> list[str]:
@@ -376,6 +412,9 @@ class FMUBlock(ExternalStateBlock):
             self.info = read_fmu(path, p.ports)
         except FMUError as e:
             return [str(e)]
+        bad = apply_feedthrough(self.info, dict(p.feedthrough or {}))
+        if bad:
+            return bad
 
         def default(vs):  # the FMU's start values serve as the default of an unwired input
             starts = [v.start for v in vs]
@@ -406,6 +445,8 @@ class FMUBlock(ExternalStateBlock):
             raise _fmu_error(None, "instantiation", e) from None
 
     def output(self, t, x: FMUHandle, u, p):
+        if x.pending:
+            x.initialize(t)
         try:
             x.set_inputs(u)
             return x.outputs()
@@ -413,6 +454,8 @@ class FMUBlock(ExternalStateBlock):
             raise _fmu_error(x, f"reading outputs at t={t:.6g} s", e) from None
 
     def step(self, t, h, x: FMUHandle, u, p):
+        if x.pending:
+            x.initialize(t)
         try:
             x.set_inputs(u)
             x.do_step(t, h)

@@ -84,8 +84,8 @@ def _group(
     return ports
 
 
-def read_fmu(path: Path, port_map: dict[str, list[str]] | None = None) -> FMUInfo:
-    """Read and check an FMU for co-simulation; raise :class:`FMUError` with what to do."""
+def _open(path: Path) -> tuple[Any, int, list[str]]:
+    """(model description, FMI major version, archive names) of ``path``, or FMUError."""
     from fmpy import read_model_description
 
     if not path.is_file():
@@ -94,44 +94,94 @@ def read_fmu(path: Path, port_map: dict[str, list[str]] | None = None) -> FMUInf
         raise FMUError(f"{path} is not an FMU (not a zip archive)")
     try:
         md = read_model_description(str(path), validate=False)
+        with zipfile.ZipFile(path) as z:
+            names = z.namelist()
     except Exception as e:
-        raise FMUError(f"{path}: cannot read modelDescription.xml: {e}") from None
+        raise FMUError(f"{path}: cannot read modelDescription.xml: {_why(path, e)}") from None
     version = int(str(md.fmiVersion).split(".")[0]) if md.fmiVersion else 0
     if version not in (2, 3):
         raise FMUError(f"{path}: FMI {md.fmiVersion} is not supported (FMI 2.0 and 3.0 are)")
-    cs = md.coSimulation
-    if cs is None:
-        kinds = "Model Exchange" if md.modelExchange is not None else "no interface"
-        raise FMUError(
-            f"{path}: the FMU offers {kinds} only; teleop-cosim runs co-simulation "
-            "FMUs: export it with Co-Simulation (a built-in solver) enabled"
-        )
-    with zipfile.ZipFile(path) as z:
-        names = z.namelist()
-    folders = platform_folders(version)
-    ident = cs.modelIdentifier
-    have = sorted(
-        {
-            n.split("/")[1]
-            for n in names
-            if n.startswith("binaries/") and n.count("/") >= 2 and n.split("/")[1]
-        }
-    )
-    ok = any(
-        f"binaries/{f}/{ident}{ext}" in names for f in folders for ext in (".so", ".dylib", ".dll")
-    )
-    if not ok:
-        has_src = any(n.startswith("sources/") for n in names)
-        raise FMUError(
-            f"{path}: no binary for this platform ({', '.join(folders)}); it has "
-            f"{', '.join(have) or 'no binaries'}."
-            + (
-                " It ships sources: rebuild it for this platform (e.g. fmpy's "
-                "compile_platform_binary)."
-                if has_src
-                else " Export it for this platform."
+    return md, version, names
+
+
+def _why(path: Path, e: Exception) -> str:
+    """What is wrong with a model description fmpy could not read, in FMI's terms."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        with zipfile.ZipFile(path) as z:
+            root = ET.fromstring(z.read("modelDescription.xml"))
+    except KeyError:
+        return "the archive has no modelDescription.xml"
+    except Exception as xe:
+        return f"not well-formed XML ({xe})"
+    if root.tag != "fmiModelDescription":
+        return f"the root element is <{root.tag:.40}>, not <fmiModelDescription>"
+    if root.find("ModelVariables") is None:
+        return "it has no <ModelVariables> element (FMI requires one, even an empty one)"
+    return str(e) or type(e).__name__
+
+
+def _interface_problem(path: Path, md: Any) -> str | None:
+    """Why the FMU cannot run as a co-simulation block (no CS interface, Clocks), or None."""
+    clocks = [v.name for v in md.modelVariables if v.type == "Clock"]
+    if md.coSimulation is None:
+        kinds = [
+            k
+            for k, i in (
+                ("Model Exchange", md.modelExchange),
+                ("Scheduled Execution", md.scheduledExecution),
             )
+            if i is not None
+        ]
+        if not kinds:
+            return (
+                f"{path}: the model description declares no interface (no <CoSimulation>, "
+                "<ModelExchange> or <ScheduledExecution> element): it cannot be run"
+            )
+        return (
+            f"{path}: the FMU offers {' and '.join(kinds)} only; teleop-cosim runs "
+            "co-simulation FMUs: export it with Co-Simulation (a built-in solver) enabled"
+            + (" and without Clocks" if clocks else "")
         )
+    if clocks:
+        return (
+            f"{path}: the FMU has FMI 3 Clocks ({', '.join(clocks[:6])}"
+            f"{', ...' if len(clocks) > 6 else ''}); teleop-cosim does not run clocked FMUs "
+            "(Scheduled Execution or clocked co-simulation): export it without clocks"
+        )
+    return None
+
+
+def _binary_problem(path: Path, md: Any, version: int, names: list[str]) -> str | None:
+    """Why there is no loadable binary for this platform (with what to do), or None."""
+    folders = platform_folders(version)
+    ident = md.coSimulation.modelIdentifier
+    if any(f"binaries/{f}/{ident}{x}" in names for f in folders for x in (".so", ".dylib", ".dll")):
+        return None
+    have = sorted(
+        {n.split("/")[1] for n in names if n.startswith("binaries/") and n.count("/") >= 2} - {""}
+    )
+    if any(n.startswith("sources/") and not n.endswith("/") for n in names):
+        hint = (
+            f" It ships sources: build the binary with `cosim fmu compile {path}` "
+            "(fmpy's fmpy.build.build_platform_binary; needs cmake and a C compiler)."
+        )
+    else:
+        hint = " Export it for this platform."
+    return (
+        f"{path}: no binary for this platform ({', '.join(folders)}); it has "
+        f"{', '.join(have) or 'no binaries'}." + hint
+    )
+
+
+def read_fmu(path: Path, port_map: dict[str, list[str]] | None = None) -> FMUInfo:
+    """Read and check an FMU for co-simulation; raise :class:`FMUError` with what to do."""
+    md, version, names = _open(path)
+    problem = _interface_problem(path, md) or _binary_problem(path, md, version, names)
+    if problem:
+        raise FMUError(problem)
+    cs = md.coSimulation
     by_name = {v.name: v for v in md.modelVariables}
     problems: list[str] = []
     explicit = dict(port_map or {})
@@ -224,26 +274,182 @@ def check_start_values(info: FMUInfo, values: dict[str, Any], what: str) -> list
     return problems
 
 
+def apply_feedthrough(info: FMUInfo, given: dict[str, Any]) -> list[str]:
+    """Replace the model description's dependencies of the outputs named in ``given``
+    (``{output port: [input port, ...]}``, ``[]`` for none); outputs left out keep theirs.
+    Returns problems (unknown output or input ports, a non-list value)."""
+    outs = [n for n, _ in info.outputs]
+    ins = [n for n, _ in info.inputs]
+    problems = []
+    for out, deps in given.items():
+        if out not in outs:
+            problems.append(
+                f"parameter 'feedthrough': '{out}' is not an output port of the FMU; "
+                f"outputs: {', '.join(outs) or 'none'}"
+            )
+            continue
+        if not isinstance(deps, list) or not all(isinstance(d, str) for d in deps):
+            problems.append(
+                f"parameter 'feedthrough': '{out}' expects a list of input ports ([] for none), "
+                f"got {deps!r:.40}"
+            )
+            continue
+        bad = [d for d in deps if d not in ins]
+        if bad:
+            problems.append(
+                f"parameter 'feedthrough': output '{out}' lists '{bad[0]}', which is not an "
+                f"input port of the FMU; inputs: {', '.join(ins) or 'none'}"
+            )
+            continue
+        info.feedthrough[out] = tuple(sorted(set(deps), key=ins.index))
+    return problems
+
+
+EXPERIMENT_KEYS = (("start", "startTime"), ("stop", "stopTime"), ("step", "stepSize"))
+
+
+def default_experiment(infos: list[FMUInfo]) -> dict[str, float]:
+    """``solver`` defaults from the FMUs' <DefaultExperiment>: each of start, stop and step
+    that every FMU gives, with the same value (a key one FMU leaves out or on which two
+    disagree is not taken). The scenario's own ``solver`` values always win over these."""
+    out: dict[str, float] = {}
+    if not infos:
+        return out
+    for key, attr in EXPERIMENT_KEYS:
+        values = set()
+        for info in infos:
+            de = info.md.defaultExperiment
+            v = getattr(de, attr, None) if de is not None else None
+            try:
+                values.add(float(v) if v is not None else None)
+            except (TypeError, ValueError):
+                values.add(None)
+        if len(values) == 1 and None not in values:
+            out[key] = values.pop()
+    return out
+
+
+def compile_fmu(path: Path, out: Path | None = None) -> Path:
+    """Build the platform binary of a source FMU with fmpy's own routine
+    (``fmpy.build.build_platform_binary``: cmake and the C compiler) and write the FMU with
+    it to ``out`` (default: replace ``path``). Returns the written path."""
+    import os
+    import shutil
+    import subprocess
+    import tempfile
+
+    from fmpy import extract
+    from fmpy.build import build_platform_binary
+    from fmpy.util import create_zip_archive
+
+    md, version, names = _open(path)
+    if not any(n.startswith("sources/") and not n.endswith("/") for n in names):
+        raise FMUError(f"{path}: the FMU has no sources/ folder: there is nothing to compile")
+    if not md.buildConfigurations:
+        raise FMUError(
+            f"{path}: the FMU lists no source files (FMI 2: <SourceFiles> in the "
+            "interface element; FMI 3: sources/buildDescription.xml): fmpy cannot compile it"
+        )
+    if shutil.which("cmake") is None:
+        raise FMUError("cosim fmu compile needs cmake (fmpy builds with it): install cmake")
+    target = Path(out) if out is not None else path
+    with tempfile.TemporaryDirectory(prefix="teleop-cosim-compile-") as tmp:
+        unzip, build = Path(tmp) / "fmu", Path(tmp) / "build"
+        build.mkdir()
+        extract(str(path), str(unzip))
+        try:
+            build_platform_binary(unzip, build_dir=build)
+        except subprocess.CalledProcessError as e:
+            raise FMUError(
+                f"{path}: compiling the sources failed ({' '.join(map(str, e.cmd[:2]))} "
+                f"exit code {e.returncode}; cmake's output is above)"
+            ) from None
+        except Exception as e:
+            raise FMUError(f"{path}: fmpy could not compile the sources: {e}") from None
+        part = target.with_name(f".{target.name}.{os.getpid()}.part")
+        try:
+            create_zip_archive(str(part), str(unzip))
+            os.replace(part, target)
+        finally:
+            part.unlink(missing_ok=True)
+    problem = _binary_problem(target, md, version, _open(target)[2]) if md.coSimulation else None
+    if problem:
+        raise FMUError(f"compiled, but: {problem}")
+    return target
+
+
+def _dims(v: Any) -> str:
+    """``[2,3]`` for an FMI 3 array (a structural parameter's name where it sets one)."""
+    dims = getattr(v, "dimensions", None) or []
+    if not dims:
+        return ""
+    parts = []
+    for d in dims:
+        if d.start is not None:
+            parts.append(str(d.start))
+        else:
+            parts.append(d.variable.name if d.variable is not None else f"vr{d.valueReference}")
+    return "[" + ",".join(parts) + "]"
+
+
 def inspect_fmu(path: Path) -> str:
-    """Text for ``cosim fmu inspect``: variables, FMI version, capabilities, ports."""
-    info = read_fmu(path)
-    md = info.md
+    """Text for ``cosim fmu inspect``: FMI version, interfaces, capabilities, every variable
+    (causality, variability, type, dimensions, unit, start), then the ports the ``fmu`` block
+    would have, or why it cannot run this FMU."""
+    md = _open(path)[0]
+    ifaces = [
+        n
+        for n, i in (
+            ("co-simulation", md.coSimulation),
+            ("model exchange", md.modelExchange),
+            ("scheduled execution", md.scheduledExecution),
+        )
+        if i is not None
+    ]
     cs = md.coSimulation
     lines = [
         f"{path}",
         f"  FMI {md.fmiVersion}, model '{md.modelName}', generated by {md.generationTool or '?'}",
-        f"  interfaces: co-simulation{' + model exchange' if md.modelExchange else ''}",
-        f"  can get/set FMU state: {'yes' if info.can_get_set_state else 'no'}; "
-        f"serialize: {'yes' if getattr(cs, 'canSerializeFMUstate', False) or getattr(cs, 'canSerializeFMUState', False) else 'no'}",  # noqa: E501
+        f"  interfaces: {' + '.join(ifaces) or 'none'}",
+    ]
+    if cs is not None:
+        state = getattr(cs, "canGetAndSetFMUstate", False) or getattr(
+            cs, "canGetAndSetFMUState", False
+        )
+        ser = getattr(cs, "canSerializeFMUstate", False) or getattr(
+            cs, "canSerializeFMUState", False
+        )
+        lines.append(
+            f"  can get/set FMU state: {'yes' if state else 'no'}; "
+            f"serialize: {'yes' if ser else 'no'}"
+        )
+    de = md.defaultExperiment
+    if de is not None:
+        lines.append(
+            "  default experiment: "
+            + ", ".join(f"{k} {getattr(de, a)}" for k, a in EXPERIMENT_KEYS if getattr(de, a))
+        )
+    lines += [
         "",
-        f"  {'name':<16} {'causality':<12} {'variability':<12} {'type':<8} {'unit':<10} start",
+        f"  {'name':<16} {'causality':<19} {'variability':<12} {'type':<11} {'dims':<6} "
+        f"{'unit':<10} start",
     ]
     for v in md.modelVariables:
+        unit = getattr(v, "unit", None) or (
+            v.declaredType.unit if getattr(v, "declaredType", None) is not None else None
+        )
         lines.append(
-            f"  {v.name:<16} {v.causality or '':<12} {v.variability or '':<12} "
-            f"{v.type:<8} {v.unit or '':<10} "
+            f"  {v.name:<16} {v.causality or '':<19} {v.variability or '':<12} "
+            f"{v.type or '?':<11} {_dims(v):<6} {unit or '':<10} "
             f"{v.start if v.start is not None else ''}"
         )
+    if not md.modelVariables:
+        lines.append("  (no variables)")
+    try:
+        info = read_fmu(path)
+    except FMUError as e:
+        lines += ["", f"  not usable as an fmu block: {str(e).removeprefix(f'{path}: ')}"]
+        return "\n".join(lines)
     lines += ["", "  ports:"]
     for n, vs in info.inputs:
         lines.append(f"    input  {n}[{len(vs)}] = {', '.join(v.name for v in vs)}")
@@ -253,4 +459,6 @@ def inspect_fmu(path: Path) -> str:
         lines.append(
             f"    output {n}[{len(vs)}] = {', '.join(v.name for v in vs)}  (feedthrough: {fts})"
         )
+    if not info.inputs and not info.outputs:
+        lines.append("    (none)")
     return "\n".join(lines)
