@@ -23,8 +23,11 @@ SCENARIO = str(ROOT / "scenarios" / "paper" / "proposed_noise.yaml")
 
 
 def one(label: str, seeds: int, **kw) -> dict:
+    from cosim.compiled import reuse
+
     with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as out:
         os.environ["TELEOP_COSIM_CACHE"] = cache
+        reuse._KEPT.clear()  # each configuration starts with nothing generated, in memory too
         specs = sweep.plan([SCENARIO], [], [], list(range(seeds)))
         t0 = time.perf_counter()
         res = sweep.execute(specs, Path(out), **kw)

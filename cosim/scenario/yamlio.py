@@ -19,6 +19,7 @@ them. Tags beyond null, bool, int, float, str, seq and map (``!!timestamp``, ``!
 
 from __future__ import annotations
 
+import copy
 import math
 import os
 import re
@@ -378,4 +379,16 @@ def load_yaml_file(path: str | Path) -> Any:
                 )
             ]
         ) from None
-    return load_yaml_text(text, str(p))
+    key = (str(p), text)
+    doc = _PARSED.get(key)
+    if doc is None:
+        doc = load_yaml_text(text, str(p))
+        _PARSED[key] = doc
+        while len(_PARSED) > 64:
+            _PARSED.pop(next(iter(_PARSED)))
+    return copy.deepcopy(doc)  # the caller's own tree: merging and overrides change it
+
+
+#: parsed files by (name, text): a sweep loads the same few files for every run, and parsing
+#: is most of a load (the file is still read each time, so an edit is seen)
+_PARSED: dict[tuple[str, str], Any] = {}

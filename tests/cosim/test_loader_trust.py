@@ -579,3 +579,19 @@ def test_a_step_below_the_time_resolution_is_refused():
     with pytest.raises(ScenarioError, match=r"below the time resolution .* times would repeat"):
         api.loads(BLOCK + "solver: {start: 1.0e13, step: 0.001, stop: 1.0000000000001e13}\n")
     api.loads(BLOCK + "solver: {start: 1.0e6, step: 0.001, stop: 1000001.0}\n")  # fine there
+
+
+def test_a_file_parsed_before_is_read_again_and_given_as_a_fresh_tree(tmp_path):
+    """The loader keeps parsed files by their text (a sweep loads the same files every run):
+    an edited file is parsed anew, and a caller changing its tree changes nobody else's."""
+    from cosim.scenario.yamlio import load_yaml_file
+
+    f = tmp_path / "s.yaml"
+    f.write_text("blocks: {c: {type: constant, params: {value: 1.0}}}\n")
+    a = load_yaml_file(f)
+    a["blocks"]["c"]["params"]["value"] = 99.0
+    assert load_yaml_file(f)["blocks"]["c"]["params"]["value"] == 1.0
+    f.write_text("blocks: {c: {type: constant, params: {value: 2.0}}}\n")
+    b = load_yaml_file(f)
+    assert b["blocks"]["c"]["params"]["value"] == 2.0
+    assert b.where("blocks").line == 1  # locations kept
