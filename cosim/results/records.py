@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import functools
 import io
 import json
 import math
@@ -199,6 +200,12 @@ def lower_is_better(name: str, kinds: dict[str, str]) -> bool:
 
 
 def versions() -> dict[str, str]:
+    """The versions a run's results depend on (``run.json``)."""
+    return dict(_versions())
+
+
+@functools.cache
+def _versions() -> dict[str, str]:  # a process's versions do not change (4 ms a call)
     import fmpy
 
     from cosim._version import __version__
