@@ -5,17 +5,16 @@ value read with the scenario files' own YAML schema, each problem with what was 
 
 from __future__ import annotations
 
-import copy
 import difflib
 
 from cosim.errors import Location, Problem, ScenarioError
-from cosim.scenario.yamlio import YMap, load_yaml_text, ymap
+from cosim.scenario.yamlio import YMap, copy_tree, load_yaml_text, ymap
 
 
 def apply_overrides(raw: YMap, sets: list[str]) -> YMap:
     """Apply ``--set`` overrides: ``block.param=value``, ``block.initial.state=value``,
     ``solver.key=value`` (``solver.loops.key=value``). Values are YAML (``[1, 2]``, ``1e-3``)."""
-    raw = copy.deepcopy(raw)
+    raw = copy_tree(raw)
     problems: list[Problem] = []
     cl = Location("<command line>")
     for s in sets:

@@ -57,6 +57,28 @@ class YList(list):
         return self.item_loc[i] if 0 <= i < len(self.item_loc) else self.loc
 
 
+def copy_tree(node: Any) -> Any:
+    """A copy of a loaded tree: new mappings and lists (with their key and item locations),
+    the same scalars and locations (never changed in place)."""
+    if isinstance(node, YMap):
+        out = YMap((k, copy_tree(v)) for k, v in node.items())
+        out.loc, out.key_loc = node.loc, dict(node.key_loc)
+        for k, v in vars(node).items():  # any other attribute the loader set
+            if k not in ("loc", "key_loc"):
+                setattr(out, k, v)
+        return out
+    if isinstance(node, YList):
+        out = YList(copy_tree(v) for v in node)
+        out.loc, out.item_loc = node.loc, list(node.item_loc)
+        for k, v in vars(node).items():
+            if k not in ("loc", "item_loc"):
+                setattr(out, k, v)
+        return out
+    if isinstance(node, dict | list):  # plain containers (not from a file)
+        return copy.deepcopy(node)
+    return node
+
+
 def where(node: Any, key: Any = None) -> Location:
     """Location of ``node[key]`` (or of ``node``) if known."""
     if key is not None and isinstance(node, YMap | YList):
@@ -386,7 +408,7 @@ def load_yaml_file(path: str | Path) -> Any:
         _PARSED[key] = doc
         while len(_PARSED) > 64:
             _PARSED.pop(next(iter(_PARSED)))
-    return copy.deepcopy(doc)  # the caller's own tree: merging and overrides change it
+    return copy_tree(doc)  # the caller's own tree: merging and overrides change it
 
 
 #: parsed files by (name, text): a sweep loads the same few files for every run, and parsing
