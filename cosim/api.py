@@ -84,7 +84,7 @@ def simulate(
     m = master if master is not None else Master(dg)
     every = max(1, m.n_steps // 200)
     rr = m.run(on_rows=on_rows, progress=progress, progress_every=every)
-    data = np.frombuffer(rr.data, dtype=float).copy()
+    data = np.frombuffer(rr.data, dtype=float)  # a view: the run's array is not changed again
     res = Results(rr.columns, data, {}, {})
     res.metrics = compute_metrics(dg.scenario.metrics, res)
     res.run = run_info(dg.scenario, rr)
