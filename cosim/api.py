@@ -24,7 +24,7 @@ from cosim.engine.diagram import Diagram, build_diagram
 from cosim.engine.interrupts import InterruptGuard, describe_interrupt, ending_signals_raise
 from cosim.engine.master import Master, RunResult
 from cosim.engine.spec import Scenario
-from cosim.errors import CosimError, RunInterrupted, ScenarioError
+from cosim.errors import CosimError, Problem, RunInterrupted, ScenarioError
 from cosim.results.records import (
     CsvSink,
     Results,
@@ -35,7 +35,8 @@ from cosim.results.records import (
     write_json,
 )
 from cosim.results.rundir import OutputWriteError, RunFolder, overwrite_in_place, write_atomic
-from cosim.scenario.loader import load_scenario, load_scenario_text
+from cosim.scenario.loader import load_scenario, load_scenario_text, parse
+from cosim.scenario.overrides import apply_overrides
 
 
 def load(
@@ -64,12 +65,58 @@ def loads(
 
 def validate(sc: Scenario) -> Diagram:
     """Build and check the diagram (and its ``transparency:`` section); raise
-    :class:`~cosim.errors.ScenarioError` with every problem (file and line each)."""
+    :class:`~cosim.errors.ScenarioError` with every problem (file and line each).
+
+    ``solver.start``, ``stop`` and ``step`` the scenario leaves out are taken from its FMUs'
+    ``<DefaultExperiment>`` where every FMU gives the same value
+    (:func:`cosim.fmi.model.default_experiment`); the diagram's ``scenario`` is then the
+    scenario with those values, and ``run.json`` says which came from the FMUs."""
     dg = build_diagram(sc)
+    taken = _from_fmus(sc, dg)
+    missing = [k for k in ("step", "stop") if k not in sc.solver.key_loc and k not in taken]
+    if missing:  # a scenario with FMUs may leave them to the FMUs, which here give none
+        raise ScenarioError(
+            [
+                Problem(
+                    "solver",
+                    f"solver.{k} is required (s): the scenario gives none, nor does every FMU's "
+                    "DefaultExperiment (with one value)",
+                    sc.solver.loc,
+                )
+                for k in missing
+            ]
+        )
+    if taken:
+        raw = apply_overrides(sc.raw, [f"solver.{k}={v!r}" for k, v in taken.items()])
+        try:
+            sc2 = parse(raw, sc.path)
+            dg = build_diagram(sc2)
+        except ScenarioError as e:
+            note = ", ".join(f"solver.{k} = {v:g}" for k, v in taken.items())
+            why = Problem(
+                "solver",
+                f"{note}: taken from the FMUs' DefaultExperiment (the scenario gives none); "
+                "set them in the scenario's solver section",
+                sc.solver.loc,
+            )
+            raise ScenarioError([*e.problems, why]) from None
+        sc2.solver_from_fmus = taken
+        sc = sc2
     problems = check_transparency(dg)
     if problems:
         raise ScenarioError(problems)
     return dg
+
+
+def _from_fmus(sc: Scenario, dg: Diagram) -> dict[str, float]:
+    """The solver keys the scenario leaves out that its FMUs' DefaultExperiment gives."""
+    from cosim.fmi.model import default_experiment
+
+    infos = [
+        nd.block.info for nd in dg.nodes.values() if getattr(nd.block, "type_name", "") == "fmu"
+    ]
+    given = sc.solver.key_loc
+    return {k: v for k, v in default_experiment(infos).items() if k not in given}
 
 
 def simulate(
@@ -136,6 +183,7 @@ def run_info(sc: Scenario, rr: RunResult | None, **extra) -> dict:
         "coupling": rr.coupling if rr else sc.solver.coupling,
         "scenario": sc.file,
         "versions": versions(),
+        **({"solver_from_fmus": sc.solver_from_fmus} if sc.solver_from_fmus else {}),
     }
     if rr and rr.engine_note:
         info["engine_note"] = rr.engine_note
@@ -169,6 +217,7 @@ def run(
     else:
         sc = load(scenario, overrides, allow_extends=allow_extends)
     dg = validate(sc)
+    sc = dg.scenario  # with the solver values taken from the FMUs, if any
     if out_dir is None:
         res = simulate(dg, progress=progress)[1]
         add_transparency(dg, res)

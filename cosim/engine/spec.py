@@ -175,6 +175,8 @@ class Scenario:
     metrics: list[MetricSpec]
     plots: list[PlotSpec]
     transparency: TransparencySpec | None = None
+    # solver keys the scenario leaves out, taken from its FMUs' DefaultExperiment (cosim.api)
+    solver_from_fmus: dict[str, float] = field(default_factory=dict)
 
     @property
     def base_dir(self) -> str:

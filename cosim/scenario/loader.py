@@ -258,9 +258,22 @@ def _parse_connections(raw: YMap, problems: list[Problem]) -> list[ConnectionSpe
     return out
 
 
+def _has_fmu(raw: YMap) -> bool:
+    """Whether a block is an FMU (whose DefaultExperiment may give the solver's times)."""
+    blocks = raw.get("blocks")
+    return isinstance(blocks, dict) and any(
+        isinstance(b, dict) and b.get("type") == "fmu" for b in blocks.values()
+    )
+
+
 def _parse_solver(raw: YMap, problems: list[Problem]) -> SolverSpec:
     node = raw.get("solver")
     s = SolverSpec(loc=raw.where("solver") if "solver" in raw else raw.loc)
+    # with an FMU, times left out may come from its DefaultExperiment: cosim.api.validate
+    # takes them, or says they are required
+    fmu = _has_fmu(raw)
+    if node is None and fmu:
+        return s
     if node is None:
         problems.append(
             Problem(
@@ -286,58 +299,10 @@ def _parse_solver(raw: YMap, problems: list[Problem]) -> SolverSpec:
                 )
             else:
                 setattr(s, key, float(v))
-        elif key in ("step", "stop"):
+        elif key in ("step", "stop") and not fmu:
             problems.append(Problem("solver", f"solver.{key} is required (s)", s.loc))
-    if s.step <= 0:
-        problems.append(
-            Problem("solver", f"solver.step must be positive, got {s.step}", node.where("step"))
-        )
-    elif s.stop <= s.start:
-        problems.append(
-            Problem(
-                "solver",
-                f"solver.stop ({s.stop}) must be after solver.start ({s.start})",
-                node.where("stop"),
-            )
-        )
-    else:
-        span = s.stop - s.start
-        n = span / s.step
-        if not math.isfinite(n) or n > 1e9:
-            problems.append(
-                Problem("solver", f"{n:.3g} steps is too many (limit 1e9)", node.where("stop"))
-            )
-        elif round(n) < 1:
-            problems.append(
-                Problem(
-                    "solver",
-                    f"solver.step ({s.step:g} s) is longer than the run (solver.stop - "
-                    f"solver.start = {span:g} s): no step would run; make solver.step at most "
-                    f"{span:g} s (e.g. {span / 1000:g}) or solver.stop later",
-                    node.where("step"),
-                )
-            )
-        elif max(abs(s.start), abs(s.stop)) * 2.0**-52 * 1e6 > s.step:
-            # the times t = start + k step must stay distinct to about one part in a million
-            problems.append(
-                Problem(
-                    "solver",
-                    f"solver.step ({s.step:g} s) is below the time resolution at "
-                    f"{max(abs(s.start), abs(s.stop)):g} s (doubles: about "
-                    f"{max(abs(s.start), abs(s.stop)) * 2.0**-52:.3g} s): recorded times would "
-                    "repeat; start nearer 0 or use a longer step",
-                    node.where("step"),
-                )
-            )
-        elif abs(n - round(n)) > 1e-6 * max(1.0, n):
-            problems.append(
-                Problem(
-                    "solver",
-                    f"solver.stop - solver.start ({s.stop - s.start}) "
-                    f"is not a whole number of steps of {s.step} s",
-                    node.where("stop"),
-                )
-            )
+    if not fmu or {"step", "stop"} <= set(node):  # else once the FMUs have given them
+        _check_times(s, node, problems)
     for key, allowed in (
         ("algorithm", ALGORITHMS),
         ("engine", ENGINES),
@@ -442,6 +407,60 @@ def _parse_solver(raw: YMap, problems: list[Problem]) -> SolverSpec:
             else:
                 ls.relaxation = float(rel)
     return s
+
+
+def _check_times(s: SolverSpec, node: YMap, problems: list[Problem]) -> None:
+    """``solver.step``, ``start`` and ``stop`` make a run of a whole number of distinct steps."""
+    if s.step <= 0:
+        problems.append(
+            Problem("solver", f"solver.step must be positive, got {s.step}", node.where("step"))
+        )
+    elif s.stop <= s.start:
+        problems.append(
+            Problem(
+                "solver",
+                f"solver.stop ({s.stop}) must be after solver.start ({s.start})",
+                node.where("stop"),
+            )
+        )
+    else:
+        span = s.stop - s.start
+        n = span / s.step
+        if not math.isfinite(n) or n > 1e9:
+            problems.append(
+                Problem("solver", f"{n:.3g} steps is too many (limit 1e9)", node.where("stop"))
+            )
+        elif round(n) < 1:
+            problems.append(
+                Problem(
+                    "solver",
+                    f"solver.step ({s.step:g} s) is longer than the run (solver.stop - "
+                    f"solver.start = {span:g} s): no step would run; make solver.step at most "
+                    f"{span:g} s (e.g. {span / 1000:g}) or solver.stop later",
+                    node.where("step"),
+                )
+            )
+        elif max(abs(s.start), abs(s.stop)) * 2.0**-52 * 1e6 > s.step:
+            # the times t = start + k step must stay distinct to about one part in a million
+            problems.append(
+                Problem(
+                    "solver",
+                    f"solver.step ({s.step:g} s) is below the time resolution at "
+                    f"{max(abs(s.start), abs(s.stop)):g} s (doubles: about "
+                    f"{max(abs(s.start), abs(s.stop)) * 2.0**-52:.3g} s): recorded times would "
+                    "repeat; start nearer 0 or use a longer step",
+                    node.where("step"),
+                )
+            )
+        elif abs(n - round(n)) > 1e-6 * max(1.0, n):
+            problems.append(
+                Problem(
+                    "solver",
+                    f"solver.stop - solver.start ({s.stop - s.start}) "
+                    f"is not a whole number of steps of {s.step} s",
+                    node.where("stop"),
+                )
+            )
 
 
 def load_scenario(
