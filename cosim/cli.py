@@ -365,6 +365,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("cache", help="the build caches (FMUs, compiled runs): size, or clear")
     p.add_argument("--clear", action="store_true", help="delete the compiled runs' libraries")
     p.set_defaults(fn=cmd_cache)
+    from cosim.ssp import add_ssp_parser
+
+    add_ssp_parser(sub)  # cosim ssp export / import
     return ap
 
 

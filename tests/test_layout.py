@@ -23,7 +23,10 @@ ROOMS: list[tuple[str, tuple[str, ...]]] = [
     ("compiled engine", ("cosim.compiled",)),
     ("results", ("cosim.results",)),
     ("analysis", ("cosim.analysis",)),
-    ("API and CLI", ("cosim.api", "cosim.cli", "cosim.testing", "cosim.sweep", "cosim.__main__")),
+    (
+        "API and CLI",
+        ("cosim.api", "cosim.cli", "cosim.testing", "cosim.sweep", "cosim.ssp", "cosim.__main__"),
+    ),
 ]
 
 
