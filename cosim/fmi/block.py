@@ -8,6 +8,12 @@ tau2]}``. Feedthrough comes from ``<ModelStructure>`` output dependencies where 
 them, else every output depends on every input (the safe default); ``feedthrough:`` overrides
 or supplies them per output port.
 
+Variable types: every numeric scalar FMI 2 and FMI 3 type is a port and a parameter, read
+and set with its own typed getter and setter, converted to and from the diagram's floats by
+the checked rules in :mod:`cosim.fmi.model` (an integer input that is not an exact integer
+in range is an error naming the block, port, value and range); String and Binary are
+parameters only. FMI 3 arrays are not supported yet.
+
 Start time: the FMU is initialized (``fmi2SetupExperiment``/``fmi3EnterInitializationMode``
 with its start values set in Initialization Mode) at the time of the first call the master
 makes on it, ``solver.start``, so it is stepped from where it was initialized.
@@ -37,7 +43,6 @@ import atexit
 import contextlib
 import ctypes
 import hashlib
-import re
 import shutil
 import tempfile
 from pathlib import Path
@@ -47,11 +52,15 @@ from cosim.engine.block import ExternalStateBlock, Param, Params, Port
 from cosim.engine.registry import register
 from cosim.errors import FMUError
 from cosim.fmi.model import (
-    INDEXED_NAMES,
     FMUInfo,
     apply_feedthrough,
     check_start_values,
+    fmi_suffix,
     read_fmu,
+    start_float,
+    start_value,
+    to_fmi,
+    variables_of,
 )
 
 _EXTRACTED: dict[str, list[Any]] = {}  # content hash -> [folder, instances using it]
@@ -109,6 +118,92 @@ def _checked(fname: str, cfunc):
             raise FMUError(f"{fname} returned status {status} ({label})")
 
     return call
+
+
+_CTYPES = {
+    "Float64": ctypes.c_double,
+    "Float32": ctypes.c_float,
+    **{
+        f"{u}Int{b}": getattr(ctypes, f"c_{u.lower()}int{b}")
+        for u in ("", "U")
+        for b in (8, 16, 32, 64)
+    },
+    "Boolean": ctypes.c_bool,
+}
+_CTYPES2 = {"Real": ctypes.c_double, "Integer": ctypes.c_int, "Boolean": ctypes.c_int}
+_EXACT = 2**53  # integers up to this size are exact doubles
+
+
+class _Typed:
+    """The inputs or the outputs of one FMI type: their places in the block's flat value
+    list, value references, a buffer of the type's C type and the raw typed setter or getter
+    (status checked), with the conversion rules of :mod:`cosim.fmi.model`."""
+
+    def __init__(self, f: Any, v3: bool, typ: str, items: list, setter: bool):
+        self.pos = [k for k, _, _ in items]
+        self.meta = [(port, v) for _, port, v in items]
+        self.typ, self.n = typ, len(items)
+        suffix = fmi_suffix(typ, 3 if v3 else 2)
+        fname = f"fmi{3 if v3 else 2}{'Set' if setter else 'Get'}{suffix}"
+        ct = (_CTYPES if v3 else _CTYPES2)[suffix]
+        vr = ((ctypes.c_uint32 if v3 else ctypes.c_uint) * self.n)(
+            *[v.valueReference for _, v in self.meta]
+        )
+        buf = self.buf = (ct * self.n)()
+        fn, comp, n = _checked(fname, f._functions[fname]), f.component, self.n
+        self.call = (lambda: fn(comp, vr, n, buf, n)) if v3 else (lambda: fn(comp, vr, n, buf))
+        version = 3 if v3 else 2
+        self.plain = typ in ("Real", "Float64")
+        self.conv = [lambda x, v=v: to_fmi(v, version, x) for _, v in self.meta]
+        self.big = suffix in ("Int64", "UInt64")
+        self.whole = False  # the only type: its places are all of them, in order
+
+    def put(self, flat: list) -> None:
+        vals = flat if self.whole else [flat[k] for k in self.pos]
+        if not self.plain:
+            try:
+                vals = [c(x) for c, x in zip(self.conv, vals)]
+            except ValueError:
+                for (port, v), c, x in zip(self.meta, self.conv, vals):
+                    try:
+                        c(x)
+                    except ValueError as e:
+                        raise FMUError(
+                            f"input port '{port}' (variable '{v.name}', {v.type}) got {x!r}; "
+                            f"it takes {e}"
+                        ) from None
+        self.buf[: self.n] = vals
+        self.call()
+
+    def read(self) -> list:
+        """The values of these outputs, as the diagram's floats."""
+        self.call()
+        vals = self.buf[: self.n]
+        if self.typ == "Boolean":
+            vals = [1.0 if x else 0.0 for x in vals]
+        elif not self.plain:
+            if self.big and any(abs(x) > _EXACT for x in vals):
+                for (port, v), x in zip(self.meta, vals):
+                    if int(float(x)) != x:
+                        raise FMUError(
+                            f"output port '{port}' (variable '{v.name}', {v.type}) is {x}, "
+                            "which a float (the diagram's number) cannot hold exactly"
+                        )
+            vals = [float(x) for x in vals]
+        return vals
+
+
+def _typed(f: Any, v3: bool, ports: list, setter: bool) -> list[_Typed]:
+    by_type: dict[str, list] = {}
+    k = 0
+    for port, vs in ports:
+        for v in vs:
+            by_type.setdefault(v.type, []).append((k, port, v))
+            k += 1
+    groups = [_Typed(f, v3, typ, items, setter) for typ, items in by_type.items()]
+    if len(groups) == 1:
+        groups[0].whole = True
+    return groups
 
 
 class FMUHandle:
@@ -177,11 +272,6 @@ class FMUHandle:
         in_vars = [v for _, vs in info.inputs for v in vs]
         out_vars = [v for _, vs in info.outputs for v in vs]
         self.n_in, self.n_out = len(in_vars), len(out_vars)
-        VR = ctypes.c_uint32 if v3 else ctypes.c_uint
-        self.in_vr = (VR * max(1, self.n_in))(*[v.valueReference for v in in_vars])
-        self.out_vr = (VR * max(1, self.n_out))(*[v.valueReference for v in out_vars])
-        self.in_val = (ctypes.c_double * max(1, self.n_in))()
-        self.out_val = (ctypes.c_double * max(1, self.n_out))()
         self.out_slices = []
         k = 0
         for _, vs in info.outputs:
@@ -189,18 +279,9 @@ class FMUHandle:
             k += len(vs)
         comp = f.component
         fns = f._functions  # the raw ctypes functions; status checked by _checked below
-        if v3:
-            set_f = _checked("fmi3SetFloat64", fns["fmi3SetFloat64"])
-            get_f = _checked("fmi3GetFloat64", fns["fmi3GetFloat64"])
-            ni, no = self.n_in, self.n_out
-            self._set = lambda: set_f(comp, self.in_vr, ni, self.in_val, ni)
-            self._get = lambda: get_f(comp, self.out_vr, no, self.out_val, no)
-        else:
-            set_f = _checked("fmi2SetReal", fns["fmi2SetReal"])
-            get_f = _checked("fmi2GetReal", fns["fmi2GetReal"])
-            ni, no = self.n_in, self.n_out
-            self._set = lambda: set_f(comp, self.in_vr, ni, self.in_val)
-            self._get = lambda: get_f(comp, self.out_vr, no, self.out_val)
+        # one typed setter / getter per FMI type among the inputs / outputs
+        self._in_typed = _typed(f, v3, info.inputs, True)
+        self._out_typed = _typed(f, v3, info.outputs, False)
         self._last_in: list | None = None
         self._cached: tuple | None = None
         if v3:
@@ -249,23 +330,13 @@ class FMUHandle:
         del self.log[:-50]
 
     def _start_values(self, p: Params, initial: dict[str, Any]) -> list[tuple[int, Any, str]]:
+        """(value reference, value converted for the typed setter, FMI type) of every start
+        value (checked at validation by check_start_values; refused here all the same)."""
         info = self.info
         out = []
         problems = []
-        groups = {name: vs for name, vs in (*info.inputs, *info.outputs)}
         for key, value in {**(p.parameters or {}), **initial}.items():
-            if key in info.variables:
-                v = info.variables[key]
-                out.append((v.valueReference, value, v.type))
-                continue
-            vs = groups.get(key)
-            if vs is None:
-                vs = [
-                    v
-                    for n, v in info.variables.items()
-                    if any((m := pat.match(n)) and m["base"] == key for pat in INDEXED_NAMES)
-                ]
-                vs.sort(key=lambda v: int(re.findall(r"\d+", v.name)[-1]))
+            vs = variables_of(info, str(key))
             if not vs:
                 problems.append(f"no variable or port '{key}'")
                 continue
@@ -273,22 +344,18 @@ class FMUHandle:
             if len(vals) != len(vs):
                 problems.append(f"'{key}' has {len(vs)} elements, got {len(vals)} values")
                 continue
-            out.extend((v.valueReference, val, v.type) for v, val in zip(vs, vals))
+            for v, val in zip(vs, vals):
+                try:
+                    out.append((v.valueReference, start_value(v, info.fmi_version, val), v.type))
+                except ValueError as e:
+                    problems.append(f"'{v.name}' {e} ({v.type}), got {val!r:.40}")
         if problems:
             raise FMUError(f"FMU block '{self.name}': " + "; ".join(problems))
         return out
 
     def _set_start(self, vr: int, value: Any, typ: str) -> None:
-        f = self.fmu
-        if typ in ("Real", "Float64"):
-            (f.setFloat64 if self.info.fmi_version == 3 else f.setReal)([vr], [float(value)])
-        elif typ in ("Integer", "Int32", "Int64", "Enumeration"):
-            setter = f.setInt32 if self.info.fmi_version == 3 else f.setInteger
-            setter([vr], [int(value)])
-        elif typ == "Boolean":
-            f.setBoolean([vr], [bool(value)])
-        elif typ == "String":
-            f.setString([vr], [str(value)])
+        """One start value with the setter of its type (fmpy's checked setXxx)."""
+        getattr(self.fmu, "set" + fmi_suffix(typ, self.info.fmi_version))([vr], [value])
 
     # -- hot path -----------------------------------------------------------------------------
     def set_inputs(self, u) -> None:
@@ -296,15 +363,21 @@ class FMUHandle:
         # short-cuts on identity, so an unchanged input costs one comparison, no FMI call
         if u == self._last_in:
             return
-        self.in_val[: self.n_in] = [v for port in u for v in port]
-        self._set()
+        flat = [v for port in u for v in port]
+        for g in self._in_typed:
+            g.put(flat)
         self._last_in = u[:]
         self._cached = None
 
     def outputs(self) -> tuple:
         if self._cached is None:
-            self._get()
-            vals = self.out_val[: self.n_out]
+            if len(self._out_typed) == 1:
+                vals = self._out_typed[0].read()
+            else:
+                vals = [0.0] * self.n_out
+                for g in self._out_typed:
+                    for k, x in zip(g.pos, g.read()):
+                        vals[k] = x
             self._cached = tuple(tuple(vals[a:b]) for a, b in self.out_slices)
         return self._cached
 
@@ -417,8 +490,8 @@ class FMUBlock(ExternalStateBlock):
             return bad
 
         def default(vs):  # the FMU's start values serve as the default of an unwired input
-            starts = [v.start for v in vs]
-            return None if any(s is None for s in starts) else tuple(float(s) for s in starts)
+            starts = [start_float(v) for v in vs]
+            return None if any(s is None for s in starts) else tuple(starts)
 
         self.inputs = tuple(
             Port(n, len(vs), ", ".join(v.name for v in vs), default=default(vs))

@@ -1,11 +1,41 @@
 """An FMU's model description, read and checked before any run: FMI version, interface, ports
 grouped from ``q[1]``/``q_1`` names or mapped explicitly, output dependencies (feedthrough),
 start values checked against variable names, sizes and types, and ``cosim fmu inspect``.
+
+Variable types. The diagram carries floats (Python ``float``, IEEE double); every numeric
+scalar FMI type is a port and a parameter:
+
+- FMI 2 Real, FMI 3 Float64: as they are.
+- FMI 3 Float32: an output is widened to a double exactly; an input (or start value) is
+  rounded to the nearest float32 (round to nearest even), and a finite value that overflows
+  float32 (beyond +-3.4028235e38) is refused. Inf and NaN pass.
+- FMI 2 Integer, FMI 3 Int8 ... Int64 and UInt8 ... UInt64: read and set with the type's own
+  getter and setter (``fmi2GetInteger``, ``fmi3GetInt8``, ...). An output becomes the float of
+  the same value; a 64-bit value beyond 2**53 that a double cannot hold exactly is an error,
+  never rounded. An input must be an exact integer (2.0, not 2.5, not NaN) in the type's
+  range (Int8: [-128, 127], ...); anything else is an :class:`FMUError` naming the block, the
+  port, the value and the range, never a wrap-around.
+- Boolean: an output is 0.0 or 1.0 (any non-zero fmi2Boolean is 1.0); an input must be 0 or
+  1. A start value is ``true``/``false`` (or 0/1).
+- Enumeration (FMI 2: ``fmi2GetInteger``; FMI 3: ``fmi3GetInt64``): as an integer, and an
+  input or start value must be one of the declared items' values where the model
+  description lists them (a start value may also name the item).
+- String and FMI 3 Binary: parameters only (start values; a Binary start value is given as a
+  hex string such as ``"0a1b"``). As inputs or outputs they are left out of the ports; naming
+  one in ``ports`` is an error.
+
+Start values (``parameters:`` and ``initial:``) of every type are checked here, at
+validation (type and range, with the same rules as inputs), and set with the type's setter:
+never dropped. FMI 3 arrays (variables with ``<Dimension>``) are not supported yet: an unused
+one leaves the FMU usable (an array input or output is not a port); mapping one in ``ports``
+or giving it a start value is an error saying so.
 """
 
 from __future__ import annotations
 
+import math
 import re
+import struct
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,6 +47,128 @@ INDEXED_NAMES = [
     re.compile(r"^(?P<base>.+)\[(?P<i>\d+)\]$"),
     re.compile(r"^(?P<base>.+)_(?P<i>\d+)$"),
 ]
+
+
+INT_RANGES = {
+    "Integer": (-(2**31), 2**31 - 1),
+    **{f"Int{b}": (-(2 ** (b - 1)), 2 ** (b - 1) - 1) for b in (8, 16, 32, 64)},
+    **{f"UInt{b}": (0, 2**b - 1) for b in (8, 16, 32, 64)},
+}
+FLOAT_TYPES = ("Real", "Float64", "Float32")
+NUMERIC_TYPES = (*FLOAT_TYPES, *INT_RANGES, "Boolean", "Enumeration")
+PARAMETER_ONLY_TYPES = ("String", "Binary")
+
+
+def fmi_suffix(typ: str, fmi_version: int) -> str:
+    """The FMI function suffix of a type: ``fmi2SetInteger`` for an FMI 2 Enumeration,
+    ``fmi3SetInt64`` for an FMI 3 one, else the type's own name."""
+    if typ == "Enumeration":
+        return "Integer" if fmi_version == 2 else "Int64"
+    return typ
+
+
+def int_range(v: Any, fmi_version: int) -> tuple[int, int]:
+    return INT_RANGES[fmi_suffix(v.type, fmi_version)]
+
+
+def enum_items(v: Any) -> list[tuple[int, str]]:
+    """(value, name) of an Enumeration variable's declared items (empty if none listed)."""
+    dt = getattr(v, "declaredType", None)
+    items = getattr(dt, "items", None) or []
+    return sorted((int(i.value), i.name) for i in items if i.value is not None)
+
+
+def allowed(v: Any, fmi_version: int) -> str:
+    """What an input or start value of ``v`` may be, in words."""
+    if v.type == "Boolean":
+        return "0 or 1 (false or true)"
+    if v.type == "Float32":
+        return "a number within float32's range (+-3.4028235e38)"
+    if v.type in FLOAT_TYPES:
+        return "a number"
+    if v.type == "Enumeration" and (items := enum_items(v)):
+        return "one of the enumeration's values " + ", ".join(f"{n} ({m})" for n, m in items)
+    lo, hi = int_range(v, fmi_version)
+    bits = (hi - lo).bit_length()
+    return f"{'an unsigned' if lo == 0 else 'a'} {bits}-bit integer in [{lo}, {hi}]"
+
+
+def to_fmi(v: Any, fmi_version: int, x: Any) -> Any:
+    """The diagram's number ``x`` as the value for ``v``'s typed setter (float, int or
+    bool), or ValueError with :func:`allowed` when it is not one (see the module's rules)."""
+    t = v.type
+    if t in ("Real", "Float64"):
+        return float(x)
+    if t == "Float32":
+        x = float(x)
+        if math.isinf(struct.unpack("f", struct.pack("f", x))[0]) and not math.isinf(x):
+            raise ValueError(allowed(v, fmi_version))
+        return x
+    if isinstance(x, int):
+        n = x
+    elif isinstance(x, float) and x.is_integer():
+        n = int(x)
+    else:
+        try:
+            xf = float(x)
+        except (TypeError, ValueError):
+            raise ValueError(allowed(v, fmi_version)) from None
+        if not xf.is_integer():
+            raise ValueError(allowed(v, fmi_version))
+        n = int(xf)
+    if t == "Boolean":
+        if n not in (0, 1):
+            raise ValueError(allowed(v, fmi_version))
+        return bool(n)
+    lo, hi = int_range(v, fmi_version)
+    items = enum_items(v) if t == "Enumeration" else []
+    if not lo <= n <= hi or (items and n not in {k for k, _ in items}):
+        raise ValueError(allowed(v, fmi_version))
+    return n
+
+
+def start_value(v: Any, fmi_version: int, val: Any) -> Any:
+    """A start value from the scenario as the value for ``v``'s typed setter, or ValueError
+    saying what it expects (arrays: not supported yet)."""
+    if getattr(v, "dimensions", None):
+        raise ValueError("is an array; arrays are not supported yet")
+    t = v.type
+    if t == "String":
+        if not isinstance(val, str):
+            raise ValueError("expects a string (quote it)")
+        return val
+    if t == "Binary":
+        if isinstance(val, bytes):
+            return val
+        try:
+            return bytes.fromhex(val)
+        except (TypeError, ValueError):
+            raise ValueError("expects bytes as a hex string such as '0a1b'") from None
+    if t not in NUMERIC_TYPES:
+        raise ValueError(f"has type {t}, which cannot be set")
+    if t == "Enumeration" and isinstance(val, str):
+        for n, name in enum_items(v):
+            if name == val:
+                return n
+    if (isinstance(val, bool) and t != "Boolean") or not isinstance(val, int | float):
+        raise ValueError(f"expects {allowed(v, fmi_version)}")
+    try:
+        return to_fmi(v, fmi_version, val)
+    except ValueError as e:
+        raise ValueError(f"expects {e}") from None
+
+
+def start_float(v: Any) -> float | None:
+    """The model description's start value of a numeric scalar as the diagram's float."""
+    s = v.start
+    if s is None or getattr(v, "dimensions", None):
+        return None
+    if v.type == "Boolean":
+        return 1.0 if str(s).strip().lower() in ("true", "1") else 0.0
+    try:
+        return float(int(s)) if v.type not in FLOAT_TYPES else float(s)
+    except ValueError:
+        return None
 
 
 def platform_folders(fmi_version: int) -> list[str]:
@@ -193,14 +345,15 @@ def read_fmu(path: Path, port_map: dict[str, list[str]] | None = None) -> FMUInf
                     f"ports: '{port}' maps variable '{n}', which the FMU does not "
                     f"have; similar: {', '.join(close) or 'none'}"
                 )
-    ins = [v for v in md.modelVariables if v.causality == "input"]
-    outs = [v for v in md.modelVariables if v.causality == "output"]
-    real = ("Real", "Float64")
-    for v in ins + outs:
-        if v.type not in real:
-            problems.append(
-                f"variable '{v.name}' has type {v.type}; only Real/Float64 ports are supported"
-            )
+    mapped = {n for names in explicit.values() for n in names}
+    ins, outs = [], []
+    for v in md.modelVariables:
+        if v.causality not in ("input", "output"):
+            continue
+        if v.type in NUMERIC_TYPES and not v.dimensions:
+            (ins if v.causality == "input" else outs).append(v)
+        elif v.name in mapped:
+            problems.append(_not_a_port(v))
     in_ports = _group(ins, explicit, by_name, problems, "input")
     out_ports = _group(outs, explicit, by_name, problems, "output")
     if problems:
@@ -228,7 +381,19 @@ def read_fmu(path: Path, port_map: dict[str, list[str]] | None = None) -> FMUInf
     return FMUInfo(path, md, version, in_ports, out_ports, feed, can_state, by_name)
 
 
-def _variables_of(info: FMUInfo, key: str) -> list[Any]:
+def _not_a_port(v: Any) -> str:
+    if v.dimensions:
+        return (
+            f"ports: variable '{v.name}' is an array {_dims(v)}; arrays are not supported "
+            "yet as ports (leave it out of 'ports')"
+        )
+    return (
+        f"ports: variable '{v.name}' has type {v.type}; the diagram carries numbers, so "
+        f"{v.type} variables are parameters only (leave it out of 'ports')"
+    )
+
+
+def variables_of(info: FMUInfo, key: str) -> list[Any]:
     groups = dict((*info.inputs, *info.outputs))
     if key in info.variables:
         return [info.variables[key]]
@@ -246,7 +411,7 @@ def check_start_values(info: FMUInfo, values: dict[str, Any], what: str) -> list
     """Names, sizes and types of start values against the model description."""
     problems = []
     for key, value in values.items():
-        vs = _variables_of(info, str(key))
+        vs = variables_of(info, str(key))
         if not vs:
             close = [n for n in info.variables if n.lower().startswith(str(key).lower()[:2])]
             problems.append(
@@ -263,14 +428,11 @@ def check_start_values(info: FMUInfo, values: dict[str, Any], what: str) -> list
                 v.causality == "output" and v.initial != "exact"
             ):
                 problems.append(f"{what}: '{v.name}' ({v.causality}) has no start value to set")
-            elif v.type in ("Real", "Float64", "Float32"):
-                if isinstance(val, bool) or not isinstance(val, int | float):
-                    problems.append(f"{what}: '{v.name}' expects a number, got {val!r:.40}")
-            elif v.type in ("Integer", "Int32", "Int64", "Enumeration"):
-                if isinstance(val, bool) or not isinstance(val, int) or abs(val) > 2**31 - 1:
-                    problems.append(f"{what}: '{v.name}' expects a 32-bit integer, got {val!r:.40}")
-            elif v.type == "Boolean" and not isinstance(val, bool):
-                problems.append(f"{what}: '{v.name}' expects true or false, got {val!r:.40}")
+            else:
+                try:
+                    start_value(v, info.fmi_version, val)
+                except ValueError as e:
+                    problems.append(f"{what}: '{v.name}' {e} ({v.type}), got {val!r:.40}")
     return problems
 
 
