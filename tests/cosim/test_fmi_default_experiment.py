@@ -4,17 +4,14 @@ leaves out, never over the scenario's own, and said in ``run.json``."""
 from __future__ import annotations
 
 import shutil
-import subprocess
-import zipfile
 from pathlib import Path
 
-import fmpy
 import pytest
 
 from cosim import api
 from cosim.errors import ScenarioError
+from tests.cosim.conftest import DATA, other_robot_fmu
 
-DATA = Path(__file__).parent / "data"
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
 
 
@@ -22,16 +19,10 @@ pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
 def folder(tmp_path_factory) -> Path:
     """Exp.fmu: the other_robot test FMU with a DefaultExperiment of 0.5 s at 5 ms."""
     d = tmp_path_factory.mktemp("experiment")
-    so = d / "other_robot.so"
-    inc = Path(fmpy.__file__).parent / "c-code"
-    cmd = ["gcc", "-shared", "-fPIC", "-O2", f"-I{inc}", str(DATA / "other_robot.xml")[:-4] + ".c"]
-    subprocess.run([*cmd, "-o", str(so), "-lm"], check=True)
     xml = (DATA / "other_robot.xml").read_text()
     exp = '<DefaultExperiment startTime="0" stopTime="0.5" stepSize="0.005"/>\n  <ModelVariables'
     assert "DefaultExperiment" not in xml
-    with zipfile.ZipFile(d / "Exp.fmu", "w") as z:
-        z.writestr("modelDescription.xml", xml.replace("<ModelVariables", exp, 1))
-        z.write(so, f"binaries/{fmpy.platform}/other_robot.so")
+    other_robot_fmu(d, "Exp.fmu", xml.replace("<ModelVariables", exp, 1))
     return d
 
 

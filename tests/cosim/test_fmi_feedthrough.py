@@ -6,19 +6,16 @@ from __future__ import annotations
 
 import re
 import shutil
-import subprocess
-import zipfile
 from pathlib import Path
 
-import fmpy
 import numpy as np
 import pytest
 
 from cosim import api
 from cosim.errors import AlgebraicLoopError, ScenarioError
 from cosim.fmi.model import read_fmu
+from tests.cosim.conftest import DATA, other_robot_fmu
 
-DATA = Path(__file__).parent / "data"
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
 
 
@@ -27,17 +24,11 @@ def fmus(tmp_path_factory) -> Path:
     """OtherRobot.fmu (dependencies declared) and NoDeps.fmu (the same binary, the same
     model description without any dependencies attribute) in one folder."""
     d = tmp_path_factory.mktemp("feedthrough")
-    so = d / "other_robot.so"
-    inc = Path(fmpy.__file__).parent / "c-code"
-    cmd = ["gcc", "-shared", "-fPIC", "-O2", f"-I{inc}", str(DATA / "other_robot.c")]
-    subprocess.run([*cmd, "-o", str(so), "-lm"], check=True)
     xml = (DATA / "other_robot.xml").read_text()
     no_deps = re.sub(r'\s+dependencies="[^"]*"', "", xml)
     assert "dependencies" not in no_deps and "<Outputs>" in no_deps
-    for name, text in (("OtherRobot.fmu", xml), ("NoDeps.fmu", no_deps)):
-        with zipfile.ZipFile(d / name, "w") as z:
-            z.writestr("modelDescription.xml", text)
-            z.write(so, f"binaries/{fmpy.platform}/other_robot.so")
+    other_robot_fmu(d, "OtherRobot.fmu", xml)
+    other_robot_fmu(d, "NoDeps.fmu", no_deps)
     return d
 
 

@@ -5,18 +5,17 @@ from __future__ import annotations
 
 import json
 import shutil
-import subprocess
 import textwrap
 import zipfile
 from pathlib import Path
 
-import fmpy
 import numpy as np
 import pytest
 
 from cosim import api
 from cosim.errors import ScenarioError
 from cosim.fmi.model import read_fmu
+from tests.cosim.conftest import other_robot_fmu
 
 DATA = Path(__file__).parent / "data"
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
@@ -25,28 +24,7 @@ pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
 @pytest.fixture(scope="session")
 def other_fmu(tmp_path_factory) -> Path:
     """Compile the hand-written FMU in data/ (not made by our build) and zip it."""
-    d = tmp_path_factory.mktemp("other")
-    so = d / "other_robot.so"
-    inc = Path(fmpy.__file__).parent / "c-code"
-    subprocess.run(
-        [
-            "gcc",
-            "-shared",
-            "-fPIC",
-            "-O2",
-            f"-I{inc}",
-            str(DATA / "other_robot.c"),
-            "-o",
-            str(so),
-            "-lm",
-        ],
-        check=True,
-    )
-    fmu = d / "OtherRobot.fmu"
-    with zipfile.ZipFile(fmu, "w") as z:
-        z.write(DATA / "other_robot.xml", "modelDescription.xml")
-        z.write(so, f"binaries/{fmpy.platform}/other_robot.so")
-    return fmu
+    return other_robot_fmu(tmp_path_factory.mktemp("other"))
 
 
 def run_text(text: str, base_dir: Path, **kw):

@@ -5,11 +5,9 @@ from __future__ import annotations
 
 import re
 import shutil
-import subprocess
 import zipfile
 from pathlib import Path
 
-import fmpy
 import numpy as np
 import pytest
 import yaml
@@ -17,6 +15,7 @@ import yaml
 from cosim import api
 from cosim.cli import main
 from cosim.ssp import SSPError, export_ssp, import_ssp
+from tests.cosim.conftest import other_robot_fmu
 
 DATA = Path(__file__).parent / "data"
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
@@ -46,16 +45,7 @@ solver: {{step: 0.002, stop: 0.5}}
 @pytest.fixture(scope="module")
 def robot(tmp_path_factory) -> Path:
     """The hand-written OtherRobot FMU (tests/cosim/data/other_robot.*), built with gcc."""
-    d = tmp_path_factory.mktemp("ssp_fmu")
-    so = d / "other_robot.so"
-    inc = Path(fmpy.__file__).parent / "c-code"
-    cmd = ["gcc", "-shared", "-fPIC", "-O2", f"-I{inc}", str(DATA / "other_robot.c")]
-    subprocess.run([*cmd, "-o", str(so), "-lm"], check=True)
-    fmu = d / "robot.fmu"
-    with zipfile.ZipFile(fmu, "w") as z:
-        z.write(DATA / "other_robot.xml", "modelDescription.xml")
-        z.write(so, f"binaries/{fmpy.platform}/other_robot.so")
-    return fmu
+    return other_robot_fmu(tmp_path_factory.mktemp("ssp_fmu"), "robot.fmu")
 
 
 @pytest.fixture
