@@ -39,381 +39,20 @@ so clearly when the FMU cannot.
 
 from __future__ import annotations
 
-import atexit
-import contextlib
-import ctypes
-import hashlib
-import shutil
-import tempfile
 from pathlib import Path
 from typing import Any
 
 from cosim.engine.block import ExternalStateBlock, Param, Params, Port
 from cosim.engine.registry import register
 from cosim.errors import FMUError
+from cosim.fmi.handle import FMUHandle, fmu_error
 from cosim.fmi.model import (
     FMUInfo,
     apply_feedthrough,
     check_start_values,
-    fmi_suffix,
     read_fmu,
     start_float,
-    start_value,
-    to_fmi,
-    variables_of,
 )
-
-_EXTRACTED: dict[str, list[Any]] = {}  # content hash -> [folder, instances using it]
-
-
-def _extract(path: Path) -> tuple[str, str]:
-    """Unzip ``path`` once per file content for all its running instances; returns (key,
-    folder). Every call is paired with :func:`_release`, which removes the folder when its
-    last instance is gone (and at exit, whatever is left)."""
-    from fmpy import extract
-
-    key = hashlib.sha256(path.read_bytes()).hexdigest()
-    entry = _EXTRACTED.get(key)
-    if entry is None or not Path(entry[0]).is_dir():
-        d = tempfile.mkdtemp(prefix="teleop-cosim-fmu-")
-        try:
-            extract(str(path), d)
-        except BaseException:
-            shutil.rmtree(d, ignore_errors=True)
-            raise
-        entry = _EXTRACTED[key] = [d, 0]
-    entry[1] += 1
-    return key, entry[0]
-
-
-def _release(key: str) -> None:
-    """One instance less on the extracted folder ``key``; the last one removes it."""
-    entry = _EXTRACTED.get(key)
-    if entry is None:
-        return
-    entry[1] -= 1
-    if entry[1] <= 0:
-        del _EXTRACTED[key]
-        shutil.rmtree(entry[0], ignore_errors=True)
-
-
-@atexit.register
-def _remove_extracted() -> None:
-    for d, _ in _EXTRACTED.values():
-        shutil.rmtree(d, ignore_errors=True)
-    _EXTRACTED.clear()
-
-
-_STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
-
-
-def _checked(fname: str, cfunc):
-    """The one place the hot path's FMI calls go through: call, check the status (OK and
-    Warning pass), raise :class:`FMUError` naming the function and the status."""
-
-    def call(*args):
-        status = cfunc(*args)
-        if status > 1:
-            label = _STATUS[status] if 0 <= status < len(_STATUS) else "illegal status"
-            raise FMUError(f"{fname} returned status {status} ({label})")
-
-    return call
-
-
-_CTYPES = {
-    "Float64": ctypes.c_double,
-    "Float32": ctypes.c_float,
-    **{
-        f"{u}Int{b}": getattr(ctypes, f"c_{u.lower()}int{b}")
-        for u in ("", "U")
-        for b in (8, 16, 32, 64)
-    },
-    "Boolean": ctypes.c_bool,
-}
-_CTYPES2 = {"Real": ctypes.c_double, "Integer": ctypes.c_int, "Boolean": ctypes.c_int}
-_EXACT = 2**53  # integers up to this size are exact doubles
-
-
-class _Typed:
-    """The inputs or the outputs of one FMI type: their places in the block's flat value
-    list, value references, a buffer of the type's C type and the raw typed setter or getter
-    (status checked), with the conversion rules of :mod:`cosim.fmi.model`."""
-
-    def __init__(self, f: Any, v3: bool, typ: str, items: list, setter: bool):
-        self.pos = [k for k, _, _ in items]
-        self.meta = [(port, v) for _, port, v in items]
-        self.typ, self.n = typ, len(items)
-        suffix = fmi_suffix(typ, 3 if v3 else 2)
-        fname = f"fmi{3 if v3 else 2}{'Set' if setter else 'Get'}{suffix}"
-        ct = (_CTYPES if v3 else _CTYPES2)[suffix]
-        vr = ((ctypes.c_uint32 if v3 else ctypes.c_uint) * self.n)(
-            *[v.valueReference for _, v in self.meta]
-        )
-        buf = self.buf = (ct * self.n)()
-        fn, comp, n = _checked(fname, f._functions[fname]), f.component, self.n
-        self.call = (lambda: fn(comp, vr, n, buf, n)) if v3 else (lambda: fn(comp, vr, n, buf))
-        version = 3 if v3 else 2
-        self.plain = typ in ("Real", "Float64")
-        self.conv = [lambda x, v=v: to_fmi(v, version, x) for _, v in self.meta]
-        self.big = suffix in ("Int64", "UInt64")
-        self.whole = False  # the only type: its places are all of them, in order
-
-    def put(self, flat: list) -> None:
-        vals = flat if self.whole else [flat[k] for k in self.pos]
-        if not self.plain:
-            try:
-                vals = [c(x) for c, x in zip(self.conv, vals)]
-            except ValueError:
-                for (port, v), c, x in zip(self.meta, self.conv, vals):
-                    try:
-                        c(x)
-                    except ValueError as e:
-                        raise FMUError(
-                            f"input port '{port}' (variable '{v.name}', {v.type}) got {x!r}; "
-                            f"it takes {e}"
-                        ) from None
-        self.buf[: self.n] = vals
-        self.call()
-
-    def read(self) -> list:
-        """The values of these outputs, as the diagram's floats."""
-        self.call()
-        vals = self.buf[: self.n]
-        if self.typ == "Boolean":
-            vals = [1.0 if x else 0.0 for x in vals]
-        elif not self.plain:
-            if self.big and any(abs(x) > _EXACT for x in vals):
-                for (port, v), x in zip(self.meta, vals):
-                    if int(float(x)) != x:
-                        raise FMUError(
-                            f"output port '{port}' (variable '{v.name}', {v.type}) is {x}, "
-                            "which a float (the diagram's number) cannot hold exactly"
-                        )
-            vals = [float(x) for x in vals]
-        return vals
-
-
-def _typed(f: Any, v3: bool, ports: list, setter: bool) -> list[_Typed]:
-    by_type: dict[str, list] = {}
-    k = 0
-    for port, vs in ports:
-        for v in vs:
-            by_type.setdefault(v.type, []).append((k, port, v))
-            k += 1
-    groups = [_Typed(f, v3, typ, items, setter) for typ, items in by_type.items()]
-    if len(groups) == 1:
-        groups[0].whole = True
-    return groups
-
-
-class FMUHandle:
-    """A running FMU instance with its preallocated value-reference and value buffers."""
-
-    def __init__(self, info: FMUInfo, name: str, p: Params, initial: dict[str, Any]):
-        from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions
-        from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE as AllocT
-        from fmpy.fmi2 import fmi2CallbackFreeMemoryTYPE as FreeT
-        from fmpy.fmi2 import fmi2CallbackLoggerTYPE as LoggerT
-        from fmpy.fmi3 import FMU3Slave
-
-        self.info = info
-        self.name = name
-        self.log: list[str] = []
-        self.fmu = None
-        self.instantiated = False
-        self.t_last = None
-        md = info.md
-        self._unzip_key, unzip = _extract(info.path)
-        ident = md.coSimulation.modelIdentifier
-        v3 = info.fmi_version == 3
-        cls = FMU3Slave if v3 else FMU2Slave
-        try:
-            self.fmu = cls(
-                guid=md.guid if not v3 else md.instantiationToken,
-                unzipDirectory=unzip,
-                modelIdentifier=ident,
-                instanceName=name,
-            )
-        except BaseException:
-            self._release_folder()
-            raise
-        f = self.fmu
-        if v3:
-
-            def log3(env, status, category, message):
-                self._log(status, category, message)
-
-            f.instantiate(loggingOn=True, logMessage=log3)
-        else:
-            import fmpy.fmi2 as f2
-
-            cb = fmi2CallbackFunctions()
-
-            def log2(env, inst, status, category, message):
-                self._log(status, category, message)
-
-            cb.logger = LoggerT(log2)
-            cb.allocateMemory = AllocT(f2.calloc)
-            cb.freeMemory = FreeT(f2.free)
-            # not fmpy's native logger proxy: it keeps one global callback, which would
-            # dangle once this instance is gone (messages arrive unformatted instead)
-            self._callbacks = cb
-            f.instantiate(callbacks=cb, loggingOn=True)
-        self.instantiated = True
-        try:
-            self._starts = self._start_values(p, initial)
-        except FMUError:
-            self.close()
-            raise
-        # initialized at its first communication point (solver.start), see initialize()
-        self.pending = True
-        self.t_start: float | None = None
-        # value-reference and value buffers, built once
-        in_vars = [v for _, vs in info.inputs for v in vs]
-        out_vars = [v for _, vs in info.outputs for v in vs]
-        self.n_in, self.n_out = len(in_vars), len(out_vars)
-        self.out_slices = []
-        k = 0
-        for _, vs in info.outputs:
-            self.out_slices.append((k, k + len(vs)))
-            k += len(vs)
-        comp = f.component
-        fns = f._functions  # the raw ctypes functions; status checked by _checked below
-        # one typed setter / getter per FMI type among the inputs / outputs
-        self._in_typed = _typed(f, v3, info.inputs, True)
-        self._out_typed = _typed(f, v3, info.outputs, False)
-        self._last_in: list | None = None
-        self._cached: tuple | None = None
-        if v3:
-            flags = [ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()]
-            last_t = ctypes.c_double()
-            refs = [ctypes.byref(b) for b in flags]
-            do3 = _checked("fmi3DoStep", fns["fmi3DoStep"])
-
-            def do_step3(t: float, h: float) -> None:
-                do3(comp, t, h, True, refs[0], refs[1], refs[2], ctypes.byref(last_t))
-                if flags[1].value:
-                    raise FMUError(f"FMU '{name}' asked to terminate at t={t + h:.6g} s")
-
-            self._do_step = do_step3
-        else:
-            do2 = _checked("fmi2DoStep", fns["fmi2DoStep"])
-            self._do_step = lambda t, h: do2(comp, t, h, 1)
-
-    def initialize(self, t0: float) -> None:
-        """Enter and leave Initialization Mode at the start time ``t0``, the time of the first
-        call the master makes (``solver.start``), with the start values set in between."""
-        self.pending = False
-        f, v3 = self.fmu, self.info.fmi_version == 3
-        try:
-            if v3:
-                f.enterInitializationMode(startTime=t0)
-            else:
-                f.setupExperiment(startTime=t0)
-                f.enterInitializationMode()
-            for vr, val, typ in self._starts:
-                self._set_start(vr, val, typ)
-            f.exitInitializationMode()
-        except FMUError:
-            raise
-        except Exception as e:
-            raise _fmu_error(self, f"initialization at t={t0:.6g} s", e) from None
-        self.t_start = t0
-
-    def _log(self, status, category, message) -> None:
-        def s(b):
-            return b.decode("utf-8", "replace") if isinstance(b, bytes) else str(b)
-
-        labels = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
-        lab = labels[status] if 0 <= status < len(labels) else str(status)
-        self.log.append(f"[{lab}] {s(category)}: {s(message)}")
-        del self.log[:-50]
-
-    def _start_values(self, p: Params, initial: dict[str, Any]) -> list[tuple[int, Any, str]]:
-        """(value reference, value converted for the typed setter, FMI type) of every start
-        value (checked at validation by check_start_values; refused here all the same)."""
-        info = self.info
-        out = []
-        problems = []
-        for key, value in {**(p.parameters or {}), **initial}.items():
-            vs = variables_of(info, str(key))
-            if not vs:
-                problems.append(f"no variable or port '{key}'")
-                continue
-            vals = value if isinstance(value, list | tuple) else [value] * len(vs)
-            if len(vals) != len(vs):
-                problems.append(f"'{key}' has {len(vs)} elements, got {len(vals)} values")
-                continue
-            for v, val in zip(vs, vals):
-                try:
-                    out.append((v.valueReference, start_value(v, info.fmi_version, val), v.type))
-                except ValueError as e:
-                    problems.append(f"'{v.name}' {e} ({v.type}), got {val!r:.40}")
-        if problems:
-            raise FMUError(f"FMU block '{self.name}': " + "; ".join(problems))
-        return out
-
-    def _set_start(self, vr: int, value: Any, typ: str) -> None:
-        """One start value with the setter of its type (fmpy's checked setXxx)."""
-        getattr(self.fmu, "set" + fmi_suffix(typ, self.info.fmi_version))([vr], [value])
-
-    # -- hot path -----------------------------------------------------------------------------
-    def set_inputs(self, u) -> None:
-        # the master hands over the same tuples while a value is unchanged: list equality
-        # short-cuts on identity, so an unchanged input costs one comparison, no FMI call
-        if u == self._last_in:
-            return
-        flat = [v for port in u for v in port]
-        for g in self._in_typed:
-            g.put(flat)
-        self._last_in = u[:]
-        self._cached = None
-
-    def outputs(self) -> tuple:
-        if self._cached is None:
-            if len(self._out_typed) == 1:
-                vals = self._out_typed[0].read()
-            else:
-                vals = [0.0] * self.n_out
-                for g in self._out_typed:
-                    for k, x in zip(g.pos, g.read()):
-                        vals[k] = x
-            self._cached = tuple(tuple(vals[a:b]) for a, b in self.out_slices)
-        return self._cached
-
-    def do_step(self, t: float, h: float) -> None:
-        self._cached = None
-        self._do_step(t, h)
-
-    def close(self) -> None:
-        f = self.fmu
-        if f is None:
-            self._release_folder()
-            return
-        self.fmu = None
-        # cleanup must not mask the run's own outcome: a failing terminate still frees
-        with contextlib.suppress(Exception):
-            if self.instantiated:
-                with contextlib.suppress(Exception):
-                    f.terminate()
-                f.freeInstance()
-            else:
-                f.freeLibrary()
-        self._release_folder()
-
-    def _release_folder(self) -> None:
-        """The extracted folder is this instance's no more (removed with its last user)."""
-        key, self._unzip_key = getattr(self, "_unzip_key", None), None
-        if key is not None:
-            _release(key)
-
-
-def _fmu_error(handle: FMUHandle | None, what: str, e: Exception) -> FMUError:
-    log = ""
-    if handle is not None and handle.log:
-        log = "\n  FMU log:\n    " + "\n    ".join(handle.log[-10:])
-    name = handle.name if handle is not None else "?"
-    return FMUError(f"FMU block '{name}': {what} failed: {e}{log}")
 
 
 @register("fmu")
@@ -515,7 +154,7 @@ class FMUBlock(ExternalStateBlock):
         except FMUError:
             raise
         except Exception as e:
-            raise _fmu_error(None, "instantiation", e) from None
+            raise fmu_error(None, "instantiation", e) from None
 
     def output(self, t, x: FMUHandle, u, p):
         if x.pending:
@@ -524,7 +163,7 @@ class FMUBlock(ExternalStateBlock):
             x.set_inputs(u)
             return x.outputs()
         except Exception as e:
-            raise _fmu_error(x, f"reading outputs at t={t:.6g} s", e) from None
+            raise fmu_error(x, f"reading outputs at t={t:.6g} s", e) from None
 
     def step(self, t, h, x: FMUHandle, u, p):
         if x.pending:
@@ -533,7 +172,7 @@ class FMUBlock(ExternalStateBlock):
             x.set_inputs(u)
             x.do_step(t, h)
         except Exception as e:
-            raise _fmu_error(x, f"doStep from t={t:.6g} s", e) from None
+            raise fmu_error(x, f"doStep from t={t:.6g} s", e) from None
         return x
 
     def get_state(self, x: FMUHandle):
