@@ -52,6 +52,7 @@ DEFAULT_STOP = 1.0
 MAX_XML_BYTES = 32 * 2**20
 CONNECTION_ENDS = ("startElement", "startConnector", "endElement", "endConnector")
 SSV_TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration", "Binary")
+UNCARRIED = ("feedthrough", "output_derivatives")  # fmu block options SSP has no place for
 
 
 class SSPError(CosimError):
@@ -113,18 +114,16 @@ def _ssv_value(v: Any, x: Any, block: str) -> tuple[str, str]:
     return "Integer", str(x)
 
 
-def _start_values(info: Any, values: dict[str, Any]) -> dict[str, tuple[Any, Any]]:
+def _start_values(info: Any, values: dict, block: str, wires: list) -> dict[str, tuple[Any, Any]]:
     """Variable name -> (variable, typed value) of ``parameters:``/``initial:`` start values
-    (keys by variable, port or base name; a list fills the elements), checked at validation."""
-    from cosim.fmi.model import start_value, variables_of
+    (keys by variable, port or base name; a list fills the elements), checked at validation;
+    FMI 3 arrays a wire or a start value uses are refused (SSP 1.0 has no arrays)."""
+    from cosim.fmi.starts import arrays_in_use, start_entries
 
-    out: dict[str, tuple[Any, Any]] = {}
-    for key, value in values.items():
-        vs = variables_of(info, str(key))
-        vals = list(value) if isinstance(value, list | tuple) else [value] * len(vs)
-        for v, val in zip(vs, vals):
-            out[v.name] = (v, start_value(v, info.fmi_version, val))
-    return out
+    if arrays := arrays_in_use(info, block, wires, values):
+        raise SSPError(f"block '{block}': FMI 3 arrays ({arrays}) have no SSP 1.0 equivalent")
+    pairs = (e for k, x in values.items() for e in start_entries(info, str(k), x)[0])
+    return {v.name: (v, x) for v, x in pairs}
 
 
 def _refusals(sc: Any) -> list[str]:
@@ -135,11 +134,11 @@ def _refusals(sc: Any) -> list[str]:
             f"blocks {', '.join(others)} are not FMUs; an SSP archive holds FMU components only "
             "(export those blocks as FMUs, or leave them out)"
         )
-    ft = [n for n, b in sc.blocks.items() if b.type == "fmu" and b.params.get("feedthrough")]
+    ft = [n for n, b in sc.blocks.items() if b.type == "fmu" and any(map(b.params.get, UNCARRIED))]
     if ft:
         out.append(
-            f"block(s) {', '.join(ft)} override 'feedthrough:', which SSP cannot carry "
-            "(remove the override, or fix the FMU's model description)"
+            f"block(s) {', '.join(ft)} use 'feedthrough:' or 'output_derivatives:', which SSP "
+            "cannot carry (remove them, or fix the FMU's model description)"
         )
     delayed = [f"{c.src} -> {c.dst}" for c in sc.connections if c.delayed]
     if delayed:
@@ -176,8 +175,8 @@ def build_ssd(dg: Any, sc: Any) -> tuple[bytes, dict[str, Path]]:
         member = f"resources/{bname}.fmu"
         files[member] = info.path
         comp = _sub(elements, "ssd", "Component", name=bname, type=FMU_TYPE, source=member)
-        vars_ = [("input", v) for _, vs in info.inputs for v in vs]
-        vars_ += [("output", v) for _, vs in info.outputs for v in vs]
+        vars_ = [("input", v) for _, vs in info.inputs for v in vs if v.name not in info.shapes]
+        vars_ += [("output", v) for _, vs in info.outputs for v in vs if v.name not in info.shapes]
         if vars_:
             conns = _sub(comp, "ssd", "Connectors")
             for kind, v in vars_:
@@ -185,7 +184,7 @@ def build_ssd(dg: Any, sc: Any) -> tuple[bytes, dict[str, Path]]:
                 if t := _connector_type(v.type):
                     _sub(c, "ssc", t)
         starts = {**dict(node.params.parameters or {}), **dict(sc.blocks[bname].initial or {})}
-        values = _start_values(info, starts)
+        values = _start_values(info, starts, bname, dg.wires)  # unused arrays: left out
         if values:
             binding = _sub(_sub(comp, "ssd", "ParameterBindings"), "ssd", "ParameterBinding")
             pset = _sub(_sub(binding, "ssd", "ParameterValues"), "ssv", "ParameterSet")

@@ -12,7 +12,18 @@ Variable types: every numeric scalar FMI 2 and FMI 3 type is a port and a parame
 and set with its own typed getter and setter, converted to and from the diagram's floats by
 the checked rules in :mod:`cosim.fmi.model` (an integer input that is not an exact integer
 in range is an error naming the block, port, value and range); String and Binary are
-parameters only. FMI 3 arrays are not supported yet.
+parameters only (a String or Binary input or output is no port; mapping one is an error).
+An FMI 3 array is a port of its total size (row-major), set and read in one typed call;
+its start value is a flat list or a nested list of its shape; a dimension given by a
+structural parameter takes the parameter's value in ``parameters:`` (else its start), and
+structural parameters are set in Configuration Mode, before Initialization Mode.
+
+Output derivatives: ``output_derivatives: {qdd: qd}`` adds the output port ``qdd``, the
+first time derivative of output port ``qd`` at the communication point, read with
+``fmi2GetRealOutputDerivatives`` / ``fmi3GetOutputDerivatives`` (``{q3: [qd, 2]}`` for the
+second), where the FMU offers the order (``maxOutputDerivativeOrder``); its feedthrough is
+every input (an FMU may compute it from the inputs set at that point), unless
+``feedthrough:`` says otherwise.
 
 Start time: the FMU is initialized (``fmi2SetupExperiment``/``fmi3EnterInitializationMode``
 with its start values set in Initialization Mode) at the time of the first call the master
@@ -25,6 +36,7 @@ Parameters::
           parameters: {alpha1: 0.07, b: [0, 0]}   # start values (vectors fill q[1], q[2], ...)
           ports: {tau: [tau1, tau2]}              # explicit port map
           feedthrough: {q: [], qdd: [tau]}        # output port -> input ports it depends on
+          output_derivatives: {qdd: qd}           # new port: d(qd)/dt from the FMU
     initial: {q: [0.5, 1.5]}                      # start values by port name
 
 Every FMI call goes through fmpy's checked functions; a non-OK status raises
@@ -45,14 +57,11 @@ from typing import Any
 from cosim.engine.block import ExternalStateBlock, Param, Params, Port
 from cosim.engine.registry import register
 from cosim.errors import FMUError
+from cosim.fmi.derivatives import apply_output_derivatives
 from cosim.fmi.handle import FMUHandle, fmu_error
-from cosim.fmi.model import (
-    FMUInfo,
-    apply_feedthrough,
-    check_start_values,
-    read_fmu,
-    start_float,
-)
+from cosim.fmi.model import FMUInfo, apply_feedthrough, read_fmu
+from cosim.fmi.starts import check_start_values
+from cosim.fmi.types import start_floats
 
 
 @register("fmu")
@@ -81,6 +90,14 @@ class FMUBlock(ExternalStateBlock):
             None,
             "per output port, the input ports it depends on ([] for none); overrides or "
             "supplies the model description's dependencies (mapping)",
+            "any",
+        ),
+        Param(
+            "output_derivatives",
+            None,
+            "new output ports holding a time derivative of an output port, read with "
+            "fmi2GetRealOutputDerivatives / fmi3GetOutputDerivatives: {port: output} (first "
+            "derivative, unit of the output per s) or {port: [output, order]} (mapping)",
             "any",
         ),
     )
@@ -113,6 +130,11 @@ class FMUBlock(ExternalStateBlock):
                 "parameter 'feedthrough': expected a mapping {output: [input, ...]} "
                 "([] for an output that depends on no input)"
             )
+        if p.output_derivatives is not None and not isinstance(p.output_derivatives, dict):
+            out.append(
+                "parameter 'output_derivatives': expected a mapping {port: output port} or "
+                "{port: [output port, order]}"
+            )
         return out
 
     def configure(self, name: str, p: Params, base_dir: str) -> list[str]:
@@ -121,24 +143,36 @@ class FMUBlock(ExternalStateBlock):
                 path = build_builtin(p.plant, p.fmi_version)
             else:
                 path = (Path(base_dir) / p.path).resolve()
-            self.info = read_fmu(path, p.ports)
+            self.info = info = read_fmu(path, p.ports, parameters=dict(p.parameters or {}))
         except FMUError as e:
             return [str(e)]
-        bad = apply_feedthrough(self.info, dict(p.feedthrough or {}))
+        bad = apply_output_derivatives(info, dict(p.output_derivatives or {}))
+        bad += apply_feedthrough(info, dict(p.feedthrough or {}))
         if bad:
             return bad
 
         def default(vs):  # the FMU's start values serve as the default of an unwired input
-            starts = [start_float(v) for v in vs]
-            return None if any(s is None for s in starts) else tuple(starts)
+            starts = [start_floats(v, info.size(v)) for v in vs]
+            return None if any(s is None for s in starts) else tuple(x for s in starts for x in s)
+
+        def names(vs):
+            return ", ".join(info.label(v) for v in vs)
 
         self.inputs = tuple(
-            Port(n, len(vs), ", ".join(v.name for v in vs), default=default(vs))
-            for n, vs in self.info.inputs
+            Port(n, info.port_size(vs), names(vs), default=default(vs)) for n, vs in info.inputs
         )
+        outs = dict(info.outputs)
         self.outputs = tuple(
-            Port(n, len(vs), ", ".join(v.name for v in vs), feedthrough=self.info.feedthrough[n])
-            for n, vs in self.info.outputs
+            Port(n, info.port_size(vs), names(vs), feedthrough=info.feedthrough[n])
+            for n, vs in info.outputs
+        ) + tuple(
+            Port(
+                n,
+                info.port_size(outs[src]),
+                f"d{'^' + str(k) if k > 1 else ''}/dt{'^' + str(k) if k > 1 else ''} of {src}",
+                feedthrough=info.feedthrough[n],
+            )
+            for n, src, k in info.derivatives
         )
         self.can_get_set_state = self.info.can_get_set_state
         self.name = name

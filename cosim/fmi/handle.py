@@ -12,6 +12,7 @@ import atexit
 import contextlib
 import ctypes
 import hashlib
+import math
 import shutil
 import tempfile
 from pathlib import Path
@@ -19,13 +20,9 @@ from typing import Any
 
 from cosim.engine.block import Params
 from cosim.errors import FMUError
-from cosim.fmi.model import (
-    FMUInfo,
-    fmi_suffix,
-    start_value,
-    to_fmi,
-    variables_of,
-)
+from cosim.fmi.model import FMUInfo
+from cosim.fmi.starts import start_entries
+from cosim.fmi.types import fmi_suffix, to_fmi
 
 _EXTRACTED: dict[str, list[Any]] = {}  # content hash -> [folder, instances using it]
 
@@ -98,28 +95,40 @@ _CTYPES2 = {"Real": ctypes.c_double, "Integer": ctypes.c_int, "Boolean": ctypes.
 _EXACT = 2**53  # integers up to this size are exact doubles
 
 
+def _label(v: Any, i: int) -> str:
+    """A value's name in messages: the variable, or ``A[3]`` (flat, row-major) in an array."""
+    return f"{v.name}[{i}]" if getattr(v, "dimensions", None) else v.name
+
+
 class _Typed:
     """The inputs or the outputs of one FMI type: their places in the block's flat value
     list, value references, a buffer of the type's C type and the raw typed setter or getter
-    (status checked), with the conversion rules of :mod:`cosim.fmi.model`."""
+    (status checked), with the conversion rules of :mod:`cosim.fmi.types`. ``items`` are
+    ``(place, port, variable[, size])``: an FMI 3 array of ``size`` values takes the places
+    from ``place`` on and is set or read in the same call (``nValues``). ``n`` is the number
+    of values (of ``buf``), ``n_vr`` the number of value references (of ``vr``)."""
 
     def __init__(self, f: Any, v3: bool, typ: str, items: list, setter: bool):
-        self.pos = [k for k, _, _ in items]
-        self.meta = [(port, v) for _, port, v in items]
-        self.typ, self.n = typ, len(items)
+        sized = [(it[0], it[1], it[2], it[3] if len(it) > 3 else 1) for it in items]
+        self.pos = [k + i for k, _, _, m in sized for i in range(m)]
+        self.meta = [(port, v, _label(v, i)) for _, port, v, m in sized for i in range(m)]
+        self.typ, self.n, self.n_vr = typ, len(self.pos), len(sized)
         suffix = fmi_suffix(typ, 3 if v3 else 2)
         fname = f"fmi{3 if v3 else 2}{'Set' if setter else 'Get'}{suffix}"
         ct = (_CTYPES if v3 else _CTYPES2)[suffix]
-        vr = ((ctypes.c_uint32 if v3 else ctypes.c_uint) * self.n)(
-            *[v.valueReference for _, v in self.meta]
+        vr = ((ctypes.c_uint32 if v3 else ctypes.c_uint) * self.n_vr)(
+            *[v.valueReference for _, _, v, _ in sized]
         )
         buf = self.buf = (ct * self.n)()
         self.fname, self.vr = fname, vr  # the raw function's name and the references
-        fn, comp, n = _checked(fname, f._functions[fname]), f.component, self.n
-        self.call = (lambda: fn(comp, vr, n, buf, n)) if v3 else (lambda: fn(comp, vr, n, buf))
+        fn, comp, n, nvr = _checked(fname, f._functions[fname]), f.component, self.n, self.n_vr
+        if v3:
+            self.call = lambda: fn(comp, vr, nvr, buf, n)
+        else:
+            self.call = lambda: fn(comp, vr, nvr, buf)
         version = 3 if v3 else 2
         self.plain = typ in ("Real", "Float64")
-        self.conv = [lambda x, v=v: to_fmi(v, version, x) for _, v in self.meta]
+        self.conv = [lambda x, v=v: to_fmi(v, version, x) for _, v, _ in self.meta]
         self.big = suffix in ("Int64", "UInt64")
         self.whole = False  # the only type: its places are all of them, in order
 
@@ -129,12 +138,12 @@ class _Typed:
             try:
                 vals = [c(x) for c, x in zip(self.conv, vals)]
             except ValueError:
-                for (port, v), c, x in zip(self.meta, self.conv, vals):
+                for (port, v, name), c, x in zip(self.meta, self.conv, vals):
                     try:
                         c(x)
                     except ValueError as e:
                         raise FMUError(
-                            f"input port '{port}' (variable '{v.name}', {v.type}) got {x!r}; "
+                            f"input port '{port}' (variable '{name}', {v.type}) got {x!r}; "
                             f"it takes {e}"
                         ) from None
         self.buf[: self.n] = vals
@@ -148,27 +157,75 @@ class _Typed:
             vals = [1.0 if x else 0.0 for x in vals]
         elif not self.plain:
             if self.big and any(abs(x) > _EXACT for x in vals):
-                for (port, v), x in zip(self.meta, vals):
+                for (port, v, name), x in zip(self.meta, vals):
                     if int(float(x)) != x:
                         raise FMUError(
-                            f"output port '{port}' (variable '{v.name}', {v.type}) is {x}, "
+                            f"output port '{port}' (variable '{name}', {v.type}) is {x}, "
                             "which a float (the diagram's number) cannot hold exactly"
                         )
             vals = [float(x) for x in vals]
         return vals
 
 
-def _typed(f: Any, v3: bool, ports: list, setter: bool) -> list[_Typed]:
+def _size(v: Any, sizes: dict[str, int] | None) -> int:
+    if sizes is not None:
+        return sizes.get(v.name, 1)
+    shape = getattr(v, "shape", None)  # fmpy's, at the structural parameters' starts
+    return math.prod(shape) if shape else 1
+
+
+def _typed(
+    f: Any, v3: bool, ports: list, setter: bool, sizes: dict[str, int] | None = None
+) -> list[_Typed]:
+    """One :class:`_Typed` per FMI type among ``ports`` (``(port, variables)``); ``sizes``
+    gives the number of values of each array variable (default: fmpy's shape)."""
     by_type: dict[str, list] = {}
     k = 0
     for port, vs in ports:
         for v in vs:
-            by_type.setdefault(v.type, []).append((k, port, v))
-            k += 1
+            m = _size(v, sizes)
+            by_type.setdefault(v.type, []).append((k, port, v, m))
+            k += m
     groups = [_Typed(f, v3, typ, items, setter) for typ, items in by_type.items()]
     if len(groups) == 1:
         groups[0].whole = True
     return groups
+
+
+class _Derivatives:
+    """The output derivative ports (:mod:`cosim.fmi.derivatives`), all read with one call
+    of ``fmi2GetRealOutputDerivatives`` / ``fmi3GetOutputDerivatives`` (``n`` values of
+    ``n_vr`` value references, an FMI 3 array's elements in row-major order)."""
+
+    def __init__(self, f: Any, v3: bool, info: FMUInfo):
+        outs = dict(info.outputs)
+        vars_, orders = [], []
+        self.sizes = []
+        for _, src, order in info.derivatives:
+            self.sizes.append(info.port_size(outs[src]))
+            vars_ += outs[src]
+            orders += [order] * len(outs[src])
+        self.n, self.n_vr = sum(self.sizes), len(vars_)
+        self.fname = "fmi3GetOutputDerivatives" if v3 else "fmi2GetRealOutputDerivatives"
+        vt, ot = (ctypes.c_uint32, ctypes.c_int32) if v3 else (ctypes.c_uint, ctypes.c_int)
+        vr = self.vr = (vt * self.n_vr)(*[v.valueReference for v in vars_])
+        order_arr = self.order = (ot * self.n_vr)(*orders)
+        buf = self.buf = (ctypes.c_double * self.n)()
+        fn, comp, n, nvr = (
+            _checked(self.fname, f._functions[self.fname]),
+            f.component,
+            self.n,
+            self.n_vr,
+        )
+        if v3:
+            self.call = lambda: fn(comp, vr, nvr, order_arr, buf, n)
+        else:
+            self.call = lambda: fn(comp, vr, nvr, order_arr, buf)
+
+    def read(self) -> list:
+        """The derivatives at the current communication point, as doubles."""
+        self.call()
+        return self.buf[: self.n]
 
 
 class FMUHandle:
@@ -226,27 +283,43 @@ class FMUHandle:
             f.instantiate(callbacks=cb, loggingOn=True)
         self.instantiated = True
         try:
-            self._starts = self._start_values(p, initial)
+            starts = self._start_values(p, initial)
+            structural = (
+                {
+                    v.valueReference
+                    for v in info.md.modelVariables
+                    if v.causality == "structuralParameter"
+                }
+                if v3
+                else set()
+            )
+            self._config = [e for e in starts if e[0] in structural]
+            self._starts = [e for e in starts if e[0] not in structural]
         except FMUError:
             self.close()
             raise
         # initialized at its first communication point (solver.start), see initialize()
         self.pending = True
         self.t_start: float | None = None
-        # value-reference and value buffers, built once
-        in_vars = [v for _, vs in info.inputs for v in vs]
-        out_vars = [v for _, vs in info.outputs for v in vs]
-        self.n_in, self.n_out = len(in_vars), len(out_vars)
+        # value-reference and value buffers, built once (sizes: FMI 3 arrays' values)
+        sizes = {v.name: info.size(v) for _, vs in (*info.inputs, *info.outputs) for v in vs}
+        self.n_in = sum(info.port_size(vs) for _, vs in info.inputs)
+        self.n_out = sum(info.port_size(vs) for _, vs in info.outputs)
         self.out_slices = []
         k = 0
         for _, vs in info.outputs:
-            self.out_slices.append((k, k + len(vs)))
-            k += len(vs)
+            self.out_slices.append((k, k + info.port_size(vs)))
+            k += info.port_size(vs)
         comp = f.component
         fns = f._functions  # the raw ctypes functions; status checked by _checked below
         # one typed setter / getter per FMI type among the inputs / outputs
-        self._in_typed = _typed(f, v3, info.inputs, True)
-        self._out_typed = _typed(f, v3, info.outputs, False)
+        self._in_typed = _typed(f, v3, info.inputs, True, sizes)
+        self._out_typed = _typed(f, v3, info.outputs, False, sizes)
+        # the output derivative ports, after the outputs, read with one call
+        self._derivs = _Derivatives(f, v3, info) if info.derivatives else None
+        for m in self._derivs.sizes if self._derivs else []:
+            self.out_slices.append((k, k + m))
+            k += m
         self._last_in: list | None = None
         self._cached: tuple | None = None
         if v3:
@@ -267,10 +340,17 @@ class FMUHandle:
 
     def initialize(self, t0: float) -> None:
         """Enter and leave Initialization Mode at the start time ``t0``, the time of the first
-        call the master makes (``solver.start``), with the start values set in between."""
+        call the master makes (``solver.start``), with the start values set in between; FMI 3
+        structural parameters are set before, in Configuration Mode
+        (``fmi3EnterConfigurationMode`` ... ``fmi3ExitConfigurationMode``)."""
         self.pending = False
         f, v3 = self.fmu, self.info.fmi_version == 3
         try:
+            if self._config:  # FMI 3 structural parameters: in Configuration Mode, first
+                f.enterConfigurationMode()
+                for vr, val, typ in self._config:
+                    self._set_start(vr, val, typ)
+                f.exitConfigurationMode()
             if v3:
                 f.enterInitializationMode(startTime=t0)
             else:
@@ -301,26 +381,18 @@ class FMUHandle:
         out = []
         problems = []
         for key, value in {**(p.parameters or {}), **initial}.items():
-            vs = variables_of(info, str(key))
-            if not vs:
-                problems.append(f"no variable or port '{key}'")
-                continue
-            vals = value if isinstance(value, list | tuple) else [value] * len(vs)
-            if len(vals) != len(vs):
-                problems.append(f"'{key}' has {len(vs)} elements, got {len(vals)} values")
-                continue
-            for v, val in zip(vs, vals):
-                try:
-                    out.append((v.valueReference, start_value(v, info.fmi_version, val), v.type))
-                except ValueError as e:
-                    problems.append(f"'{v.name}' {e} ({v.type}), got {val!r:.40}")
+            entries, bad = start_entries(info, str(key), value)
+            problems += bad
+            out += [(v.valueReference, val, v.type) for v, val in entries]
         if problems:
             raise FMUError(f"FMU block '{self.name}': " + "; ".join(problems))
         return out
 
     def _set_start(self, vr: int, value: Any, typ: str) -> None:
-        """One start value with the setter of its type (fmpy's checked setXxx)."""
-        getattr(self.fmu, "set" + fmi_suffix(typ, self.info.fmi_version))([vr], [value])
+        """One start value with the setter of its type (fmpy's checked setXxx); an FMI 3
+        array's value is the list of its elements (one call, nValues of them)."""
+        vals = value if isinstance(value, list) else [value]
+        getattr(self.fmu, "set" + fmi_suffix(typ, self.info.fmi_version))([vr], vals)
 
     # -- hot path -----------------------------------------------------------------------------
     def set_inputs(self, u) -> None:
@@ -343,6 +415,8 @@ class FMUHandle:
                 for g in self._out_typed:
                     for k, x in zip(g.pos, g.read()):
                         vals[k] = x
+            if self._derivs is not None:
+                vals = [*vals, *self._derivs.read()]
             self._cached = tuple(tuple(vals[a:b]) for a, b in self.out_slices)
         return self._cached
 

@@ -1,6 +1,6 @@
 """An FMU's model description, read and checked before any run: FMI version, interface, ports
-grouped from ``q[1]``/``q_1`` names or mapped explicitly, output dependencies (feedthrough),
-start values checked against variable names, sizes and types, and ``cosim fmu inspect``.
+grouped from ``q[1]``/``q_1`` names or mapped explicitly (FMI 3 arrays with their resolved
+sizes), output dependencies (feedthrough), and ``cosim fmu inspect``.
 
 Variable types. The diagram carries floats (Python ``float``, IEEE double); every numeric
 scalar FMI type is a port and a parameter:
@@ -26,149 +26,51 @@ scalar FMI type is a port and a parameter:
 
 Start values (``parameters:`` and ``initial:``) of every type are checked here, at
 validation (type and range, with the same rules as inputs), and set with the type's setter:
-never dropped. FMI 3 arrays (variables with ``<Dimension>``) are not supported yet: an unused
-one leaves the FMU usable (an array input or output is not a port); mapping one in ``ports``
-or giving it a start value is an error saying so.
+never dropped (:mod:`cosim.fmi.starts`; the conversions live in :mod:`cosim.fmi.types`).
+
+FMI 3 arrays (variables with ``<Dimension>``): a numeric array input or output is a port
+of its total size, its elements in row-major order (as FMI 3 flattens them), read and set
+with one typed getter/setter call (``fmi3GetFloat64(inst, vrs, nvr, values, nValues)``),
+each element converted by the rules above. Its start value in a scenario is a flat list of
+all its values or a nested list of its shape (``[[1, 2, 3], [4, 5, 6]]`` for ``[2,3]``),
+never a single number; the model description's start (a space-separated list) is the
+default of an unwired array input. A dimension given by a structural parameter
+(``<Dimension valueReference=...>``) takes the scenario's value of it in ``parameters:``
+(an integer >= 1; not ``initial:``), else its start; FMI 3 structural parameters are set in
+Configuration Mode, before Initialization Mode (see :mod:`cosim.fmi.handle`).
 """
 
 from __future__ import annotations
 
 import math
 import re
-import struct
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from cosim.errors import FMUError
+from cosim.fmi.types import (  # noqa: F401  (re-exported: the conversions' old home)
+    FLOAT_TYPES,
+    INT_RANGES,
+    NUMERIC_TYPES,
+    PARAMETER_ONLY_TYPES,
+    allowed,
+    array_start,
+    enum_items,
+    fmi_suffix,
+    int_range,
+    shape_text,
+    start_float,
+    start_floats,
+    start_value,
+    to_fmi,
+)
 
 INDEXED_NAMES = [
     re.compile(r"^(?P<base>.+)\[(?P<i>\d+)\]$"),
     re.compile(r"^(?P<base>.+)_(?P<i>\d+)$"),
 ]
-
-
-INT_RANGES = {
-    "Integer": (-(2**31), 2**31 - 1),
-    **{f"Int{b}": (-(2 ** (b - 1)), 2 ** (b - 1) - 1) for b in (8, 16, 32, 64)},
-    **{f"UInt{b}": (0, 2**b - 1) for b in (8, 16, 32, 64)},
-}
-FLOAT_TYPES = ("Real", "Float64", "Float32")
-NUMERIC_TYPES = (*FLOAT_TYPES, *INT_RANGES, "Boolean", "Enumeration")
-PARAMETER_ONLY_TYPES = ("String", "Binary")
-
-
-def fmi_suffix(typ: str, fmi_version: int) -> str:
-    """The FMI function suffix of a type: ``fmi2SetInteger`` for an FMI 2 Enumeration,
-    ``fmi3SetInt64`` for an FMI 3 one, else the type's own name."""
-    if typ == "Enumeration":
-        return "Integer" if fmi_version == 2 else "Int64"
-    return typ
-
-
-def int_range(v: Any, fmi_version: int) -> tuple[int, int]:
-    return INT_RANGES[fmi_suffix(v.type, fmi_version)]
-
-
-def enum_items(v: Any) -> list[tuple[int, str]]:
-    """(value, name) of an Enumeration variable's declared items (empty if none listed)."""
-    dt = getattr(v, "declaredType", None)
-    items = getattr(dt, "items", None) or []
-    return sorted((int(i.value), i.name) for i in items if i.value is not None)
-
-
-def allowed(v: Any, fmi_version: int) -> str:
-    """What an input or start value of ``v`` may be, in words."""
-    if v.type == "Boolean":
-        return "0 or 1 (false or true)"
-    if v.type == "Float32":
-        return "a number within float32's range (+-3.4028235e38)"
-    if v.type in FLOAT_TYPES:
-        return "a number"
-    if v.type == "Enumeration" and (items := enum_items(v)):
-        return "one of the enumeration's values " + ", ".join(f"{n} ({m})" for n, m in items)
-    lo, hi = int_range(v, fmi_version)
-    bits = (hi - lo).bit_length()
-    return f"{'an unsigned' if lo == 0 else 'a'} {bits}-bit integer in [{lo}, {hi}]"
-
-
-def to_fmi(v: Any, fmi_version: int, x: Any) -> Any:
-    """The diagram's number ``x`` as the value for ``v``'s typed setter (float, int or
-    bool), or ValueError with :func:`allowed` when it is not one (see the module's rules)."""
-    t = v.type
-    if t in ("Real", "Float64"):
-        return float(x)
-    if t == "Float32":
-        x = float(x)
-        if math.isinf(struct.unpack("f", struct.pack("f", x))[0]) and not math.isinf(x):
-            raise ValueError(allowed(v, fmi_version))
-        return x
-    if isinstance(x, int):
-        n = x
-    elif isinstance(x, float) and x.is_integer():
-        n = int(x)
-    else:
-        try:
-            xf = float(x)
-        except (TypeError, ValueError):
-            raise ValueError(allowed(v, fmi_version)) from None
-        if not xf.is_integer():
-            raise ValueError(allowed(v, fmi_version))
-        n = int(xf)
-    if t == "Boolean":
-        if n not in (0, 1):
-            raise ValueError(allowed(v, fmi_version))
-        return bool(n)
-    lo, hi = int_range(v, fmi_version)
-    items = enum_items(v) if t == "Enumeration" else []
-    if not lo <= n <= hi or (items and n not in {k for k, _ in items}):
-        raise ValueError(allowed(v, fmi_version))
-    return n
-
-
-def start_value(v: Any, fmi_version: int, val: Any) -> Any:
-    """A start value from the scenario as the value for ``v``'s typed setter, or ValueError
-    saying what it expects (arrays: not supported yet)."""
-    if getattr(v, "dimensions", None):
-        raise ValueError("is an array; arrays are not supported yet")
-    t = v.type
-    if t == "String":
-        if not isinstance(val, str):
-            raise ValueError("expects a string (quote it)")
-        return val
-    if t == "Binary":
-        if isinstance(val, bytes):
-            return val
-        try:
-            return bytes.fromhex(val)
-        except (TypeError, ValueError):
-            raise ValueError("expects bytes as a hex string such as '0a1b'") from None
-    if t not in NUMERIC_TYPES:
-        raise ValueError(f"has type {t}, which cannot be set")
-    if t == "Enumeration" and isinstance(val, str):
-        for n, name in enum_items(v):
-            if name == val:
-                return n
-    if (isinstance(val, bool) and t != "Boolean") or not isinstance(val, int | float):
-        raise ValueError(f"expects {allowed(v, fmi_version)}")
-    try:
-        return to_fmi(v, fmi_version, val)
-    except ValueError as e:
-        raise ValueError(f"expects {e}") from None
-
-
-def start_float(v: Any) -> float | None:
-    """The model description's start value of a numeric scalar as the diagram's float."""
-    s = v.start
-    if s is None or getattr(v, "dimensions", None):
-        return None
-    if v.type == "Boolean":
-        return 1.0 if str(s).strip().lower() in ("true", "1") else 0.0
-    try:
-        return float(int(s)) if v.type not in FLOAT_TYPES else float(s)
-    except ValueError:
-        return None
 
 
 def platform_folders(fmi_version: int) -> list[str]:
@@ -192,6 +94,77 @@ class FMUInfo:
     feedthrough: dict[str, tuple[str, ...] | None]
     can_get_set_state: bool
     variables: dict[str, Any] = field(default_factory=dict)
+    # FMI 3 arrays: variable name -> shape, dimensions given by a structural parameter
+    # resolved from the scenario's value of it or its start
+    shapes: dict[str, tuple[int, ...]] = field(default_factory=dict)
+    # output derivative ports: (port, output port it is the derivative of, order)
+    derivatives: list[tuple[str, str, int]] = field(default_factory=list)
+
+    def size(self, v: Any) -> int:
+        """Number of values of variable ``v``: 1 for a scalar, the product of an array's
+        resolved dimensions."""
+        shape = self.shapes.get(v.name)
+        return 1 if shape is None else math.prod(shape)
+
+    def port_size(self, vs: list[Any]) -> int:
+        """Number of values of a port made of the variables ``vs``."""
+        return sum(self.size(v) for v in vs)
+
+    def label(self, v: Any) -> str:
+        """``A[2,3]`` for an array, the name for a scalar."""
+        shape = self.shapes.get(v.name)
+        return v.name if shape is None else v.name + shape_text(shape)
+
+
+def dimension_parameters(md: Any) -> dict[str, Any]:
+    """Name -> variable of every variable that gives an array's dimension
+    (``<Dimension valueReference=...>``: a structural parameter or a constant)."""
+    by_vr = {v.valueReference: v for v in md.modelVariables}
+    out = {}
+    for v in md.modelVariables:
+        for d in getattr(v, "dimensions", None) or []:
+            sp = d.variable if d.variable is not None else by_vr.get(d.valueReference)
+            if d.start is None and sp is not None:
+                out[sp.name] = sp
+    return out
+
+
+def _shapes(md: Any, given: dict[str, Any], problems: list[str]) -> dict[str, tuple[int, ...]]:
+    """Shapes of the FMI 3 arrays; a dimension a structural parameter gives takes the
+    scenario's value of it (``parameters:``), else its start in the model description."""
+    by_vr = {v.valueReference: v for v in md.modelVariables}
+    out: dict[str, tuple[int, ...]] = {}
+    bad: set[str] = set()
+    for v in md.modelVariables:
+        shape = []
+        for d in getattr(v, "dimensions", None) or []:
+            if d.start is not None:
+                shape.append(int(d.start))
+                continue
+            sp = d.variable if d.variable is not None else by_vr.get(d.valueReference)
+            if sp is None:
+                problems.append(
+                    f"array '{v.name}': its <Dimension> refers to value reference "
+                    f"{d.valueReference}, which no variable has (fix the model description)"
+                )
+                break
+            if sp.name in bad:
+                break  # reported with the first array it sizes
+            val, src = (given[sp.name], "parameters") if sp.name in given else (sp.start, "start")
+            if isinstance(val, str) and src == "start":
+                val = int(val) if val.strip().isdigit() else val
+            if isinstance(val, bool) or not isinstance(val, int) or val < 1:
+                problems.append(
+                    f"array '{v.name}': its dimension '{sp.name}' ({src}) must be an integer "
+                    f">= 1, got {val!r:.40}"
+                )
+                bad.add(sp.name)
+                break
+            shape.append(val)
+        else:
+            if shape:
+                out[v.name] = tuple(shape)
+    return out
 
 
 def _group(
@@ -295,6 +268,11 @@ def _interface_problem(path: Path, md: Any) -> str | None:
             f"{path}: the FMU offers {' and '.join(kinds)} only; teleop-cosim runs "
             "co-simulation FMUs: export it with Co-Simulation (a built-in solver) enabled"
             + (" and without Clocks" if clocks else "")
+            + (
+                "; or use type fmu_model_exchange (the engine integrates it)"
+                if md.modelExchange is not None and not clocks
+                else ""
+            )
         )
     if clocks:
         return (
@@ -327,15 +305,28 @@ def _binary_problem(path: Path, md: Any, version: int, names: list[str]) -> str 
     )
 
 
-def read_fmu(path: Path, port_map: dict[str, list[str]] | None = None) -> FMUInfo:
-    """Read and check an FMU for co-simulation; raise :class:`FMUError` with what to do."""
+def read_fmu(
+    path: Path,
+    port_map: dict[str, list[str]] | None = None,
+    *,
+    parameters: dict[str, Any] | None = None,
+    interface: str = "co-simulation",
+) -> FMUInfo:
+    """Read and check an FMU for co-simulation; raise :class:`FMUError` with what to do.
+    ``parameters`` (the scenario's start values by name) give the structural parameters
+    that size FMI 3 arrays; the others take their start. ``interface="model exchange"``
+    leaves the interface and binary checks to the caller (cosim.fmi.model_exchange)."""
     md, version, names = _open(path)
-    problem = _interface_problem(path, md) or _binary_problem(path, md, version, names)
+    me = interface == "model exchange"
+    problem = (
+        None if me else _interface_problem(path, md) or _binary_problem(path, md, version, names)
+    )
     if problem:
         raise FMUError(problem)
-    cs = md.coSimulation
+    cs = md.modelExchange if me else md.coSimulation
     by_name = {v.name: v for v in md.modelVariables}
     problems: list[str] = []
+    shapes = _shapes(md, dict(parameters or {}), problems)
     explicit = dict(port_map or {})
     for port, vnames in explicit.items():
         for n in vnames:
@@ -350,7 +341,7 @@ def read_fmu(path: Path, port_map: dict[str, list[str]] | None = None) -> FMUInf
     for v in md.modelVariables:
         if v.causality not in ("input", "output"):
             continue
-        if v.type in NUMERIC_TYPES and not v.dimensions:
+        if v.type in NUMERIC_TYPES:
             (ins if v.causality == "input" else outs).append(v)
         elif v.name in mapped:
             problems.append(_not_a_port(v))
@@ -378,15 +369,10 @@ def read_fmu(path: Path, port_map: dict[str, list[str]] | None = None) -> FMUInf
     can_state = bool(
         getattr(cs, "canGetAndSetFMUstate", False) or getattr(cs, "canGetAndSetFMUState", False)
     )
-    return FMUInfo(path, md, version, in_ports, out_ports, feed, can_state, by_name)
+    return FMUInfo(path, md, version, in_ports, out_ports, feed, can_state, by_name, shapes)
 
 
 def _not_a_port(v: Any) -> str:
-    if v.dimensions:
-        return (
-            f"ports: variable '{v.name}' is an array {_dims(v)}; arrays are not supported "
-            "yet as ports (leave it out of 'ports')"
-        )
     return (
         f"ports: variable '{v.name}' has type {v.type}; the diagram carries numbers, so "
         f"{v.type} variables are parameters only (leave it out of 'ports')"
@@ -407,40 +393,12 @@ def variables_of(info: FMUInfo, key: str) -> list[Any]:
     return sorted(vs, key=lambda v: int(re.findall(r"\d+", v.name)[-1]))
 
 
-def check_start_values(info: FMUInfo, values: dict[str, Any], what: str) -> list[str]:
-    """Names, sizes and types of start values against the model description."""
-    problems = []
-    for key, value in values.items():
-        vs = variables_of(info, str(key))
-        if not vs:
-            close = [n for n in info.variables if n.lower().startswith(str(key).lower()[:2])]
-            problems.append(
-                f"{what}: the FMU has no variable or port '{key}'"
-                + (f"; similar: {', '.join(close[:6])}" if close else "")
-            )
-            continue
-        vals = value if isinstance(value, list | tuple) else [value] * len(vs)
-        if len(vals) != len(vs):
-            problems.append(f"{what}: '{key}' has {len(vs)} element(s), got {len(vals)} values")
-            continue
-        for v, val in zip(vs, vals):
-            if v.causality in ("independent", "calculatedParameter") or (
-                v.causality == "output" and v.initial != "exact"
-            ):
-                problems.append(f"{what}: '{v.name}' ({v.causality}) has no start value to set")
-            else:
-                try:
-                    start_value(v, info.fmi_version, val)
-                except ValueError as e:
-                    problems.append(f"{what}: '{v.name}' {e} ({v.type}), got {val!r:.40}")
-    return problems
-
-
 def apply_feedthrough(info: FMUInfo, given: dict[str, Any]) -> list[str]:
     """Replace the model description's dependencies of the outputs named in ``given``
     (``{output port: [input port, ...]}``, ``[]`` for none); outputs left out keep theirs.
-    Returns problems (unknown output or input ports, a non-list value)."""
-    outs = [n for n, _ in info.outputs]
+    Returns problems (unknown output or input ports, a non-list value). Output derivative
+    ports (already in ``info.derivatives``) are outputs here too."""
+    outs = [n for n, _ in info.outputs] + [n for n, _, _ in info.derivatives]
     ins = [n for n, _ in info.inputs]
     problems = []
     for out, deps in given.items():
@@ -540,17 +498,21 @@ def compile_fmu(path: Path, out: Path | None = None) -> Path:
     return target
 
 
-def _dims(v: Any) -> str:
-    """``[2,3]`` for an FMI 3 array (a structural parameter's name where it sets one)."""
+def _dims(v: Any, shapes: dict[str, tuple[int, ...]] | None = None) -> str:
+    """``[2,3]`` for an FMI 3 array; a dimension a structural parameter gives is shown as
+    ``n=4``, its resolved value (with ``shapes``, else the parameter's start)."""
     dims = getattr(v, "dimensions", None) or []
     if not dims:
         return ""
+    shape = (shapes or {}).get(v.name)
     parts = []
-    for d in dims:
+    for i, d in enumerate(dims):
         if d.start is not None:
             parts.append(str(d.start))
-        else:
-            parts.append(d.variable.name if d.variable is not None else f"vr{d.valueReference}")
+            continue
+        name = d.variable.name if d.variable is not None else f"vr{d.valueReference}"
+        val = shape[i] if shape else (d.variable.start if d.variable is not None else "?")
+        parts.append(f"{name}={val}")
     return "[" + ",".join(parts) + "]"
 
 
@@ -591,6 +553,11 @@ def inspect_fmu(path: Path) -> str:
             "  default experiment: "
             + ", ".join(f"{k} {getattr(de, a)}" for k, a in EXPERIMENT_KEYS if getattr(de, a))
         )
+    try:
+        info, why = read_fmu(path), ""
+    except FMUError as e:
+        info, why = None, str(e).removeprefix(f"{path}: ")
+    shapes = info.shapes if info is not None else {}
     lines += [
         "",
         f"  {'name':<16} {'causality':<19} {'variability':<12} {'type':<11} {'dims':<6} "
@@ -602,25 +569,27 @@ def inspect_fmu(path: Path) -> str:
         )
         lines.append(
             f"  {v.name:<16} {v.causality or '':<19} {v.variability or '':<12} "
-            f"{v.type or '?':<11} {_dims(v):<6} {unit or '':<10} "
+            f"{v.type or '?':<11} {_dims(v, shapes):<6} {unit or '':<10} "
             f"{v.start if v.start is not None else ''}"
         )
     if not md.modelVariables:
         lines.append("  (no variables)")
-    try:
-        info = read_fmu(path)
-    except FMUError as e:
-        lines += ["", f"  not usable as an fmu block: {str(e).removeprefix(f'{path}: ')}"]
+    if info is None:
+        lines += ["", f"  not usable as an fmu block: {why}"]
         return "\n".join(lines)
-    lines += ["", "  ports:"]
+    lines += ["", "  ports (arrays at their structural parameters' start values):"]
     for n, vs in info.inputs:
-        lines.append(f"    input  {n}[{len(vs)}] = {', '.join(v.name for v in vs)}")
+        names = ", ".join(info.label(v) for v in vs)
+        lines.append(f"    input  {n}[{info.port_size(vs)}] = {names}")
     for n, vs in info.outputs:
         ft = info.feedthrough[n]
         fts = "all inputs" if ft is None else (", ".join(ft) or "none")
-        lines.append(
-            f"    output {n}[{len(vs)}] = {', '.join(v.name for v in vs)}  (feedthrough: {fts})"
-        )
+        names = ", ".join(info.label(v) for v in vs)
+        lines.append(f"    output {n}[{info.port_size(vs)}] = {names}  (feedthrough: {fts})")
+    cs = md.coSimulation
+    order = int(getattr(cs, "maxOutputDerivativeOrder", 0) or 0) if cs is not None else 0
+    if order:
+        lines.append(f"  output derivatives: up to order {order} (option 'output_derivatives')")
     if not info.inputs and not info.outputs:
         lines.append("    (none)")
     return "\n".join(lines)

@@ -107,7 +107,7 @@ def test_inspect_shows_every_variable_of_every_type_with_dimensions(tmp_path, ca
     expect = {
         "time": ["independent", "continuous", "Float64"],
         "n": ["structuralParameter", "fixed", "UInt32", "3"],
-        "v": ["input", "continuous", "Float32", "[n]", "1", "2", "3"],
+        "v": ["input", "continuous", "Float32", "[n=3]", "1", "2", "3"],
         "m": ["output", "continuous", "Float64", "[2,4]", "m"],
         "i8": ["parameter", "fixed", "Int8", "-3"],
         "u64": ["output", "discrete", "UInt64"],

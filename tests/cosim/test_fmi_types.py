@@ -2,7 +2,8 @@
 (String and Binary as parameters only), with two small C test FMUs (data/fmi_types): typed
 ports wired to float sources, results equal to ``fmpy.simulate_fmu`` to the last bit, the
 conversion errors (non-integer, out of range, not an enumeration item, float32 overflow),
-start values of every type set, bad ones refused at validation, arrays refused where used."""
+start values of every type set, bad ones refused at validation, String ports refused.
+FMI 3 arrays: tests/cosim/test_fmi_arrays.py."""
 
 from __future__ import annotations
 
@@ -88,13 +89,14 @@ def problems(folder: Path, text: str) -> str:
     return "\n".join(p.message for p in ei.value.problems)
 
 
-def test_ports_of_every_type_strings_and_arrays_left_out(fmus):
+def test_ports_of_every_type_strings_left_out_arrays_are_ports(fmus):
     i2 = read_fmu(fmus / "types2.fmu")
     assert [n for n, _ in i2.inputs] == ["u_real", "u_int", "u_bool", "u_enum"]
     assert [n for n, _ in i2.outputs] == ["y_real", "y_int", "y_bool", "y_enum", "steps"]
-    i3 = read_fmu(fmus / "types3.fmu")  # label (String) and arr (array) are not ports
+    i3 = read_fmu(fmus / "types3.fmu")  # label (String) is not a port, arr (array) is
     assert [n for n, _ in i3.inputs] == [f"u_{t}" for t in T3]
-    assert [n for n, _ in i3.outputs] == [f"y_{t}" for t in T3]
+    assert [n for n, _ in i3.outputs] == [f"y_{t}" for t in T3] + ["arr"]
+    assert i3.port_size(dict(i3.outputs)["arr"]) == 2
 
 
 def fmpy_reference(fmu: Path, res, sources: dict, dtypes: dict, start_values: dict) -> dict:
@@ -238,7 +240,7 @@ def test_a_large_int64_start_value_is_set_exactly(fmus):
         ("types3", "p_UInt64: -1", r"'p_UInt64' expects an unsigned 64-bit integer"),
         ("types3", "p_Float32: 1.0e+39", r"'p_Float32' expects a number within float32's range"),
         ("types3", "blob: xyz", r"'blob' expects bytes as a hex string such as '0a1b' \(Binary\)"),
-        ("types3", "arr_p: 1", r"'arr_p' is an array; arrays are not supported yet"),
+        ("types3", "arr_p: 1", r"'arr_p' is an array \[2\]: expects a list of 2 values"),
         ("types3", "p_Enumeration: 0", r"'p_Enumeration' expects one of the enumeration's"),
     ],
 )
@@ -252,10 +254,10 @@ def test_bad_start_values_are_refused_at_validation(fmus, fmu, param, pattern):
     "fmu,ports,pattern",
     [
         ("types2", "{name: [label]}", r"'label' has type String; the diagram carries numbers"),
-        ("types3", "{a: [arr]}", r"'arr' is an array \[2\]; arrays are not supported yet as ports"),
+        ("types3", "{a: [label]}", r"'label' has type String; the diagram carries numbers"),
     ],
 )
-def test_mapping_a_string_or_array_port_is_an_error(fmus, fmu, ports, pattern):
+def test_mapping_a_string_port_is_an_error(fmus, fmu, ports, pattern):
     port = "u_int" if fmu == "types2" else "u_Int8"
     text = scenario({port: "0"}, f"{fmu}.fmu", f", ports: {ports}")
     assert pytest.importorskip("re").search(pattern, problems(fmus, text))
