@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from blocks.discrete import noise_values
+from cosim.compiled import fmu_code
 from cosim.compiled.c_translate import (
     E_SIZE,
     ERR_LOOP_FAIL,
@@ -127,6 +128,7 @@ class CRunner:
             P(ctypes.c_long),
             P(ctypes.c_double),
             P(ctypes.c_uint64),
+            P(ctypes.c_void_p),
         ]
         self.fn.restype = ctypes.c_int
         self.init = compile(ast.Module(init, []), "<cosim-c-init>", "exec")
@@ -156,12 +158,15 @@ class CRunner:
         KD = (ctypes.c_double * max(1, len(tr.kd)))(*tr.kd)  # the run's numbers
         KU = (ctypes.c_uint64 * max(1, len(tr.ku)))(*tr.ku)
         next_progress = 0
-        self.t = master.t0
+        self.k, self.t = 0, master.t0
+        self._X = X
         try:
+            # the FMUs' instances and buffers (initialized here, at the first point)
+            FX, self._fx_buffers = fmu_code.bind(tr.fmus, X, master.t0 + 0 * master.h)
             while True:
                 nrows.value = 0
                 with guard:  # a Ctrl-C waits until this chunk's rows are delivered
-                    status = self.fn(S, SI, R, cap, ctypes.byref(nrows), E, EI, KD, KU)
+                    status = self.fn(S, SI, R, cap, ctypes.byref(nrows), E, EI, KD, KU, FX)
                     if ki is not None:
                         self.k = SI[ki]
                         self.t = master.t0 + self.k * master.h
@@ -178,7 +183,8 @@ class CRunner:
                 if status == 2:
                     self._raise(master, S, E, EI)
         finally:
-            vals = dict(zip(tr.doubles, S))
+            vals = dict(ns)  # the init's names (an FMU's handle), then the C code's
+            vals.update(zip(tr.doubles, S))
             vals.update(zip(tr.longs, list(SI)[2:]))
             vals["X"] = X
             exec(self.final, self.glb, vals)
@@ -188,6 +194,8 @@ class CRunner:
 
         kind, n = EI[0], EI[1]
         t = master.t0 + self.k * master.h
+        if kind == fmu_code.ERR_FMU:
+            fmu_code.raise_error(self.tr.fmus, self._X, E)
         if kind == ERR_OP:  # an operation that raises in Python: repeat it there
             fn, nargs, line = self.tr.ops[EI[2]]
             args = [E[0], E[1], E[2]][:nargs]

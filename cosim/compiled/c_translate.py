@@ -14,8 +14,9 @@ library; the compiler is told not to evaluate them itself); and Python's errors 
 division by zero, ``sin(inf)`` or a failing helper stops the C code, and Python repeats that
 one operation to raise its own exception, named with the block and phase of the statement.
 
-What is not arithmetic (a block called as a method, an FMU, an unknown helper) keeps the
-Python backend: :class:`NotTranslatable`.
+An FMU block of Real / Float64 scalars becomes calls of its own FMI functions
+(:mod:`cosim.compiled.fmu_code`). What is not arithmetic (a block called as a method, an FMU
+with other ports, an unknown helper) keeps the Python backend: :class:`NotTranslatable`.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from blocks.discrete import noise_values, sample_index
+from cosim.compiled import fmu_code
 from cosim.engine.block import only_instant
 
 # -O0 compiles the paper's run in 0.15 s (-O2: 1 s) and runs it in 0.03 s (-O2: 0.02 s): for
@@ -194,6 +196,8 @@ class Translation:
     # integers): not in the source, so one structure builds once whatever its numbers
     kd: list[float] = field(default_factory=list)
     ku: list[int] = field(default_factory=list)
+    # the FMU blocks the C code calls (cosim.compiled.fmu_code), by their place in FX
+    fmus: list[Any] = field(default_factory=list)
 
 
 class _Translator:
@@ -211,6 +215,8 @@ class _Translator:
         self.tree = tree
         self.kd: list[float] = []  # run-time constants, by index (Translation.kd)
         self.ku: list[int] = []
+        self.fmus: list[Any] = []  # fmu_code.FMUCall, by index in FX
+        self.handles: set[str] = set()  # their handles' names: Python's, never in C
 
     # -- expressions ------------------------------------------------------------------------
     def expr(self, node: ast.AST, owned: int | None) -> str:
@@ -367,6 +373,8 @@ class _Translator:
         own = self.owned(st)
         if isinstance(st, ast.Assign) and len(st.targets) == 1:
             tgt, val = st.targets[0], st.value
+            if fmu_code.translate_call(self, tgt, val, depth):  # an FMU's FMI calls
+                return
             # special forms of the template
             if isinstance(tgt, ast.Name) and tgt.id == "_row":
                 for j, el in enumerate(val.elts):
@@ -581,11 +589,11 @@ def translate(source: str, glb: dict, owners: dict, ncol: int, loop_sizes: dict)
     for st in after:
         tr.stmt(st, 1)
     body = tr.lines
-    names = sorted(tr.names - set(tr.arrays) - {"row"})
+    names = sorted(tr.names - set(tr.arrays) - {"row"} - tr.handles)
     longs = [n for n in names if _is_long(n)]
     doubles = [n for n in names if not _is_long(n) and not n.endswith("sing")]
     sings = [n for n in names if n.endswith("sing")]
-    out = [HEADER, f"#define NCOL {ncol}"]
+    out = [HEADER, *([fmu_code.C_HEADER] if tr.fmus else []), f"#define NCOL {ncol}"]
     save = [f"S[{i}] = {n};" for i, n in enumerate(doubles)]
     save += [f"SI[{i + 2}] = {n};" for i, n in enumerate(longs)]
     load = [f"{n} = S[{i}];" for i, n in enumerate(doubles)]
@@ -593,9 +601,9 @@ def translate(source: str, glb: dict, owners: dict, ncol: int, loop_sizes: dict)
     out.append("#define SAVE do { " + " ".join(save) + " } while (0)")
     out.append(
         "int run_chunk(double *S, long *SI, double *R, long cap, long *nrows, double *E, "
-        "long *EI, const double *KD, const uint64_t *KU) {"
+        "long *EI, const double *KD, const uint64_t *KU, void **FX) {"
     )
-    out.append("    (void)KD; (void)KU;")
+    out.append("    (void)KD; (void)KU; (void)FX;")
     if doubles:
         out.append("    double " + ", ".join(doubles) + ";")
     if longs:
@@ -621,7 +629,9 @@ def translate(source: str, glb: dict, owners: dict, ncol: int, loop_sizes: dict)
     out.append("    }")
     out.append("    SAVE; return 2;")
     out.append("}")
-    t = Translation("\n".join(out) + "\n", doubles, longs, ncol, tr.ops, tr.shapes, tr.kd, tr.ku)
+    t = Translation(
+        "\n".join(out) + "\n", doubles, longs, ncol, tr.ops, tr.shapes, tr.kd, tr.ku, tr.fmus
+    )
     return t, init, [*try_.finalbody]
 
 

@@ -11,7 +11,8 @@ with every block's maths inlined as statements on local variables:
    (:class:`Program`). The block's code is written once, for floats; the generated code
    performs the same operations on the same operands in the same order, so the results are
    the interpreter's bit for bit. A block that cannot be traced (it branches on a value, it is
-   an FMU) is called instead, as a method.
+   an FMU) is called instead, as a method; an FMU of Real scalars through
+   :class:`cosim.compiled.fmu_code.FMUCall`, whose calls C makes too.
 2. **Routing** is resolved at generation time: a block's input is the variable that holds its
    source's output at that point of the schedule (an environment of names), so a wire costs
    nothing at run time.
@@ -34,6 +35,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from cosim.compiled import fmu_code
 from cosim.compiled.loop_code import emit_loop
 from cosim.compiled.program import IDENT_RE, Program, Stmt
 from cosim.compiled.reuse import keep, lookup, structure_key, symbolic_params
@@ -219,6 +221,9 @@ class Generator:
                 lambda pp: blk.output(t, x, self.inputs_of(b), pp),
                 lambda v: self._valid(v, sizes),
             )
+        if ys is None and self.external[b] and fmu_code.c_capable(blk):  # FMI calls, C too
+            self.concrete.add(b)
+            ys = fmu_code.emit_output(self, b, t, x)
         if ys is None:
             self.concrete.add(b)
             r = self._method_call(b, "output", t, x)
@@ -236,7 +241,10 @@ class Generator:
         c, P = self.c, self.P
         if self.external[b]:  # an FMU: its state is a handle the method returns
             P.owner = (c.names[b], "step")
-            self.X[(b, "h")] = self._method_call(b, "step", t, self.state_of(b), h)
+            if fmu_code.c_capable(c.blocks[b]):  # FMI calls, C too; the handle stays
+                fmu_code.emit_step(self, b, t, h, self.state_of(b))
+            else:
+                self.X[(b, "h")] = self._method_call(b, "step", t, self.state_of(b), h)
             P.owner = None
             return
         blk = c.blocks[b]

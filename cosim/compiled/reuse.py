@@ -12,7 +12,8 @@ other parameters and the shapes of the symbolic ones, the wiring and its initial
 schedule and the solver's settings. A later run whose key and values of the value-traced
 blocks match reuses the program (:func:`lookup`): the Python code object or the loaded C
 library, with the run's own numbers and its own master's objects bound in. Diagrams with FMUs
-or with blocks called as methods whose objects the code names are not kept.
+or with blocks called as methods whose objects the code names are not kept (an FMU's C code
+holds none of its numbers, so the next run's gcc is a cache hit all the same).
 """
 
 from __future__ import annotations

@@ -60,7 +60,8 @@ def test_every_shipped_scenario_compiles_to_the_interpreters_bits(path):
         assert a.shape == b.shape and np.array_equal(a.view(np.int64), b.view(np.int64)), engine
         assert ri.loop_stats == rc.loop_stats
     # every block is inlined except the FMUs and the packet channels (their ring of packets
-    # is indexed by data), which are called; then C cannot run it
+    # is indexed by data), which are called; C makes the FMUs' calls itself
+    # (cosim.compiled.fmu_code), not a channel's
     called = {
         n
         for n, nd in mc.dg.nodes.items()
@@ -69,7 +70,8 @@ def test_every_shipped_scenario_compiles_to_the_interpreters_bits(path):
     }
     assert {c.split(".")[0] for c in mc.compiled.called} == called
     assert runs["python"][0].engine_used == "python"
-    assert mc.engine_used == ("python" if called else "c"), mc.engine_note
+    channels = {n for n in called if mc.dg.nodes[n].block.type_name == "channel"}
+    assert mc.engine_used == ("python" if channels else "c"), mc.engine_note
 
 
 def test_the_loops_invariant_work_is_hoisted_out_of_the_iteration():

@@ -1,0 +1,329 @@
+"""FMU blocks in the compiled engine: the generated code calls the FMU's own FMI functions.
+
+An ``fmu`` block (:class:`cosim.fmi.block.FMUBlock`) whose inputs and outputs are all
+``Real`` (FMI 2) / ``Float64`` (FMI 3) scalars is emitted as one statement per call, an
+:class:`FMUCall` on flat scalars::
+
+    v10, v11, = F3.output(cx3_h, t, (v7, v8,))     # the block's output(t, x, u, p)
+    v12 = F3.step(cx3_h, t, 0.001, (v7, v8,))       # the block's step(t, h, x, u, p)
+
+The generated Python runs them as the block's own methods (so its semantics is the
+interpreter's by construction); :mod:`cosim.compiled.c_translate` translates them into C
+calls of the FMU's functions (:data:`C_HEADER`): ``fmi2SetReal``/``fmi3SetFloat64`` where an
+input changed, ``fmi2GetReal``/``fmi3GetFloat64`` where something changed since the last
+read, ``fmi2DoStep``/``fmi3DoStep``: the FMI calls :class:`cosim.fmi.handle.FMUHandle`
+makes, in its order, every status checked as it does (OK and Warning pass). The C code holds
+no FMU number: the instance, the functions' addresses (those of the library fmpy loaded for
+the instance), the value references (the handle's typed groups) and the buffers of the last
+inputs and the cached outputs come in at run time (:func:`bind`), eight pointers per FMU in
+the array ``FX``. A failing call stops the C code (error kind ``ERR_FMU``) and
+:func:`raise_error` raises the :class:`~cosim.errors.FMUError` the Python backend raises:
+the same function, status and FMU log. The FMU's logger stays the Python one (a ctypes
+callback, which takes the GIL when the FMU calls it).
+
+Other FMUs (integer, boolean, array or derivative ports) are called as methods and keep the
+Python backend.
+"""
+
+from __future__ import annotations
+
+import ast
+import ctypes
+from itertools import chain
+from typing import Any
+
+from cosim.engine.symbolic import Sym
+from cosim.errors import FMUError
+from cosim.fmi.block import FMUBlock
+from cosim.fmi.handle import _checked, fmu_error
+
+#: ``EI[0]`` of a failed FMI call (after c_translate's ERR_* kinds)
+ERR_FMU = 6
+SLOTS = 8  # pointers per FMU in FX (see C_HEADER)
+_REAL = {2: "Real", 3: "Float64"}
+# E[2], which call failed: (FMI call, what the block was doing)
+SET_OUT, GET, SET_STEP, DO_STEP, TERMINATE = 0, 1, 2, 3, 4
+
+
+def c_capable(blk: Any) -> bool:
+    """Whether C can drive block ``blk``: an ``fmu`` block whose every input and output is
+    a scalar of the FMI version's 64-bit float type (Real / Float64)."""
+    if type(blk) is not FMUBlock or blk.info is None:
+        return False
+    info = blk.info
+    real = _REAL.get(info.fmi_version)
+    if getattr(info, "derivatives", None):  # read with their own FMI call
+        return False
+    shapes = getattr(info, "shapes", None) or {}
+    for _, vs in [*info.inputs, *info.outputs]:
+        for v in vs:
+            if v.type != real or getattr(v, "dimensions", None) or v.name in shapes:
+                return False
+    return True
+
+
+class FMUCall:
+    """The generated code's handle on one FMU block: its ``output`` (flat scalars) and
+    ``step`` (the generated Python calls the block's own methods through it)."""
+
+    def __init__(self, b: int, blk: FMUBlock, p: Any, in_sizes: list[int], out_sizes: list[int]):
+        self.b, self.block, self.params = b, blk, p
+        self.in_sizes, self.out_sizes = list(in_sizes), list(out_sizes)
+        self.n_in, self.n_out = sum(in_sizes), sum(out_sizes)
+        self.v3 = blk.info.fmi_version == 3
+        self.index = -1  # its place in FX (set by the C translation)
+
+    def output(self, x: Any, t: float, *u: tuple) -> Any:
+        """The block's ``output(t, x, u, p)`` (t in s, ``u`` a tuple per input port): an
+        iterator over its outputs' elements."""
+        return chain.from_iterable(self.block.output(t, x, u, self.params))
+
+    def step(self, x: Any, t: float, h: float, *u: tuple) -> None:
+        """The block's ``step(t, h, x, u, p)`` (t, h in s, ``u`` a tuple per input port)."""
+        self.block.step(t, h, x, u, self.params)
+
+
+# -- generation (cosim.compiled.generator) ------------------------------------------------------
+def _glue(gen, b: int) -> str:
+    c = gen.c
+    g = gen.P.glb.get(f"F{b}")
+    if not isinstance(g, FMUCall):
+        g = FMUCall(b, c.blocks[b], c.params[b], gen.in_sizes[b], gen.out_sizes[b])
+    return gen.P.global_name(f"F{b}", g)
+
+
+def _inputs_text(gen, b: int) -> str:
+    P = gen.P
+    return "".join(", " + P.fmt(port) for port in gen.inputs_of(b))
+
+
+def emit_output(gen, b: int, t: Sym, x: Any) -> list[list[Sym]]:
+    """Block ``b``'s output call at ``t``: one statement, its outputs as new values."""
+    from cosim.compiled.program import Stmt
+
+    P = gen.P
+    gen.called.add(f"{gen.c.names[b]}.output")
+    text = f"{_glue(gen, b)}.output({P.fmt(x)}, {t.text}{_inputs_text(gen, b)})"
+    sizes = gen.out_sizes[b]
+    n = sum(sizes)
+    if n == 0:
+        P.effect(text)
+        return [[] for _ in sizes]
+    names = [f"v{P.counter + i}" for i in range(n)]
+    P.counter += n
+    P._add(Stmt(names, text, False, P.owner, P.region, multi=True))
+    flat = [Sym(nm, P, P.region) for nm in names]
+    out, a = [], 0
+    for k in sizes:
+        out.append(flat[a : a + k])
+        a += k
+    return out
+
+
+def emit_step(gen, b: int, t: Sym, h: float, x: Any) -> None:
+    """Block ``b``'s step from ``t`` over ``h`` (s): one statement (the handle stays)."""
+    P = gen.P
+    gen.called.add(f"{gen.c.names[b]}.step")
+    P.effect(f"{_glue(gen, b)}.step({P.fmt(x)}, {t.text}, {h!r}{_inputs_text(gen, b)})")
+
+
+# -- C (cosim.compiled.c_translate) -------------------------------------------------------------
+C_HEADER = r"""
+#include <stdbool.h>
+#include <stddef.h>
+
+/* the FMI functions, as fmi2Functions.h / fmi3Functions.h declare them (status: an enum) */
+typedef int (*cf2_set_t)(void *, const unsigned int *, size_t, const double *);
+typedef int (*cf2_get_t)(void *, const unsigned int *, size_t, double *);
+typedef int (*cf2_step_t)(void *, double, double, int);
+typedef int (*cf3_set_t)(void *, const uint32_t *, size_t, const double *, size_t);
+typedef int (*cf3_get_t)(void *, const uint32_t *, size_t, double *, size_t);
+typedef int (*cf3_step_t)(void *, double, double, bool, bool *, bool *, bool *, double *);
+
+/* One FMU's FX slots: [0] instance, [1] fmi2SetReal / fmi3SetFloat64, [2] fmi2GetReal /
+   fmi3GetFloat64, [3] fmi2DoStep / fmi3DoStep, [4] input and [5] output value references,
+   [6] the last inputs set (n_in doubles) then the outputs read (n_out), [7] flags (two longs:
+   inputs set, outputs read since the last change). As cosim.fmi.handle.FMUHandle:
+   set_inputs, outputs, do_step. */
+static int cf_fail(double *E, long *EI, long j, int what, int status, double t, double h) {
+    E[1] = (double)j; E[2] = what; E[3] = status; E[4] = t; E[5] = h;
+    EI[0] = ERR_FMU; EI[1] = 5;
+    return 1;
+}
+
+static int cf_set(void **F, int v3, int n, const double *u, double t, int what, long j,
+                  double *E, long *EI) {
+    double *last = (double *)F[6];
+    long *fl = (long *)F[7];
+    if (fl[0]) { /* an unchanged input is not set again (the handle's u == _last_in) */
+        int i = 0;
+        while (i < n && u[i] == last[i]) i++;
+        if (i == n) return 0;
+    }
+    if (n > 0) {
+        int s = v3 ? ((cf3_set_t)F[1])(F[0], (const uint32_t *)F[4], (size_t)n, u, (size_t)n)
+                   : ((cf2_set_t)F[1])(F[0], (const unsigned int *)F[4], (size_t)n, u);
+        if (s > 1) return cf_fail(E, EI, j, what, s, t, 0.0);
+    }
+    memcpy(last, u, (size_t)n * sizeof(double));
+    fl[0] = 1;
+    fl[1] = 0;
+    return 0;
+}
+
+static int cf_get(void **F, int v3, int n_in, int n, double *y, double t, long j, double *E,
+                  long *EI) {
+    double *held = (double *)F[6] + n_in;
+    long *fl = (long *)F[7];
+    if (!fl[1]) {
+        if (n > 0) {
+            int s = v3 ? ((cf3_get_t)F[2])(F[0], (const uint32_t *)F[5], (size_t)n, held,
+                                           (size_t)n)
+                       : ((cf2_get_t)F[2])(F[0], (const unsigned int *)F[5], (size_t)n, held);
+            if (s > 1) return cf_fail(E, EI, j, 1, s, t, 0.0);
+        }
+        fl[1] = 1;
+    }
+    memcpy(y, held, (size_t)n * sizeof(double));
+    return 0;
+}
+
+static int cf_step(void **F, int v3, double t, double h, long j, double *E, long *EI) {
+    long *fl = (long *)F[7];
+    fl[1] = 0;
+    if (v3) {
+        bool event = false, terminate = false, early = false;
+        double last_t = 0.0;
+        int s = ((cf3_step_t)F[3])(F[0], t, h, true, &event, &terminate, &early, &last_t);
+        if (s > 1) return cf_fail(E, EI, j, 3, s, t, h);
+        if (terminate) return cf_fail(E, EI, j, 4, s, t, h);
+    } else {
+        int s = ((cf2_step_t)F[3])(F[0], t, h, 1);
+        if (s > 1) return cf_fail(E, EI, j, 3, s, t, h);
+    }
+    return 0;
+}
+""".replace("ERR_FMU", str(ERR_FMU))
+
+
+def translate_call(tr: Any, tgt: ast.expr, val: ast.expr, depth: int) -> bool:
+    """``v1, v2, = F3.output(cx3_h, t, (u...))`` / ``v = F3.step(cx3_h, t, h, (u...))`` of
+    the generated Python as C calls of the FMU's FMI functions, into the translator ``tr``
+    (:class:`cosim.compiled.c_translate._Translator`); False for any other statement."""
+    f = val.func if isinstance(val, ast.Call) else None
+    if not (isinstance(f, ast.Attribute) and isinstance(f.value, ast.Name)):
+        return False
+    g = tr.glb.get(f.value.id)
+    if not isinstance(g, FMUCall) or f.attr not in ("output", "step"):
+        return False
+    if g not in tr.fmus:  # its place in FX
+        g.index = len(tr.fmus)
+        tr.fmus.append(g)
+    if isinstance(val.args[0], ast.Name):
+        tr.handles.add(val.args[0].id)  # a Python object: never a C variable
+    args = []  # t, [h,] the inputs' elements: not the handle
+    for a in val.args[1:]:
+        args += [tr.expr(e, None) for e in (a.elts if isinstance(a, ast.Tuple) else [a])]
+    targets = [e.id for e in tgt.elts] if isinstance(tgt, ast.Tuple) else []
+    tr.names.update(targets)
+    for ln in c_lines(g, f.attr, args, targets):
+        tr.emit(ln, depth)
+    return True
+
+
+def c_lines(g: FMUCall, method: str, args: list[str], targets: list[str]) -> list[str]:
+    """The C statements of one call of ``g`` (``output`` or ``step``), its arguments as C
+    expressions after the handle (``t``, [``h``,] inputs), its outputs into ``targets``."""
+    F = f"FX + {SLOTS * g.index}"
+    j, v3 = g.index, int(g.v3)
+    t = args[0]
+    us = args[2:] if method == "step" else args[1:]
+    lines = ["{"]
+    lines.append(f"    const double fu_[{max(1, g.n_in)}] = {{{', '.join(us) or '0.0'}}};")
+    what = SET_STEP if method == "step" else SET_OUT
+    lines.append(f"    if (cf_set({F}, {v3}, {g.n_in}, fu_, {t}, {what}, {j}L, E, EI)) goto fail;")
+    if method == "step":
+        lines.append(f"    if (cf_step({F}, {v3}, {t}, {args[1]}, {j}L, E, EI)) goto fail;")
+    else:
+        lines.append(f"    double fy_[{max(1, g.n_out)}];")
+        lines.append(
+            f"    if (cf_get({F}, {v3}, {g.n_in}, {g.n_out}, fy_, {t}, {j}L, E, EI)) goto fail;"
+        )
+        lines += [f"    {nm} = fy_[{i}];" for i, nm in enumerate(targets)]
+    lines.append("}")
+    return lines
+
+
+# -- run time (cosim.compiled.c_runner) ---------------------------------------------------------
+def _address(fn: Any) -> int:
+    return ctypes.cast(fn, ctypes.c_void_p).value
+
+
+def bind(fmus: list[FMUCall], X: list, t0: float) -> tuple[Any, list]:
+    """The ``FX`` array of the FMUs' instances (initialized here at ``t0`` s where the
+    first call would initialize them: the handle's ``pending``), and the buffers it points
+    to (kept alive by the caller for the run)."""
+    FX = (ctypes.c_void_p * max(1, SLOTS * len(fmus)))()
+    keep: list = []
+    for g in fmus:
+        x = X[g.b]
+        if x.pending:
+            x.initialize(t0)
+        f = x.fmu
+        fns = f._functions
+        v = 3 if g.v3 else 2
+        names = (
+            ("fmi3SetFloat64", "fmi3GetFloat64", "fmi3DoStep")
+            if g.v3
+            else ("fmi2SetReal", "fmi2GetReal", "fmi2DoStep")
+        )
+        groups = []
+        for typed, n, fname in ((x._in_typed, g.n_in, names[0]), (x._out_typed, g.n_out, names[1])):
+            if n == 0 and not typed:
+                groups.append(None)
+                continue
+            gr = typed[0] if len(typed) == 1 else None
+            if gr is None or gr.n != getattr(gr, "n_vr", gr.n) or gr.n != n or gr.fname != fname:
+                raise FMUError(
+                    f"FMU block '{g.block.name}': the C engine expected {n} FMI {v} "
+                    f"{_REAL[v]} values for its {'inputs' if fname == names[0] else 'outputs'}; "
+                    "run it with solver.engine: python"
+                )
+            groups.append(typed[0].vr)
+        buf = (ctypes.c_double * max(1, g.n_in + g.n_out))()
+        flags = (ctypes.c_long * 2)()
+        keep += [buf, flags, *(gr for gr in groups if gr is not None)]
+        a = SLOTS * g.index
+        FX[a] = f.component
+        for i, fname in enumerate(names):
+            FX[a + 1 + i] = _address(fns[fname])
+        FX[a + 4] = ctypes.addressof(groups[0]) if groups[0] is not None else None
+        FX[a + 5] = ctypes.addressof(groups[1]) if groups[1] is not None else None
+        FX[a + 6] = ctypes.addressof(buf)
+        FX[a + 7] = ctypes.addressof(flags)
+    return FX, keep
+
+
+def raise_error(fmus: list[FMUCall], X: list, E: Any) -> None:
+    """Raise the :class:`FMUError` of the FMI call the C code stopped at (``E[1..5]``: the
+    FMU's index, which call, its status, t and h in s), worded as the Python backend's."""
+    g = fmus[int(E[1])]
+    x = X[g.b]
+    what, status, t, h = int(E[2]), int(E[3]), E[4], E[5]
+    if what == TERMINATE:
+        inner = FMUError(f"FMU '{x.name}' asked to terminate at t={t + h:.6g} s")
+    else:
+        if what in (SET_OUT, SET_STEP):
+            fname = x._in_typed[0].fname
+        elif what == GET:
+            fname = x._out_typed[0].fname
+        else:
+            fname = "fmi3DoStep" if g.v3 else "fmi2DoStep"
+        try:
+            _checked(fname, lambda: status)()  # the handle's own check and wording
+        except FMUError as e:
+            inner = e
+        else:  # pragma: no cover - the C code stops only on a failing status
+            inner = FMUError(f"{fname} returned status {status}")
+    phase = "doStep from" if what in (SET_STEP, DO_STEP, TERMINATE) else "reading outputs at"
+    raise fmu_error(x, f"{phase} t={t:.6g} s", inner) from None
