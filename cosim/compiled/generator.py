@@ -473,6 +473,14 @@ class Generator:
             else:
                 for b in c.stepping:
                     self.emit_step(b, tsym, h)
+            after = [b for b in c.stepping if hasattr(c.blocks[b], "after_step")]
+            if after:  # the event hook of an accepted step, as the interpreter calls it
+                L(f"_te = {t0!r} + (k + 1) * {h!r}")
+            for b in after:
+                P.owner = (c.names[b], "step")
+                r = self._method_call(b, "after_step", self.sym("_te"), self.state_of(b))
+                self.set_state(b, [P.let(f"{r.text}[{j}]", r.region) for j in range(len(c.x0[b]))])
+                P.owner = None
             check = [b for b in c.stepping if not self.external[b]]
             xs = [P.fmt(self.X[(b, j)]) for b in check for j in range(len(c.x0[b]))]
             if xs:

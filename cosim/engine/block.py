@@ -23,6 +23,13 @@ Plain Python floats are used on purpose: for 2-vectors numpy's per-call overhead
 
 An FMU is the stateful exception (:class:`ExternalStateBlock`): its state lives inside the FMU,
 ``x`` is a handle, and ``get_state``/``set_state`` save and restore it.
+
+Two optional hooks, looked up by name (a block without them costs nothing): a block with a
+state may define ``initialize_state(t0, x0, p) -> x``, called once after ``setup`` at the start
+time ``t0`` (s) with the declared initial state (a Model Exchange FMU returns its states after
+Initialization Mode), and ``after_step(t, x, u, p) -> x``, called by every engine after each
+accepted communication step with ``t = t0 + (k + 1) h``, the new state and the inputs the
+block last saw (a Model Exchange FMU handles its events there).
 """
 
 from __future__ import annotations

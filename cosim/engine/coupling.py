@@ -27,6 +27,11 @@
 ``auto`` (the default)
     ``monolithic`` where no block is an FMU, ``cosimulation`` otherwise.
 
+A Model Exchange FMU (``fmu_model_exchange``) is a continuous block whose state the engine
+owns: it joins the monolithic RK4 as a native plant does (``auto`` counts it as native), and
+steps alone by RK4 under ``cosimulation``; its events come after the step
+(``after_step``, called by the master for both couplings).
+
 Both engines call :func:`rk4_monolithic`, the interpreter with floats and the code generator
 with symbols, so the generated code performs the interpreter's operations in its order.
 """

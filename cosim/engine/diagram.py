@@ -145,7 +145,8 @@ def build_diagram(sc: Scenario) -> Diagram:
             continue
         in_sizes = {pt.name: block.port_size(pt, p) for pt in block.inputs}
         out_sizes = {pt.name: block.port_size(pt, p) for pt in block.outputs}
-        state_names = {s.name for s in block.states}
+        # a block may take initial values by other names (a Model Exchange FMU's variables)
+        state_names = {s.name for s in block.states} | set(getattr(block, "initial_names", ()))
         bad_init = False
         for k in bs.initial:
             if k not in state_names and block.states:

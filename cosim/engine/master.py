@@ -372,6 +372,7 @@ class Master:
         delayed = bool(c.delayed_whole or c.delayed_pieces)
         external = [b for b in range(len(blocks)) if isinstance(blocks[b], ExternalStateBlock)]
         check_states = [b for b in stepping if b not in external]
+        after = [b for b in stepping if hasattr(blocks[b], "after_step")]  # block.after_step
         status, err, err_type = "complete", None, None
         k = 0
         t = t0
@@ -417,6 +418,9 @@ class Master:
                 started[b] = True
             for b in external:
                 X[b] = blocks[b].initial_state(params[b], self.dg.nodes[c.names[b]].x0 or {})
+            for b in stepping:  # a state its setup knows (a Model Exchange FMU's, at t0)
+                if hasattr(blocks[b], "initialize_state"):
+                    X[b] = blocks[b].initialize_state(t0, X[b], params[b])
             if run is not None:
                 op = "output"
                 every = progress_every if progress is not None else 0
@@ -477,7 +481,10 @@ class Master:
                     for b in stepping:
                         cur = b
                         X[b] = step_fns[b](t, h, X[b], U[b], params[b])
-                cur = None
+                for b in after:  # the event hook of an accepted step (at t_{k+1})
+                    cur = self._cur = b
+                    X[b] = blocks[b].after_step(t0 + (k + 1) * h, X[b], U[b], params[b])
+                cur = self._cur = None
                 for b in check_states:
                     xb = X[b]
                     if not math.isfinite(sum(xb)) and not all(map(math.isfinite, xb)):

@@ -30,6 +30,7 @@ def _load() -> None:
         _LOADED = True
         importlib.import_module("blocks")
         importlib.import_module("cosim.fmi.block")
+        importlib.import_module("cosim.fmi.model_exchange")
 
 
 def block_types() -> dict[str, type[Block]]:

@@ -1,0 +1,534 @@
+"""Block type ``fmu_model_exchange``: an FMI 2.0 or 3.0 Model Exchange FMU whose continuous
+state the engine owns and integrates.
+
+The block is a :class:`~cosim.engine.block.ContinuousBlock`: its state vector ``x`` is the
+FMU's continuous states (plain floats, in the order of ``<Derivatives>`` /
+``<ContinuousStateDerivative>``), and
+
+* ``derivative(t, x, u, p)`` sets time, states and inputs (``fmi2SetTime`` /
+  ``fmi3SetTime``, ``fmi2SetContinuousStates`` / ``fmi3SetContinuousStates``, the typed
+  setters) and reads the state derivatives (``fmi2GetDerivatives`` /
+  ``fmi3GetContinuousStateDerivatives``), in units of the state per second;
+* ``output(t, x, u, p)`` does the same and reads the outputs, plus the derivative ports.
+
+So it joins ``solver.coupling: monolithic`` (one RK4 of the whole native ODE, the block's
+inputs following the stages) as a native plant does, and under ``cosimulation`` it is
+stepped alone by RK4 with ``substeps`` and its inputs held. It is never traced: the compiled
+engine calls its methods (the diagram runs as generated Python).
+
+Ports: inputs and outputs as the ``fmu`` block makes them (:func:`cosim.fmi.model.read_fmu`:
+``q[1]``/``q_1`` grouping, ``ports:`` map, ``feedthrough:`` override), plus the state
+derivatives: the whole vector as ``der`` (renamed by ``der_port``), its feedthrough from the
+``<Derivatives>`` dependencies (all inputs where they are not given), and ports of named
+derivative variables by ``ports:`` (``ports: {acc: ["der(qd[1])", "der(qd[2])"]}``).
+
+Events, after every accepted communication step (the engine's ``after_step`` hook, at the
+next communication point ``t_{k+1}``): ``fmi2CompletedIntegratorStep`` (its enterEventMode
+flag: step events), the event indicators against their values after the last step (a sign
+change: a state event, handled at the end of the step in which it occurs, so located to
+``h``), and ``nextEventTime`` reached (time events). Each runs the event iteration
+(``EnterEventMode``, ``NewDiscreteStates``/``UpdateDiscreteStates`` until no new discrete
+states are needed, ``EnterContinuousTimeMode``) and reads the states again where
+``valuesOfContinuousStatesChanged``. Under ``cosimulation`` the block's own step splits its
+RK4 substeps at ``nextEventTime``, so a time event is handled at its time; under
+``monolithic`` (one RK4 step of the whole diagram) it is handled at the end of the step that
+contains it, up to one step late.
+
+Initialization: at ``solver.start`` the FMU enters and leaves Initialization Mode with the
+start values of ``parameters:`` and ``initial:`` (by port or variable name) set, runs the
+event iteration, and its continuous states become the engine's initial ``x``. The FMU is
+terminated and freed at the end of the run, also when the run failed.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import dataclasses
+import math
+import zipfile
+from pathlib import Path
+from typing import Any
+
+from cosim.engine.block import (
+    SUBSTEPS,
+    ContinuousBlock,
+    Param,
+    Params,
+    ParamValueError,
+    Port,
+    State,
+    rk4,
+)
+from cosim.engine.registry import register
+from cosim.errors import FMUError
+from cosim.fmi.block import FMUBlock, build_builtin
+from cosim.fmi.handle import FMUHandle, _checked, _extract, _typed, fmu_error
+from cosim.fmi.model import FMUInfo, apply_feedthrough, platform_folders, read_fmu, variables_of
+from cosim.fmi.starts import check_start_values
+from cosim.fmi.types import start_float
+
+#: the options of ``type: fmu`` that apply here, with its declarations and checks
+SHARED = ("path", "plant", "fmi_version", "parameters", "ports", "feedthrough")
+MAX_EVENT_ITERATIONS = 100  # NewDiscreteStates calls of one event before it is an error
+
+
+@register("fmu_model_exchange")
+class ModelExchangeBlock(ContinuousBlock):
+    """An FMI 2.0 / 3.0 Model Exchange FMU integrated by the engine (RK4, ``substeps``).
+
+    Give ``path`` (relative to the scenario file) or ``plant`` (a built-in plant, built on
+    first use; ``fmi_version`` 2 or 3). ``parameters``, ``ports``, ``feedthrough`` and
+    ``initial`` as for ``type: fmu``; ``der_port`` names the output port of the state
+    derivatives (default ``der``). The block's state is the FMU's continuous states.
+    """
+
+    params = (
+        *(s for s in FMUBlock.params if s.name in SHARED),
+        Param("der_port", "der", "name of the output port of the state derivatives", "str"),
+        SUBSTEPS,
+    )
+
+    def __init__(self) -> None:
+        self.info: FMUInfo | None = None
+        self.inputs = ()
+        self.outputs = ()
+        self.states = ()
+        self.inst: _Instance | None = None
+        self.initial_names: set[str] = set()
+        self.state_vars: list[Any] = []  # the state variables, in the state vector's order
+        self._initial: dict[str, Any] = {}
+        self._n_plain = 0  # outputs read from the FMU; then the derivative ports
+        self._der_ports: list[tuple[int, ...]] = []  # indices into the derivative vector
+
+    # -- build time -----------------------------------------------------------------------------
+    def check_params(self, p: Params) -> list[str]:
+        # the same rules for the shared options (those of fmu's other options pass)
+        out = FMUBlock.check_params(self, p.replace(output_derivatives=None))
+        if not p.der_port.isidentifier():
+            out.append(
+                f"parameter 'der_port': expected a port name (letters, digits, _), "
+                f"got {p.der_port!r:.40}"
+            )
+        return out
+
+    def configure(self, name: str, p: Params, base_dir: str) -> list[str]:
+        self.name = name
+        try:
+            path = (
+                build_builtin(p.plant, p.fmi_version)
+                if p.plant
+                else (Path(base_dir) / p.path).resolve()
+            )
+            info = read_fmu(
+                path,
+                p.ports,
+                parameters=dict(p.parameters or {}),
+                interface="model exchange",
+            )
+            me_problem = _model_exchange_problem(path, info)
+        except FMUError as e:
+            return [str(e)]
+        if me_problem:
+            return [me_problem]
+        md = info.md
+        ders = [d.variable for d in md.derivatives]
+        states = [v.derivative for v in ders]
+        if None in states:
+            v = ders[states.index(None)]
+            return [f"{path}: the state derivative '{v.name}' names no state (derivative=)"]
+        taken = {n for n, _ in (*info.inputs, *info.outputs)}
+        io_vars = {v.name for _, vs in (*info.inputs, *info.outputs) for v in vs}
+        problems = []
+        # derivative ports: the whole vector, and ports: entries naming derivative variables
+        der_ports: list[tuple[str, list[Any], tuple[int, ...]]] = []
+        index = {v.name: i for i, v in enumerate(ders)}
+        for port, names in dict(p.ports or {}).items():
+            is_der = [n in index and n not in io_vars for n in names]
+            if not any(is_der):
+                if port not in taken and names:
+                    problems.append(
+                        f"ports: '{port}' maps '{names[0]}', which is no input, output or "
+                        "state derivative of the FMU"
+                    )
+                continue
+            if not all(is_der):
+                other = names[is_der.index(False)]
+                problems.append(
+                    f"ports: '{port}' mixes state derivatives with '{other}', which is not "
+                    "one; map derivatives and other variables to separate ports"
+                )
+                continue
+            der_ports.append(
+                (port, [ders[index[n]] for n in names], tuple(index[n] for n in names))
+            )
+        if p.der_port in taken or any(p.der_port == n for n, _, _ in der_ports):
+            problems.append(
+                f"parameter 'der_port': the FMU already has a port '{p.der_port}'; give the "
+                "derivatives' port another name (der_port: ...)"
+            )
+        der_ports.insert(0, (p.der_port, ders, tuple(range(len(ders)))))
+        if problems:
+            return problems
+        # feedthrough of the derivative ports from <Derivatives>, then the user's override
+        port_of_input = {v.name: n for n, vs in info.inputs for v in vs}
+        deps = {d.variable.name: d.dependencies for d in md.derivatives}
+        feed = dict(info.feedthrough)
+        for port, vs, _ in der_ports:
+            acc: set[str] = set()
+            for v in vs:
+                if deps.get(v.name) is None:
+                    acc = None
+                    break
+                acc.update(port_of_input[x.name] for x in deps[v.name] if x.name in port_of_input)
+            feed[port] = None if acc is None else tuple(sorted(acc))
+        full = dataclasses.replace(
+            info, outputs=[*info.outputs, *((n, vs) for n, vs, _ in der_ports)], feedthrough=feed
+        )
+        bad = apply_feedthrough(full, dict(p.feedthrough or {}))
+        if bad:
+            return bad
+        self.info = info
+        self._n_plain = len(info.outputs)
+        self._der_ports = [idx for _, _, idx in der_ports]
+        self.inputs = _in_ports(info)
+        self.outputs = tuple(
+            Port(n, len(vs), ", ".join(v.name for v in vs), feedthrough=full.feedthrough[n])
+            for n, vs in full.outputs
+        )
+        self.state_vars = states
+        self.states = (State("x", len(states), doc=", ".join(v.name for v in states)),)
+        self.initial_names = {"x", *info.variables, *(n for n, _ in full.outputs), *taken}
+        return check_start_values(info, dict(p.parameters or {}), "parameters")
+
+    def traceable(self, p: Params) -> bool:
+        return False  # every call goes to the FMU
+
+    def initial_state(self, p: Params, given: dict[str, Any]) -> list[float]:
+        """The state variables' start values, overlaid with ``initial:`` (by port or variable
+        name; checked against the model description). At the run's start the FMU's own
+        states after Initialization Mode replace them (:meth:`initialize_state`)."""
+        given = dict(given or {})
+        bad = check_start_values(self.info, {k: v for k, v in given.items() if k != "x"}, "initial")
+        if bad:
+            raise ParamValueError("; ".join(bad), name=next(iter(given), None))
+        x = [start_float(v) or 0.0 for v in self.state_vars]
+        where = {v.name: i for i, v in enumerate(self.state_vars)}
+        for key, value in given.items():
+            vs = self.state_vars if key == "x" else variables_of(self.info, str(key))
+            vals = value if isinstance(value, list | tuple) else [value] * len(vs)
+            if len(vals) != len(vs):
+                raise ParamValueError(
+                    f"initial '{key}': expected {len(vs)} numbers, got {len(vals)}", name=key
+                )
+            for v, val in zip(vs, vals):
+                if v.name in where:
+                    x[where[v.name]] = float(val)
+        self._initial = {k: v for k, v in given.items() if k != "x"}
+        if "x" in given:  # the state vector itself: the start values of the state variables
+            self._initial.update({v.name: xi for v, xi in zip(self.state_vars, x)})
+        return x
+
+    # -- the run -----------------------------------------------------------------------------------
+    def setup(self, name: str, p: Params, base_dir: str) -> None:
+        """Instantiate the FMU (its Initialization Mode comes at :meth:`initialize_state`)."""
+        if self.inst is not None:
+            self.inst.close()
+            self.inst = None
+        try:
+            self.inst = _Instance(self.info, name, p, self._initial)
+        except FMUError:
+            raise
+        except Exception as e:
+            raise fmu_error(None, "instantiation", e) from None
+
+    def initialize_state(self, t0: float, x0: list[float], p: Params) -> list[float]:
+        """Initialization Mode at ``t0`` (s, ``solver.start``) and the event iteration; the
+        FMU's continuous states (``fmi2GetContinuousStates``) are the initial state."""
+        return self._live().initialize(t0)
+
+    def derivative(self, t, x, u, p) -> list[float]:
+        inst = self._live()
+        try:
+            inst.point(t, x, u)
+            return inst.derivatives()
+        except FMUError as e:
+            raise fmu_error(inst, f"derivatives at t={t:.6g} s", e) from None
+
+    def output(self, t, x, u, p) -> tuple:
+        inst = self._live()
+        try:
+            inst.point(t, x, u)
+            outs = inst.outputs()
+            d = inst.derivatives()
+        except FMUError as e:
+            raise fmu_error(inst, f"reading outputs at t={t:.6g} s", e) from None
+        return (*outs, *(tuple(d[i] for i in idx) for idx in self._der_ports))
+
+    def step(self, t, h, x, u, p) -> list[float]:
+        """RK4 from ``t`` to ``t + h`` (s) with ``p.substeps`` substeps and ``u`` held; the
+        substep holding ``nextEventTime`` is split there and the event handled at its time."""
+        inst = self._live()
+        end = t + h
+        te = inst.next_event
+        if te is None or _reached(te, end):  # no time event before the end: plain RK4
+            return rk4(self.derivative, t, h, x, u, p, p.substeps)
+        n = p.substeps
+        dt = h / n
+        ti, i, events = t, 0, 0
+        while ti < end:
+            nxt = end if i + 1 >= n else t + (i + 1) * dt  # the end of substep i
+            te = inst.next_event
+            if te is not None and te < nxt and not _reached(te, end):
+                if te > ti:
+                    x = rk4(self.derivative, ti, te - ti, x, u, p, 1)
+                    ti = te
+                events += 1
+                if events > MAX_EVENT_ITERATIONS:
+                    raise fmu_error(
+                        inst,
+                        f"step from t={t:.6g} s",
+                        FMUError(f"time events without end at t={ti:.6g} s"),
+                    )
+                x = inst.event(ti, x, u, f"the time event at t={ti:.6g} s")
+                continue
+            x = rk4(self.derivative, ti, nxt - ti, x, u, p, 1)
+            ti, i = nxt, i + 1
+        return x
+
+    def after_step(self, t, x, u, p) -> list[float]:
+        """The end of an accepted step at ``t`` (s): step, state and time events, and their
+        event iteration; returns the states (new ones where the event changed them)."""
+        return self._live().after_step(t, x, u)
+
+    def terminate(self, x: Any) -> None:
+        if self.inst is not None:
+            inst, self.inst = self.inst, None
+            inst.close()
+
+    def _live(self) -> _Instance:
+        if self.inst is None:
+            raise FMUError(
+                f"FMU block '{getattr(self, 'name', '?')}': the Model Exchange FMU is not "
+                "instantiated (it runs inside a run of the master only)"
+            )
+        return self.inst
+
+
+def _reached(t: float, te: float) -> bool:
+    """Whether time ``t`` (s) has reached the event time ``te`` (up to rounding of ``t``)."""
+    return t >= te - 1e-12 * max(1.0, abs(te))
+
+
+def _in_ports(info: FMUInfo) -> tuple[Port, ...]:
+    """The input ports, as the ``fmu`` block makes them (start values as defaults)."""
+
+    def default(vs):
+        starts = [start_float(v) for v in vs]
+        return None if any(s is None for s in starts) else tuple(starts)
+
+    return tuple(
+        Port(n, len(vs), ", ".join(v.name for v in vs), default=default(vs))
+        for n, vs in info.inputs
+    )
+
+
+def _model_exchange_problem(path: Path, info: FMUInfo) -> str | None:
+    """Why the FMU cannot run as a Model Exchange block (with what to do), or None."""
+    md = info.md
+    if md.modelExchange is None:
+        return (
+            f"{path}: the FMU offers no Model Exchange interface (co-simulation only): use type fmu"
+        )
+    clocks = [v.name for v in md.modelVariables if v.type == "Clock"]
+    if clocks:
+        return f"{path}: the FMU has FMI 3 Clocks ({', '.join(clocks[:6])}); they are not supported"
+    if not md.derivatives:
+        return (
+            f"{path}: the FMU has no continuous states (no <Derivatives>); "
+            "fmu_model_exchange integrates states: use type fmu for a co-simulation export"
+        )
+    ident = md.modelExchange.modelIdentifier
+    with zipfile.ZipFile(path) as z:
+        names = set(z.namelist())
+    folders = platform_folders(info.fmi_version)
+    if not any(
+        f"binaries/{f}/{ident}{x}" in names for f in folders for x in (".so", ".dylib", ".dll")
+    ):
+        return (
+            f"{path}: no Model Exchange binary '{ident}' for this platform "
+            f"({', '.join(folders)}): export it for this platform"
+        )
+    return None
+
+
+class _Instance(FMUHandle):
+    """A running Model Exchange instance: the ``fmu`` block's handle (typed input and output
+    buffers, start values, log, close) with the Model Exchange calls and the event state
+    (the event indicators after the last step, ``nextEventTime``)."""
+
+    def __init__(self, info: FMUInfo, name: str, p: Params, initial: dict[str, Any]):
+        from fmpy.fmi2 import FMU2Model, fmi2CallbackFunctions
+        from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE as AllocT
+        from fmpy.fmi2 import fmi2CallbackFreeMemoryTYPE as FreeT
+        from fmpy.fmi2 import fmi2CallbackLoggerTYPE as LoggerT
+        from fmpy.fmi3 import FMU3Model
+
+        self.info, self.name, self.log = info, name, []
+        self.fmu, self.instantiated, self.pending = None, False, True
+        md = info.md
+        v3 = self.v3 = info.fmi_version == 3
+        self._unzip_key, unzip = _extract(info.path)
+        try:
+            self.fmu = (FMU3Model if v3 else FMU2Model)(
+                guid=md.instantiationToken if v3 else md.guid,
+                unzipDirectory=unzip,
+                modelIdentifier=md.modelExchange.modelIdentifier,
+                instanceName=name,
+            )
+        except BaseException:
+            self._release_folder()
+            raise
+        f = self.fmu
+        try:
+            if v3:
+                f.instantiate(loggingOn=True, logMessage=lambda env, s, c, m: self._log(s, c, m))
+            else:
+                import fmpy.fmi2 as f2
+
+                cb = fmi2CallbackFunctions()
+                cb.logger = LoggerT(lambda env, inst, s, c, m: self._log(s, c, m))
+                cb.allocateMemory = AllocT(f2.calloc)
+                cb.freeMemory = FreeT(f2.free)
+                self._callbacks = cb  # kept alive with the instance (see FMUHandle)
+                f.instantiate(callbacks=cb, loggingOn=True)
+            self.instantiated = True
+            self._starts = self._start_values(p, initial)
+        except BaseException:
+            self.close()
+            raise
+        self.n_out = sum(len(vs) for _, vs in info.outputs)
+        self.out_slices, k = [], 0
+        for _, vs in info.outputs:
+            self.out_slices.append((k, k + len(vs)))
+            k += len(vs)
+        self._in_typed = _typed(f, v3, info.inputs, True)
+        self._out_typed = _typed(f, v3, info.outputs, False)
+        self._last_in = self._cached = None
+        self._derivs = None  # FMUHandle's output derivatives (co-simulation only)
+        # the Model Exchange hot path: raw functions, status checked, preallocated buffers
+        nx = self.nx = len(md.derivatives)
+        nz = self.nz = int(md.numberOfEventIndicators or 0)
+        fns, comp = f._functions, f.component
+        pre = "fmi3" if v3 else "fmi2"
+        der_name = "fmi3GetContinuousStateDerivatives" if v3 else "fmi2GetDerivatives"
+        set_time = _checked(f"{pre}SetTime", fns[f"{pre}SetTime"])
+        set_x = _checked(f"{pre}SetContinuousStates", fns[f"{pre}SetContinuousStates"])
+        get_dx = _checked(der_name, fns[der_name])
+        get_x = _checked(f"{pre}GetContinuousStates", fns[f"{pre}GetContinuousStates"])
+        get_z = _checked(f"{pre}GetEventIndicators", fns[f"{pre}GetEventIndicators"])
+        xb, dxb = (ctypes.c_double * nx)(), (ctypes.c_double * nx)()
+        zb = (ctypes.c_double * max(nz, 1))()
+        self._xb = xb
+        self._set_time = lambda t: set_time(comp, t)
+        self._set_x = lambda: set_x(comp, xb, nx)
+        self._get_dx = lambda: (get_dx(comp, dxb, nx), dxb[:nx])[1]
+        self._get_x = lambda: (get_x(comp, xb, nx), xb[:nx])[1]
+        self._get_z = (lambda: (get_z(comp, zb, nz), zb[:nz])[1]) if nz else list
+        self._at: tuple | None = None  # (t, x) last set on the FMU
+        self.z: list[float] = []
+        self.next_event: float | None = None
+
+    def initialize(self, t0: float) -> list[float]:
+        """Initialization Mode at ``t0`` with the start values, then the event iteration;
+        returns the continuous states."""
+        self.pending = False
+        f = self.fmu
+        try:
+            if self.v3:
+                f.enterInitializationMode(startTime=t0)
+            else:
+                f.setupExperiment(startTime=t0)
+                f.enterInitializationMode()
+            for vr, val, typ in self._starts:
+                self._set_start(vr, val, typ)
+            f.exitInitializationMode()
+            return self._event_iteration(t0)
+        except FMUError:
+            raise
+        except Exception as e:
+            raise fmu_error(self, f"initialization at t={t0:.6g} s", e) from None
+
+    def point(self, t: float, x: list[float], u) -> None:
+        """Make ``t``, ``x`` and ``u`` the FMU's time, states and inputs (calls skipped for
+        what it holds already)."""
+        if self._at is None or self._at[0] != t or self._at[1] != x:
+            self._set_time(t)
+            self._xb[: self.nx] = x
+            self._set_x()
+            self._at = (t, list(x))
+            self._cached = None
+        self.set_inputs(u)
+
+    def derivatives(self) -> list[float]:
+        return self._get_dx()
+
+    def after_step(self, t: float, x: list[float], u) -> list[float]:
+        """``CompletedIntegratorStep`` at ``t`` (s), then the event iteration where a step,
+        state or time event is due."""
+        try:
+            self.point(t, x, u)
+            enter, stop = self.fmu.completedIntegratorStep(True)
+            if stop:
+                raise FMUError(f"FMU '{self.name}' asked to terminate at t={t:.6g} s")
+            z = self._get_z()
+            crossed = [i for i, (a, b) in enumerate(zip(self.z, z)) if (a > 0.0) != (b > 0.0)]
+            timed = self.next_event is not None and _reached(t, self.next_event)
+        except Exception as e:  # an FMI status, or fmpy's exception for one
+            raise fmu_error(self, f"completing the step at t={t:.6g} s", e) from None
+        if not (enter or crossed or timed):
+            self.z = z
+            return x
+        what = "a step event" if enter else ("a state event" if crossed else "a time event")
+        return self.event(t, x, u, f"{what} at t={t:.6g} s", point=False)
+
+    def event(self, t: float, x: list[float], u, what: str, point: bool = True) -> list[float]:
+        """The event iteration at ``t`` (s) with states ``x`` and inputs ``u``; returns the
+        states after it."""
+        try:
+            if point:
+                self.point(t, x, u)
+            self.fmu.enterEventMode()
+            return self._event_iteration(t, x)
+        except Exception as e:  # an FMI status, or fmpy's exception for one
+            raise fmu_error(self, what, e) from None
+
+    def _event_iteration(self, t: float, x: list[float] | None = None) -> list[float]:
+        """In Event Mode: new discrete states until converged, Continuous-Time Mode, the
+        states read again where they changed (always after initialization)."""
+        f = self.fmu
+        changed = x is None
+        for _ in range(MAX_EVENT_ITERATIONS):
+            if self.v3:
+                more, stop, _, values, timed, te = f.updateDiscreteStates()
+            else:
+                more, stop, _, values, timed, te = f.newDiscreteStates()
+            if stop:
+                raise FMUError(f"FMU '{self.name}' asked to terminate at t={t:.6g} s")
+            changed = changed or bool(values)
+            if not more:
+                break
+        else:
+            raise FMUError(
+                f"the event iteration at t={t:.6g} s did not converge in "
+                f"{MAX_EVENT_ITERATIONS} iterations"
+            )
+        f.enterContinuousTimeMode()
+        self.next_event = float(te) if timed else None
+        if self.next_event is not None and not math.isfinite(self.next_event):
+            self.next_event = None
+        self._at = None
+        self._cached = None
+        if changed:
+            x = self._get_x()
+        self.z = self._get_z()
+        return list(x)
