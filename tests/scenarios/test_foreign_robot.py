@@ -350,3 +350,44 @@ def test_without_the_acceleration_the_metrics_move_several_times_more(metrics):
     tw, fo, no = metrics["twin"], metrics["foreign"], metrics["no_acceleration"]
     for m in METRICS:
         assert abs(no[m] - tw[m]) > 5 * abs(fo[m] - tw[m]), (m, no[m], fo[m], tw[m])
+
+
+FLAGSHIP_FOREIGN = EXAMPLE / "flagship_foreign.yaml"
+FLAGSHIP = ROOT / "scenarios" / "paper" / "proposed.yaml"
+
+
+@pytest.fixture(scope="module")
+def flagship_runs(arm_fmu):
+    """5 s of the flagship at h = 0.25 ms: with the foreign slave, and native under both
+    couplings."""
+    over = ["solver.stop=5.0", "solver.step=0.00025"]
+    runs = {
+        "foreign": api.run(api.load(FLAGSHIP_FOREIGN, [*over, f"slave.path={arm_fmu}"])),
+        "cosimulation": api.run(api.load(FLAGSHIP, [*over, "solver.coupling=cosimulation"])),
+        "monolithic": api.run(api.load(FLAGSHIP, over)),
+    }
+    for name, res in runs.items():
+        assert res.status == "complete", (name, res.run.get("error"))
+    return runs
+
+
+def test_in_the_flagship_the_swap_is_the_native_cosimulation_run(flagship_runs):
+    """The flagship needs no acceleration, so the swap is a port map and a sum: the foreign
+    FMU (its own RK4 of robot2dof's equations, held over the step) gives the native robot
+    under ``coupling: cosimulation`` bit for bit, and the dead-zone acts as in the native run."""
+    fo, co = flagship_runs["foreign"], flagship_runs["cosimulation"]
+    for sig in ("slave.q", "slave.qd", "master.q", "environment.tau", "slave_torque.y"):
+        assert np.array_equal(fo.signal(sig), co.signal(sig)), sig
+    assert fo.metrics == co.metrics
+    assert fo.metrics["deadzone_active1"] > 0.2
+
+
+def test_in_the_flagship_the_held_fmu_costs_little_at_a_quarter_millisecond(flagship_runs):
+    """Against the native flagship joined to the monolithic RK4 at the same h, the held FMU's
+    first-order coupling error: position RMSEs within 1 % (measured 0.4 %), the dead-zone's
+    active time within 0.02 (absolute)."""
+    fo, mo = flagship_runs["foreign"].metrics, flagship_runs["monolithic"].metrics
+    for m in ("rmse_q1", "rmse_q2"):
+        assert fo[m] == pytest.approx(mo[m], rel=0.01), (m, fo[m], mo[m])
+    for m in ("deadzone_active1", "deadzone_active2"):
+        assert abs(fo[m] - mo[m]) < 0.02, (m, fo[m], mo[m])
