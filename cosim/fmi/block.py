@@ -188,7 +188,8 @@ class FMUBlock(ExternalStateBlock):
         except FMUError:
             raise
         except Exception as e:
-            raise fmu_error(None, "instantiation", e) from None
+            what = f"instantiation of {self.info.path.name}"
+            raise fmu_error(None, what, e, name=self.name) from None
 
     def output(self, t, x: FMUHandle, u, p):
         if x.pending:

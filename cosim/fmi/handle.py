@@ -12,6 +12,7 @@ import atexit
 import contextlib
 import ctypes
 import hashlib
+import itertools
 import math
 import shutil
 import tempfile
@@ -25,15 +26,23 @@ from cosim.fmi.starts import start_entries
 from cosim.fmi.types import fmi_suffix, to_fmi
 
 _EXTRACTED: dict[str, list[Any]] = {}  # content hash -> [folder, instances using it]
+_PRIVATE = itertools.count()  # the private folders' numbers
 
 
-def _extract(path: Path) -> tuple[str, str]:
+def _extract(path: Path, private: bool = False) -> tuple[str, str]:
     """Unzip ``path`` once per file content for all its running instances; returns (key,
     folder). Every call is paired with :func:`_release`, which removes the folder when its
-    last instance is gone (and at exit, whatever is left)."""
+    last instance is gone (and at exit, whatever is left).
+
+    ``private``: a folder of this instance's own, for an FMU that declares
+    ``canBeInstantiatedOnlyOncePerProcess``: its binary is then a file of its own, which the
+    dynamic loader loads apart from every other instance's copy (a different file, so its
+    globals are its own), instead of a second instance sharing the first one's library."""
     from fmpy import extract
 
     key = hashlib.sha256(path.read_bytes()).hexdigest()
+    if private:
+        key += f":{next(_PRIVATE)}"
     entry = _EXTRACTED.get(key)
     if entry is None or not Path(entry[0]).is_dir():
         d = tempfile.mkdtemp(prefix="teleop-cosim-fmu-")
@@ -245,7 +254,8 @@ class FMUHandle:
         self.instantiated = False
         self.t_last = None
         md = info.md
-        self._unzip_key, unzip = _extract(info.path)
+        once = bool(getattr(md.coSimulation, "canBeInstantiatedOnlyOncePerProcess", False))
+        self._unzip_key, unzip = _extract(info.path, private=once)
         ident = md.coSimulation.modelIdentifier
         v3 = info.fmi_version == 3
         cls = FMU3Slave if v3 else FMU2Slave
@@ -298,6 +308,14 @@ class FMUHandle:
         except FMUError:
             self.close()
             raise
+        try:
+            self._buffers(info, f, v3, name)
+        except BaseException:
+            self.close()
+            raise
+
+    def _buffers(self, info: FMUInfo, f: Any, v3: bool, name: str) -> None:
+        """The value-reference and value buffers and the raw stepping call, built once."""
         # initialized at its first communication point (solver.start), see initialize()
         self.pending = True
         self.t_start: float | None = None
@@ -351,12 +369,16 @@ class FMUHandle:
                 for vr, val, typ in self._config:
                     self._set_start(vr, val, typ)
                 f.exitConfigurationMode()
+            if not v3:
+                f.setupExperiment(startTime=t0)
+            before, during = self._by_state(self._starts)
+            for vr, val, typ in before:  # in the Instantiated state
+                self._set_start(vr, val, typ)
             if v3:
                 f.enterInitializationMode(startTime=t0)
             else:
-                f.setupExperiment(startTime=t0)
                 f.enterInitializationMode()
-            for vr, val, typ in self._starts:
+            for vr, val, typ in during:
                 self._set_start(vr, val, typ)
             f.exitInitializationMode()
         except FMUError:
@@ -364,6 +386,22 @@ class FMUHandle:
         except Exception as e:
             raise fmu_error(self, f"initialization at t={t0:.6g} s", e) from None
         self.t_start = t0
+
+    def _by_state(self, starts: list) -> tuple[list, list]:
+        """``starts`` split by the state FMI lets them be set in (the rule fmpy's
+        simulate_fmu follows): inputs and variables with ``initial`` exact or approx in the
+        Instantiated state, before Initialization Mode (an ``approx`` value only there); the
+        others (tunable variables calculated by the FMU) in Initialization Mode."""
+        var = {(v.valueReference, v.type): v for v in self.info.md.modelVariables}
+        before, during = [], []
+        for e in starts:
+            v = var.get((e[0], e[2]))
+            early = v is not None and (
+                v.causality == "input"
+                or (v.variability != "constant" and v.initial in ("approx", "exact"))
+            )
+            (before if early else during).append(e)
+        return before, during
 
     def _log(self, status, category, message) -> None:
         def s(b):
@@ -395,15 +433,20 @@ class FMUHandle:
         getattr(self.fmu, "set" + fmi_suffix(typ, self.info.fmi_version))([vr], vals)
 
     # -- hot path -----------------------------------------------------------------------------
+    _nan_in = False  # the inputs last set hold a NaN
+
     def set_inputs(self, u) -> None:
         # the master hands over the same tuples while a value is unchanged: list equality
-        # short-cuts on identity, so an unchanged input costs one comparison, no FMI call
-        if u == self._last_in:
+        # short-cuts on identity, so an unchanged input costs one comparison, no FMI call.
+        # "Unchanged" is C's ==, under which a NaN never equals itself (the compiled
+        # engine's rule): inputs holding a NaN are set again at every call
+        if u == self._last_in and not self._nan_in:
             return
         flat = [v for port in u for v in port]
         for g in self._in_typed:
             g.put(flat)
         self._last_in = u[:]
+        self._nan_in = any(x != x for x in flat)
         self._cached = None
 
     def outputs(self) -> tuple:
@@ -447,9 +490,13 @@ class FMUHandle:
             _release(key)
 
 
-def fmu_error(handle: FMUHandle | None, what: str, e: Exception) -> FMUError:
+def fmu_error(
+    handle: FMUHandle | None, what: str, e: Exception, name: str | None = None
+) -> FMUError:
+    """The error of a failed FMI call or phase ``what``, with the FMU's last log messages;
+    ``name`` names the block where there is no handle yet (instantiation)."""
     log = ""
     if handle is not None and handle.log:
         log = "\n  FMU log:\n    " + "\n    ".join(handle.log[-10:])
-    name = handle.name if handle is not None else "?"
+    name = handle.name if handle is not None else (name or "?")
     return FMUError(f"FMU block '{name}': {what} failed: {e}{log}")
