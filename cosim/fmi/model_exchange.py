@@ -19,25 +19,38 @@ engine calls its methods (the diagram runs as generated Python).
 Ports: inputs and outputs as the ``fmu`` block makes them (:func:`cosim.fmi.model.read_fmu`:
 ``q[1]``/``q_1`` grouping, ``ports:`` map, ``feedthrough:`` override), plus the state
 derivatives: the whole vector as ``der`` (renamed by ``der_port``), its feedthrough from the
-``<Derivatives>`` dependencies (all inputs where they are not given), and ports of named
-derivative variables by ``ports:`` (``ports: {acc: ["der(qd[1])", "der(qd[2])"]}``).
+``<Derivatives>`` dependencies (all inputs where they are not given), ports of named
+derivative variables by ``ports:`` (``ports: {acc: ["der(qd[1])", "der(qd[2])"]}``), and
+automatic ports of the derivative variables named ``der(...)`` that are no input, output or
+``ports:`` entry (:func:`derivative_groups`): ``der(h)`` is the port ``der_h``,
+``der(q[1])``, ``der(q[2])`` (or ``der(q_1)``, ``der(q_2)``) the port ``der_q`` of 2, each
+with its feedthrough from ``<Derivatives>``; a name another port has already is not made
+again (those derivatives are in the whole vector only).
 
 Events, after every accepted communication step (the engine's ``after_step`` hook, at the
-next communication point ``t_{k+1}``): ``fmi2CompletedIntegratorStep`` (its enterEventMode
-flag: step events), the event indicators against their values after the last step (a sign
-change: a state event, handled at the end of the step in which it occurs, so located to
-``h``), and ``nextEventTime`` reached (time events). Each runs the event iteration
-(``EnterEventMode``, ``NewDiscreteStates``/``UpdateDiscreteStates`` until no new discrete
-states are needed, ``EnterContinuousTimeMode``) and reads the states again where
-``valuesOfContinuousStatesChanged``. Under ``cosimulation`` the block's own step splits its
-RK4 substeps at ``nextEventTime``, so a time event is handled at its time; under
+next communication point ``t_{k+1}``): ``fmi2CompletedIntegratorStep`` /
+``fmi3CompletedIntegratorStep`` (its enterEventMode flag: step events), the event
+indicators (``fmi2GetEventIndicators`` / ``fmi3GetEventIndicators``) against their values
+after the last step (a sign change: a state event, handled at the end of the step in which
+it occurs, so located to ``h``), and ``nextEventTime`` reached (time events). Each runs the
+event iteration (``EnterEventMode``, ``fmi2NewDiscreteStates`` / ``fmi3UpdateDiscreteStates``
+until no new discrete states are needed, ``EnterContinuousTimeMode``) and reads the states
+again where ``valuesOfContinuousStatesChanged``. Under ``cosimulation`` the block's own
+step splits its RK4 substeps at ``nextEventTime``, so a time event is handled at its time; under
 ``monolithic`` (one RK4 step of the whole diagram) it is handled at the end of the step that
 contains it, up to one step late.
 
-Initialization: at ``solver.start`` the FMU enters and leaves Initialization Mode with the
-start values of ``parameters:`` and ``initial:`` (by port or variable name) set, runs the
-event iteration, and its continuous states become the engine's initial ``x``. The FMU is
-terminated and freed at the end of the run, also when the run failed.
+Initialization: at ``solver.start``, as the ``fmu`` block's handle does
+(:meth:`~cosim.fmi.handle.FMUHandle.initialize`), FMI 3 structural parameters are set in
+Configuration Mode (``fmi3EnterConfigurationMode`` ... ``fmi3ExitConfigurationMode``), then
+the FMU enters and leaves Initialization Mode with the other start values of
+``parameters:`` and ``initial:`` (by port or variable name) set, runs the event iteration,
+and its continuous states become the engine's initial ``x``. The FMU is terminated and
+freed at the end of the run, also when the run failed.
+
+FMI 3 arrays: inputs and outputs as in the ``fmu`` block (sized by the structural
+parameters' values in ``parameters:``, one setter or getter call with ``nValues``
+elements); array states are refused at validation (the states are scalars).
 """
 
 from __future__ import annotations
@@ -45,6 +58,7 @@ from __future__ import annotations
 import ctypes
 import dataclasses
 import math
+import re
 import zipfile
 from pathlib import Path
 from typing import Any
@@ -63,13 +77,21 @@ from cosim.engine.registry import register
 from cosim.errors import FMUError
 from cosim.fmi.block import FMUBlock, build_builtin
 from cosim.fmi.handle import FMUHandle, _checked, _extract, _typed, fmu_error
-from cosim.fmi.model import FMUInfo, apply_feedthrough, platform_folders, read_fmu, variables_of
+from cosim.fmi.model import (
+    INDEXED_NAMES,
+    FMUInfo,
+    apply_feedthrough,
+    platform_folders,
+    read_fmu,
+    variables_of,
+)
 from cosim.fmi.starts import check_start_values
-from cosim.fmi.types import start_float
+from cosim.fmi.types import start_float, start_floats
 
 #: the options of ``type: fmu`` that apply here, with its declarations and checks
 SHARED = ("path", "plant", "fmi_version", "parameters", "ports", "feedthrough")
 MAX_EVENT_ITERATIONS = 100  # NewDiscreteStates calls of one event before it is an error
+_DER_NAME = re.compile(r"^der\((?P<inner>.+)\)$")  # a state derivative named der(x)
 
 
 @register("fmu_model_exchange")
@@ -79,7 +101,8 @@ class ModelExchangeBlock(ContinuousBlock):
     Give ``path`` (relative to the scenario file) or ``plant`` (a built-in plant, built on
     first use; ``fmi_version`` 2 or 3). ``parameters``, ``ports``, ``feedthrough`` and
     ``initial`` as for ``type: fmu``; ``der_port`` names the output port of the state
-    derivatives (default ``der``). The block's state is the FMU's continuous states.
+    derivatives (default ``der``), and derivatives named ``der(q[1])``, ``der(q[2])`` are
+    also the port ``der_q``. The block's state is the FMU's continuous states.
     """
 
     params = (
@@ -169,6 +192,12 @@ class ModelExchangeBlock(ContinuousBlock):
         der_ports.insert(0, (p.der_port, ders, tuple(range(len(ders)))))
         if problems:
             return problems
+        # der(q[1]), der(q[2]) -> der_q: the derivatives that are no port yet, by name
+        used = {n for n, _, _ in der_ports} | taken
+        mapped = io_vars | {v.name for _, vs, _ in der_ports[1:] for v in vs}
+        for port, idx in derivative_groups(ders, mapped):
+            if port not in used:  # a port of that name exists: in the whole vector only
+                der_ports.append((port, [ders[i] for i in idx], idx))
         # feedthrough of the derivative ports from <Derivatives>, then the user's override
         port_of_input = {v.name: n for n, vs in info.inputs for v in vs}
         deps = {d.variable.name: d.dependencies for d in md.derivatives}
@@ -192,7 +221,7 @@ class ModelExchangeBlock(ContinuousBlock):
         self._der_ports = [idx for _, _, idx in der_ports]
         self.inputs = _in_ports(info)
         self.outputs = tuple(
-            Port(n, len(vs), ", ".join(v.name for v in vs), feedthrough=full.feedthrough[n])
+            Port(n, info.port_size(vs), _labels(info, vs), feedthrough=full.feedthrough[n])
             for n, vs in full.outputs
         )
         self.state_vars = states
@@ -215,6 +244,8 @@ class ModelExchangeBlock(ContinuousBlock):
         where = {v.name: i for i, v in enumerate(self.state_vars)}
         for key, value in given.items():
             vs = self.state_vars if key == "x" else variables_of(self.info, str(key))
+            if not any(v.name in where for v in vs):
+                continue  # no state (an FMI 3 array among them): a start value only
             vals = value if isinstance(value, list | tuple) else [value] * len(vs)
             if len(vals) != len(vs):
                 raise ParamValueError(
@@ -239,7 +270,8 @@ class ModelExchangeBlock(ContinuousBlock):
         except FMUError:
             raise
         except Exception as e:
-            raise fmu_error(None, "instantiation", e) from None
+            what = f"instantiation of {self.info.path.name}"
+            raise fmu_error(None, what, e, name=name) from None
 
     def initialize_state(self, t0: float, x0: list[float], p: Params) -> list[float]:
         """Initialization Mode at ``t0`` (s, ``solver.start``) and the event iteration; the
@@ -314,21 +346,71 @@ class ModelExchangeBlock(ContinuousBlock):
         return self.inst
 
 
+def derivative_groups(ders: list[Any], skip: set[str]) -> list[tuple[str, tuple[int, ...]]]:
+    """The automatic ports of the state derivatives named ``der(x)``: ``der(h)`` makes
+    ``der_h``, ``der(q[1])``, ``der(q[2])`` (or ``der(q_1)``, ``der(q_2)``) make ``der_q``
+    in index order (the base's non-word characters as ``_``, as the output ports are
+    grouped); ``(port, indices into ders)``. Variables named in ``skip`` (inputs, outputs,
+    ``ports:`` entries) and derivatives not named ``der(...)`` are left out."""
+    groups: dict[str, list[tuple[int, int]]] = {}
+    for k, v in enumerate(ders):
+        m = _DER_NAME.match(v.name)
+        if v.name in skip or m is None:
+            continue
+        inner = m["inner"].strip()
+        for pat in INDEXED_NAMES:
+            mi = pat.match(inner)
+            if mi:
+                base, i = mi["base"], int(mi["i"])
+                break
+        else:
+            base, i = inner, 0
+        groups.setdefault("der_" + re.sub(r"\W", "_", base), []).append((i, k))
+    return [(port, tuple(k for _, k in sorted(items))) for port, items in groups.items()]
+
+
+def event_indicator_count(info: FMUInfo) -> int:
+    """The number of event indicator values (``nEventIndicators`` of
+    ``fmi3GetEventIndicators``): FMI 2's ``numberOfEventIndicators``; FMI 3's
+    ``<EventIndicator>`` variables, an array at its size resolved from the scenario's
+    structural parameters (fmpy's own count takes their start values)."""
+    if info.fmi_version == 3:
+        return sum(info.size(e.variable) for e in info.md.eventIndicators)
+    return int(info.md.numberOfEventIndicators or 0)
+
+
 def _reached(t: float, te: float) -> bool:
     """Whether time ``t`` (s) has reached the event time ``te`` (up to rounding of ``t``)."""
     return t >= te - 1e-12 * max(1.0, abs(te))
 
 
+def _split_structural(info: FMUInfo, starts: list[tuple[int, Any, str]]) -> tuple[list, list]:
+    """The start values ``(value reference, value, type)`` split as the co-simulation
+    handle splits them: FMI 3 structural parameters (set in Configuration Mode by
+    :meth:`FMUHandle.initialize`), and the others (set in Initialization Mode)."""
+    if info.fmi_version != 3:
+        return [], starts
+    structural = {
+        v.valueReference for v in info.md.modelVariables if v.causality == "structuralParameter"
+    }
+    return [e for e in starts if e[0] in structural], [e for e in starts if e[0] not in structural]
+
+
+def _labels(info: FMUInfo, vs: list[Any]) -> str:
+    """A port's variables for its doc: ``q[1], q[2]``, an FMI 3 array as ``u[3]``."""
+    return ", ".join(info.label(v) for v in vs)
+
+
 def _in_ports(info: FMUInfo) -> tuple[Port, ...]:
-    """The input ports, as the ``fmu`` block makes them (start values as defaults)."""
+    """The input ports, as the ``fmu`` block makes them (start values as defaults; an FMI 3
+    array's elements as many as its resolved size)."""
 
     def default(vs):
-        starts = [start_float(v) for v in vs]
-        return None if any(s is None for s in starts) else tuple(starts)
+        starts = [start_floats(v, info.size(v)) for v in vs]
+        return None if any(s is None for s in starts) else tuple(x for s in starts for x in s)
 
     return tuple(
-        Port(n, len(vs), ", ".join(v.name for v in vs), default=default(vs))
-        for n, vs in info.inputs
+        Port(n, info.port_size(vs), _labels(info, vs), default=default(vs)) for n, vs in info.inputs
     )
 
 
@@ -346,6 +428,13 @@ def _model_exchange_problem(path: Path, info: FMUInfo) -> str | None:
         return (
             f"{path}: the FMU has no continuous states (no <Derivatives>); "
             "fmu_model_exchange integrates states: use type fmu for a co-simulation export"
+        )
+    arrays = [d.variable.name for d in md.derivatives if getattr(d.variable, "dimensions", None)]
+    if arrays:
+        return (
+            f"{path}: the state derivative(s) {', '.join(arrays[:6])} are FMI 3 arrays; "
+            "fmu_model_exchange takes scalar states only: export the states as scalars, or "
+            "use the co-simulation interface (type fmu)"
         )
     ident = md.modelExchange.modelIdentifier
     with zipfile.ZipFile(path) as z:
@@ -377,7 +466,9 @@ class _Instance(FMUHandle):
         self.fmu, self.instantiated, self.pending = None, False, True
         md = info.md
         v3 = self.v3 = info.fmi_version == 3
-        self._unzip_key, unzip = _extract(info.path)
+        # an FMU instantiable once per process: a copy of the library of its own (handle.py)
+        once = bool(getattr(md.modelExchange, "canBeInstantiatedOnlyOncePerProcess", False))
+        self._unzip_key, unzip = _extract(info.path, private=once)
         try:
             self.fmu = (FMU3Model if v3 else FMU2Model)(
                 guid=md.instantiationToken if v3 else md.guid,
@@ -402,22 +493,25 @@ class _Instance(FMUHandle):
                 self._callbacks = cb  # kept alive with the instance (see FMUHandle)
                 f.instantiate(callbacks=cb, loggingOn=True)
             self.instantiated = True
-            self._starts = self._start_values(p, initial)
+            # FMI 3 structural parameters go in Configuration Mode (FMUHandle.initialize)
+            self._config, self._starts = _split_structural(info, self._start_values(p, initial))
         except BaseException:
             self.close()
             raise
-        self.n_out = sum(len(vs) for _, vs in info.outputs)
+        # value buffers: FMI 3 arrays at their resolved sizes (structural parameters)
+        sizes = {v.name: info.size(v) for _, vs in (*info.inputs, *info.outputs) for v in vs}
+        self.n_out = sum(info.port_size(vs) for _, vs in info.outputs)
         self.out_slices, k = [], 0
         for _, vs in info.outputs:
-            self.out_slices.append((k, k + len(vs)))
-            k += len(vs)
-        self._in_typed = _typed(f, v3, info.inputs, True)
-        self._out_typed = _typed(f, v3, info.outputs, False)
+            self.out_slices.append((k, k + info.port_size(vs)))
+            k += info.port_size(vs)
+        self._in_typed = _typed(f, v3, info.inputs, True, sizes)
+        self._out_typed = _typed(f, v3, info.outputs, False, sizes)
         self._last_in = self._cached = None
         self._derivs = None  # FMUHandle's output derivatives (co-simulation only)
         # the Model Exchange hot path: raw functions, status checked, preallocated buffers
         nx = self.nx = len(md.derivatives)
-        nz = self.nz = int(md.numberOfEventIndicators or 0)
+        nz = self.nz = event_indicator_count(info)
         fns, comp = f._functions, f.component
         pre = "fmi3" if v3 else "fmi2"
         der_name = "fmi3GetContinuousStateDerivatives" if v3 else "fmi2GetDerivatives"
@@ -439,24 +533,16 @@ class _Instance(FMUHandle):
         self.next_event: float | None = None
 
     def initialize(self, t0: float) -> list[float]:
-        """Initialization Mode at ``t0`` with the start values, then the event iteration;
-        returns the continuous states."""
-        self.pending = False
-        f = self.fmu
+        """The co-simulation handle's initialization at ``t0`` (s): FMI 3 structural
+        parameters in Configuration Mode (``fmi3EnterConfigurationMode`` ...
+        ``fmi3ExitConfigurationMode``), the other start values in Initialization Mode; then
+        the event iteration (the FMU leaves Initialization Mode into Event Mode). Returns
+        the continuous states."""
+        FMUHandle.initialize(self, t0)
         try:
-            if self.v3:
-                f.enterInitializationMode(startTime=t0)
-            else:
-                f.setupExperiment(startTime=t0)
-                f.enterInitializationMode()
-            for vr, val, typ in self._starts:
-                self._set_start(vr, val, typ)
-            f.exitInitializationMode()
             return self._event_iteration(t0)
-        except FMUError:
-            raise
-        except Exception as e:
-            raise fmu_error(self, f"initialization at t={t0:.6g} s", e) from None
+        except Exception as e:  # an FMI status, or fmpy's exception for one
+            raise fmu_error(self, f"the event iteration at t={t0:.6g} s", e) from None
 
     def point(self, t: float, x: list[float], u) -> None:
         """Make ``t``, ``x`` and ``u`` the FMU's time, states and inputs (calls skipped for

@@ -226,11 +226,78 @@ def test_ball_der_port_and_input_feedthrough(ball_dir):
         "step_events": (),
         "dx": ("f",),
         "acc": ("f",),
+        "der_h": (),  # der(v) is in acc, so no der_v
     }
     res = run(text, ball_dir)
     np.testing.assert_array_equal(res["ball.dx[0]"], res["ball.v[0]"])
     np.testing.assert_allclose(res["ball.acc[0]"], 2 * res.time - G1, rtol=0, atol=1e-12)
     np.testing.assert_array_equal(res["ball.dx[1]"], res["ball.acc[0]"])
+
+
+@pytest.fixture(scope="module")
+def osc_dir(tmp_path_factory) -> Path:
+    """A folder with osc2.fmu (data/model_exchange/osc2.c: two oscillators and an
+    integral, FMI 2.0 Model Exchange, derivatives der(q[1]), der(p_1), der(s))."""
+    d = tmp_path_factory.mktemp("osc")
+    src = DATA / "model_exchange"
+    _zip(d, "osc2.fmu", src / "osc2.c", (src / "osc2.xml").read_text(), "osc2")
+    return d
+
+
+def test_derivative_ports_grouped_by_name(osc_dir):
+    """der(q[1]), der(q[2]) make the port der_q and der(p_1), der(p_2) der_p (in index
+    order, beside the whole vector der), their feedthrough from <Derivatives> (der(p_i)
+    depends on u[i]); der(s), an output, stays the output port it is (no der_s). The
+    values: der_q = p and der_p = u - w^2 q (w = 1, 2), and the run is the analytic
+    oscillator q[i] = cos(w[i] t) to RK4's accuracy (h^4)."""
+    text = """
+    blocks:
+      push: {type: expression, params: {expr: ["0.0", "0.5 * t"]}}
+      osc: {type: fmu_model_exchange, params: {path: osc2.fmu}}
+    connections: [push.y -> osc.u]
+    solver: {step: 0.01, stop: 2.0}
+    """
+    dg = api.validate(api.loads(textwrap.dedent(text), filename="t.yaml", base_dir=str(osc_dir)))
+    blk = dg.nodes["osc"].block
+    ports = {p.name: (p.size, p.doc, blk.feedthrough_of(p)) for p in blk.outputs}
+    assert ports["der_q"] == (2, "der(q[1]), der(q[2])", ())
+    assert ports["der_p"] == (2, "der(p_1), der(p_2)", ("u",))
+    assert ports["der"][0] == 5 and ports["der"][2] == ("u",)
+    assert "der_s" not in ports and "der(s)" in [p.doc for p in blk.outputs if p.size == 1]
+    res = run(text, osc_dir)
+    t = res.time
+    for i, w in enumerate((1.0, 2.0)):
+        q, p = res[f"osc.q[{i}]"], res[f"osc.p[{i}]"]
+        np.testing.assert_array_equal(res[f"osc.der_q[{i}]"], p)
+        np.testing.assert_array_equal(res[f"osc.der[{i}]"], p)
+        u = 0.5 * t if i == 1 else 0.0 * t
+        np.testing.assert_allclose(res[f"osc.der_p[{i}]"], u - w * w * q, rtol=0, atol=1e-15)
+        np.testing.assert_array_equal(res[f"osc.der[{i + 2}]"], res[f"osc.der_p[{i}]"])
+    # q1 = cos t (u1 = 0); q2 = cos 2t + (0.5 t - sin(2t) / 4) / 4 (u2 = 0.5 t)
+    np.testing.assert_allclose(res["osc.q[0]"], np.cos(t), rtol=0, atol=1e-9)
+    q2 = np.cos(2 * t) + (0.5 * t - np.sin(2 * t) / 4) / 4
+    np.testing.assert_allclose(res["osc.q[1]"], q2, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(res["osc.s[0]"], np.sin(t), rtol=0, atol=1e-9)
+
+
+def test_derivative_ports_mapped_or_taken_are_not_grouped(osc_dir):
+    """A derivative named in ``ports:`` is left out of the automatic port of its name, and
+    an automatic name taken by another port (``der_port: der_q``) is not made again (the
+    derivatives stay in the whole vector)."""
+    text = """
+    blocks:
+      osc:
+        type: fmu_model_exchange
+        params: {path: osc2.fmu, der_port: der_q, ports: {acc: ["der(p_2)"]}}
+    connections: []
+    solver: {step: 0.01, stop: 0.1}
+    """
+    dg = api.validate(api.loads(textwrap.dedent(text), filename="t.yaml", base_dir=str(osc_dir)))
+    blk = dg.nodes["osc"].block
+    ports = {p.name: p.doc for p in blk.outputs}
+    assert ports["der_q"].count("der(") == 5  # the whole vector, under the name asked for
+    assert ports["der_p"] == "der(p_1)"
+    assert ports["acc"] == "der(p_2)"
 
 
 def test_ball_fmu_is_valid(ball_dir):
