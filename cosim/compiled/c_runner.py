@@ -183,6 +183,8 @@ class CRunner:
                 if status == 2:
                     self._raise(master, S, E, EI)
         finally:
+            for g in tr.fmus:  # a Model Exchange block's state back to Python (me_code)
+                getattr(g, "release", lambda: None)()
             vals = dict(ns)  # the init's names (an FMU's handle), then the C code's
             vals.update(zip(tr.doubles, S))
             vals.update(zip(tr.longs, list(SI)[2:]))

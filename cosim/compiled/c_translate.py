@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from blocks.discrete import noise_values, sample_index
-from cosim.compiled import fmu_code
+from cosim.compiled import fmu_code, me_code
 from cosim.engine.block import only_instant
 
 # -O0 compiles the paper's run in 0.15 s (-O2: 1 s) and runs it in 0.03 s (-O2: 0.02 s): for
@@ -593,7 +593,7 @@ def translate(source: str, glb: dict, owners: dict, ncol: int, loop_sizes: dict)
     longs = [n for n in names if _is_long(n)]
     doubles = [n for n in names if not _is_long(n) and not n.endswith("sing")]
     sings = [n for n in names if n.endswith("sing")]
-    out = [HEADER, *([fmu_code.C_HEADER] if tr.fmus else []), f"#define NCOL {ncol}"]
+    out = [HEADER, *([me_code.FMU_HEADERS] if tr.fmus else []), f"#define NCOL {ncol}"]
     save = [f"S[{i}] = {n};" for i, n in enumerate(doubles)]
     save += [f"SI[{i + 2}] = {n};" for i, n in enumerate(longs)]
     load = [f"{n} = S[{i}];" for i, n in enumerate(doubles)]

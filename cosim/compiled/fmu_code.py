@@ -39,7 +39,7 @@ from cosim.fmi.handle import _checked, fmu_error
 
 #: ``EI[0]`` of a failed FMI call (after c_translate's ERR_* kinds)
 ERR_FMU = 6
-SLOTS = 8  # pointers per FMU in FX (see C_HEADER)
+SLOTS = 16  # pointers per FMU in FX (see C_HEADER; a Model Exchange block uses 13)
 _REAL = {2: "Real", 3: "Float64"}
 # E[2], which call failed: (FMI call, what the block was doing)
 SET_OUT, GET, SET_STEP, DO_STEP, TERMINATE = 0, 1, 2, 3, 4
@@ -66,6 +66,9 @@ class FMUCall:
     """The generated code's handle on one FMU block: its ``output`` (flat scalars) and
     ``step`` (the generated Python calls the block's own methods through it)."""
 
+    METHODS = ("output", "step")
+    HANDLE = 1  # the first argument: the FMU's handle (a Python object, not a C value)
+
     def __init__(self, b: int, blk: FMUBlock, p: Any, in_sizes: list[int], out_sizes: list[int]):
         self.b, self.block, self.params = b, blk, p
         self.in_sizes, self.out_sizes = list(in_sizes), list(out_sizes)
@@ -81,6 +84,10 @@ class FMUCall:
     def step(self, x: Any, t: float, h: float, *u: tuple) -> None:
         """The block's ``step(t, h, x, u, p)`` (t, h in s, ``u`` a tuple per input port)."""
         self.block.step(t, h, x, u, self.params)
+
+    def c_lines(self, method: str, args: list[str], targets: list[str]) -> list[str]:
+        """The C statements of one call (:func:`c_lines`)."""
+        return c_lines(self, method, args, targets)
 
 
 # -- generation (cosim.compiled.generator) ------------------------------------------------------
@@ -214,19 +221,19 @@ def translate_call(tr: Any, tgt: ast.expr, val: ast.expr, depth: int) -> bool:
     if not (isinstance(f, ast.Attribute) and isinstance(f.value, ast.Name)):
         return False
     g = tr.glb.get(f.value.id)
-    if not isinstance(g, FMUCall) or f.attr not in ("output", "step"):
+    if not isinstance(g, FMUCall) or f.attr not in g.METHODS:
         return False
     if g not in tr.fmus:  # its place in FX
         g.index = len(tr.fmus)
         tr.fmus.append(g)
-    if isinstance(val.args[0], ast.Name):
+    if g.HANDLE and isinstance(val.args[0], ast.Name):
         tr.handles.add(val.args[0].id)  # a Python object: never a C variable
-    args = []  # t, [h,] the inputs' elements: not the handle
-    for a in val.args[1:]:
+    args = []  # t, [h,] [the states,] the inputs' elements: not the handle
+    for a in val.args[g.HANDLE :]:
         args += [tr.expr(e, None) for e in (a.elts if isinstance(a, ast.Tuple) else [a])]
     targets = [e.id for e in tgt.elts] if isinstance(tgt, ast.Tuple) else []
     tr.names.update(targets)
-    for ln in c_lines(g, f.attr, args, targets):
+    for ln in g.c_lines(f.attr, args, targets):
         tr.emit(ln, depth)
     return True
 
@@ -266,6 +273,9 @@ def bind(fmus: list[FMUCall], X: list, t0: float) -> tuple[Any, list]:
     FX = (ctypes.c_void_p * max(1, SLOTS * len(fmus)))()
     keep: list = []
     for g in fmus:
+        if hasattr(g, "bind"):  # a Model Exchange block (cosim.compiled.me_code.MECall)
+            keep += g.bind(FX, X)
+            continue
         x = X[g.b]
         if x.pending:
             x.initialize(t0)
@@ -308,6 +318,8 @@ def raise_error(fmus: list[FMUCall], X: list, E: Any) -> None:
     """Raise the :class:`FMUError` of the FMI call the C code stopped at (``E[1..5]``: the
     FMU's index, which call, its status, t and h in s), worded as the Python backend's."""
     g = fmus[int(E[1])]
+    if hasattr(g, "raise_error"):  # a Model Exchange block
+        g.raise_error(X, E)
     x = X[g.b]
     what, status, t, h = int(E[2]), int(E[3]), E[4], E[5]
     if what == TERMINATE:

@@ -35,7 +35,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from cosim.compiled import fmu_code
+from cosim.compiled import fmu_code, me_code
 from cosim.compiled.loop_code import emit_loop
 from cosim.compiled.program import IDENT_RE, Program, Stmt
 from cosim.compiled.reuse import keep, lookup, structure_key, symbolic_params
@@ -221,7 +221,9 @@ class Generator:
                 lambda pp: blk.output(t, x, self.inputs_of(b), pp),
                 lambda v: self._valid(v, sizes),
             )
-        if ys is None and self.external[b] and fmu_code.c_capable(blk):  # FMI calls, C too
+        if ys is None and me_code.c_capable(blk):  # a Model Exchange FMU's calls, C too
+            ys = me_code.emit_output(self, b, t, x)
+        elif ys is None and self.external[b] and fmu_code.c_capable(blk):  # FMI calls, C too
             self.concrete.add(b)
             ys = fmu_code.emit_output(self, b, t, x)
         if ys is None:
@@ -276,6 +278,8 @@ class Generator:
                 lambda pp: traced(x, self.inputs_of(b), pp),
                 lambda v: self._valid([v], [n]),
             )
+        if vals is None and me_code.c_capable(blk):  # a Model Exchange FMU's calls, C too
+            vals = me_code.emit_state(self, b, what, t, x, h)
         if vals is None:
             self.concrete.add(b)
             r = self._method_call(b, what, t, x, h)
@@ -478,8 +482,13 @@ class Generator:
                 L(f"_te = {t0!r} + (k + 1) * {h!r}")
             for b in after:
                 P.owner = (c.names[b], "step")
-                r = self._method_call(b, "after_step", self.sym("_te"), self.state_of(b))
-                self.set_state(b, [P.let(f"{r.text}[{j}]", r.region) for j in range(len(c.x0[b]))])
+                if me_code.c_capable(c.blocks[b]):  # a Model Exchange FMU's calls, C too
+                    te, xb = self.sym("_te"), self.state_of(b)
+                    self.set_state(b, me_code.emit_state(self, b, "after_step", te, xb))
+                else:
+                    r = self._method_call(b, "after_step", self.sym("_te"), self.state_of(b))
+                    n = len(c.x0[b])
+                    self.set_state(b, [P.let(f"{r.text}[{j}]", r.region) for j in range(n)])
                 P.owner = None
             check = [b for b in c.stepping if not self.external[b]]
             xs = [P.fmt(self.X[(b, j)]) for b in check for j in range(len(c.x0[b]))]

@@ -195,7 +195,7 @@ def test_ball_against_fmpy_cvode(ball_dir):
 def test_ball_engines_bit_identical(ball_dir, coupling):
     runs = [ball(ball_dir, 0.01, 1.6, coupling, engine=e) for e in ("interpreted", "python")]
     runs.append(ball(ball_dir, 0.01, 1.6, coupling, engine="compiled"))
-    assert runs[2].run["engine"] == "python"  # a method call: C hands over to Python
+    assert runs[2].run["engine"] == "c"  # its FMI calls in C (cosim.compiled.me_code)
     assert runs[0].run["engine"] == "interpreted"
     for r in runs[1:]:
         assert np.array_equal(r.data, runs[0].data)
@@ -445,7 +445,7 @@ def test_me_robot_engines_bit_identical(coupling):
     runs = [robot_run(me_robot(3), coupling, e) for e in ("interpreted", "python", "compiled")]
     for r in runs[1:]:
         assert np.array_equal(r.data, runs[0].data)
-    assert [r.run["engine"] for r in runs] == ["interpreted", "python", "python"]
+    assert [r.run["engine"] for r in runs] == ["interpreted", "python", "c"]
 
 
 FLAGSHIP = """
