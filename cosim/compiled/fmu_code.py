@@ -21,8 +21,10 @@ the array ``FX``. A failing call stops the C code (error kind ``ERR_FMU``) and
 the same function, status and FMU log. The FMU's logger stays the Python one (a ctypes
 callback, which takes the GIL when the FMU calls it).
 
-Other FMUs (integer, boolean, array or derivative ports) are called as methods and keep the
-Python backend.
+FMUs with ports of other numeric types (integers, Boolean, Enumeration, Float32, FMI 3
+arrays) or output derivative ports run in C too, through the handle's typed groups: the
+conversions and the calls are :mod:`cosim.compiled.fmu_types_code`'s (``ct_set`` /
+``ct_get``). Only an FMU with a port of no numeric type keeps the Python backend.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ import ctypes
 from itertools import chain
 from typing import Any
 
+from cosim.compiled import fmu_types_code
 from cosim.engine.symbolic import Sym
 from cosim.errors import FMUError
 from cosim.fmi.block import FMUBlock
@@ -46,10 +49,17 @@ SET_OUT, GET, SET_STEP, DO_STEP, TERMINATE = 0, 1, 2, 3, 4
 
 
 def c_capable(blk: Any) -> bool:
-    """Whether C can drive block ``blk``: an ``fmu`` block whose every input and output is
-    a scalar of the FMI version's 64-bit float type (Real / Float64)."""
+    """Whether C can drive block ``blk``: an ``fmu`` block whose every port variable has a
+    numeric FMI type (scalars and FMI 3 arrays; output derivative ports too)."""
     if type(blk) is not FMUBlock or blk.info is None:
         return False
+    return fmu_types_code.typed_capable(blk.info)
+
+
+def plain(blk: Any) -> bool:
+    """Whether every input and output of ``blk`` is a scalar of the FMI version's 64-bit
+    float type (Real / Float64) and it reads no output derivatives: ``cf_set`` / ``cf_get``
+    then, one FMI call each way with no conversion."""
     info = blk.info
     real = _REAL.get(info.fmi_version)
     if getattr(info, "derivatives", None):  # read with their own FMI call
@@ -74,6 +84,7 @@ class FMUCall:
         self.in_sizes, self.out_sizes = list(in_sizes), list(out_sizes)
         self.n_in, self.n_out = sum(in_sizes), sum(out_sizes)
         self.v3 = blk.info.fmi_version == 3
+        self.typed = not plain(blk)  # through the typed groups (fmu_types_code)
         self.index = -1  # its place in FX (set by the C translation)
 
     def output(self, x: Any, t: float, *u: tuple) -> Any:
@@ -135,7 +146,8 @@ def emit_step(gen, b: int, t: Sym, h: float, x: Any) -> None:
 
 
 # -- C (cosim.compiled.c_translate) -------------------------------------------------------------
-C_HEADER = r"""
+C_HEADER = (
+    r"""
 #include <stdbool.h>
 #include <stddef.h>
 
@@ -211,6 +223,8 @@ static int cf_step(void **F, int v3, double t, double h, long j, double *E, long
     return 0;
 }
 """.replace("ERR_FMU", str(ERR_FMU))
+    + fmu_types_code.C_TYPED
+)
 
 
 def translate_call(tr: Any, tgt: ast.expr, val: ast.expr, depth: int) -> bool:
@@ -248,13 +262,16 @@ def c_lines(g: FMUCall, method: str, args: list[str], targets: list[str]) -> lis
     lines = ["{"]
     lines.append(f"    const double fu_[{max(1, g.n_in)}] = {{{', '.join(us) or '0.0'}}};")
     what = SET_STEP if method == "step" else SET_OUT
-    lines.append(f"    if (cf_set({F}, {v3}, {g.n_in}, fu_, {t}, {what}, {j}L, E, EI)) goto fail;")
+    cf = "ct" if g.typed else "cf"
+    lines.append(
+        f"    if ({cf}_set({F}, {v3}, {g.n_in}, fu_, {t}, {what}, {j}L, E, EI)) goto fail;"
+    )
     if method == "step":
         lines.append(f"    if (cf_step({F}, {v3}, {t}, {args[1]}, {j}L, E, EI)) goto fail;")
     else:
         lines.append(f"    double fy_[{max(1, g.n_out)}];")
         lines.append(
-            f"    if (cf_get({F}, {v3}, {g.n_in}, {g.n_out}, fy_, {t}, {j}L, E, EI)) goto fail;"
+            f"    if ({cf}_get({F}, {v3}, {g.n_in}, {g.n_out}, fy_, {t}, {j}L, E, EI)) goto fail;"
         )
         lines += [f"    {nm} = fy_[{i}];" for i, nm in enumerate(targets)]
     lines.append("}")
@@ -279,6 +296,9 @@ def bind(fmus: list[FMUCall], X: list, t0: float) -> tuple[Any, list]:
         x = X[g.b]
         if x.pending:
             x.initialize(t0)
+        if g.typed:
+            keep += fmu_types_code.bind_typed(g, x, FX, SLOTS * g.index)
+            continue
         f = x.fmu
         fns = f._functions
         v = 3 if g.v3 else 2
@@ -324,6 +344,8 @@ def raise_error(fmus: list[FMUCall], X: list, E: Any) -> None:
     what, status, t, h = int(E[2]), int(E[3]), E[4], E[5]
     if what == TERMINATE:
         inner = FMUError(f"FMU '{x.name}' asked to terminate at t={t + h:.6g} s")
+    elif g.typed and what != DO_STEP:
+        inner = fmu_types_code.inner_error(g, x, E)
     else:
         if what in (SET_OUT, SET_STEP):
             fname = x._in_typed[0].fname

@@ -265,15 +265,15 @@ def test_the_c_code_holds_no_fmu_number_so_other_values_reuse_the_library(monkey
     assert finals[0] != finals[1]
 
 
-def test_only_fmus_of_real_scalars_go_to_c():
+def test_fmus_of_real_scalars_take_the_plain_c_path_others_the_typed_one():
     dg = api.validate(scenario(ROBOT_PD.format(v=3, alg="jacobi")))
     blk = dg.nodes["robot"].block
-    assert fmu_code.c_capable(blk)
+    assert fmu_code.c_capable(blk) and fmu_code.plain(blk)
     port, vs = blk.info.inputs[0]
     other = copy.copy(vs[0])
-    other.type = "Int32"  # an integer port: its conversions are the Python backend's
+    other.type = "Int32"  # an integer port: C too, with the typed groups' conversions
     blk.info.inputs[0] = (port, [other, *vs[1:]])
-    assert not fmu_code.c_capable(blk)
+    assert fmu_code.c_capable(blk) and not fmu_code.plain(blk)
     assert not fmu_code.c_capable(dg.nodes["ref"].block)  # not an FMU
 
 
