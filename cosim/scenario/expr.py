@@ -72,10 +72,30 @@ _SAFE_NODES = (ast.Expression, ast.Constant, ast.Name, ast.BinOp, ast.UnaryOp, a
 _SAFE_OPS = (ast.Add, ast.Sub, ast.Mult, ast.USub, ast.UAdd)
 
 
+def _nonzero_number(node: ast.AST) -> bool:
+    """Whether ``node`` is a finite, non-zero number, or a sign applied to one."""
+    while isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub | ast.UAdd):
+        node = node.operand
+    v = node.value if isinstance(node, ast.Constant) else None
+    if not isinstance(v, int | float) or isinstance(v, bool):
+        return False
+    try:
+        return math.isfinite(float(v)) and v != 0
+    except OverflowError:  # an integer beyond a float's range
+        return False
+
+
 def cannot_fail(text: str) -> bool:
     """Whether the (valid) expression ``text`` can raise at no ``t``: numbers, names, ``+ - *``,
-    unary signs and the functions sin, cos, tanh, atan, abs."""
+    a division by a non-zero number (``(sin(t) + 1)/2``: float division overflows to inf, it
+    does not raise), unary signs and the functions sin, cos, tanh, atan, abs."""
     for node in ast.walk(ast.parse(text.strip(), mode="eval")):
+        if (
+            isinstance(node, ast.BinOp)
+            and isinstance(node.op, ast.Div)
+            and _nonzero_number(node.right)
+        ):
+            continue
         if isinstance(node, ast.BinOp | ast.UnaryOp) and not isinstance(node.op, _SAFE_OPS):
             return False
         if isinstance(node, ast.Call) and not (

@@ -545,3 +545,35 @@ solver: {step: 0.1, stop: 0.5}
         ys[gain] = res["b.y[0]"][-1]
     assert ys["0.5"] == ys["0.7"] == pytest.approx(1.5) and ys["2.0"] == pytest.approx(1.0)
     assert len(made) == 5  # the gain is this block's structure: each value generates
+
+
+@pytest.mark.parametrize(
+    ("expr", "in_c"),
+    [
+        ("(sin(t) + 1)/2", True),  # a division by a non-zero number cannot raise: traced
+        ("t/-4 + 1/2", True),
+        ("1e308*(t + 2)/1e-300", True),  # overflows to inf, in Python as in C
+        ("t/(1 - 1)", False),  # a divisor that is not a number: may raise, called as a method
+        ("1/t", False),
+    ],
+)
+def test_an_expression_divided_by_a_number_is_traced_to_c(expr, in_c):
+    """Dividing by a finite, non-zero number never raises (a float division overflows to
+    inf), so such an expression is traced and runs in C, with the interpreter's bits; a
+    divisor that can be zero keeps the method call (and its ExpressionError naming the
+    expression)."""
+    text = f"""\
+blocks:
+  s: {{type: expression, params: {{expr: "{expr}"}}}}
+  i: {{type: integrator}}
+connections: [s.y -> i.u]
+solver: {{step: 0.1, stop: 1.0, start: 0.1}}
+record: [s.y, i.y]
+"""
+    res_i = api.run(scenario(text, overrides=["solver.engine=interpreted"]))
+    dg = api.validate(scenario(text))
+    m = Master(dg)
+    res_c, _ = api.simulate(dg, master=m)
+    assert res_i.status == res_c.status
+    assert same_bits(res_i.data, res_c.data)
+    assert (m.engine_used == "c") == in_c, m.engine_note
