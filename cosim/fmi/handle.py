@@ -293,18 +293,7 @@ class FMUHandle:
             f.instantiate(callbacks=cb, loggingOn=True)
         self.instantiated = True
         try:
-            starts = self._start_values(p, initial)
-            structural = (
-                {
-                    v.valueReference
-                    for v in info.md.modelVariables
-                    if v.causality == "structuralParameter"
-                }
-                if v3
-                else set()
-            )
-            self._config = [e for e in starts if e[0] in structural]
-            self._starts = [e for e in starts if e[0] not in structural]
+            self._config, self._starts = split_structural(info, self._start_values(p, initial))
         except FMUError:
             self.close()
             raise
@@ -488,6 +477,17 @@ class FMUHandle:
         key, self._unzip_key = getattr(self, "_unzip_key", None), None
         if key is not None:
             _release(key)
+
+
+def split_structural(info: FMUInfo, starts: list[tuple[int, Any, str]]) -> tuple[list, list]:
+    """The start values ``(value reference, value, type)`` split into the FMI 3 structural
+    parameters (set in Configuration Mode by :meth:`FMUHandle.initialize`) and the others."""
+    if info.fmi_version != 3:
+        return [], starts
+    structural = {
+        v.valueReference for v in info.md.modelVariables if v.causality == "structuralParameter"
+    }
+    return [e for e in starts if e[0] in structural], [e for e in starts if e[0] not in structural]
 
 
 def fmu_error(

@@ -76,7 +76,7 @@ from cosim.engine.block import (
 from cosim.engine.registry import register
 from cosim.errors import FMUError
 from cosim.fmi.block import FMUBlock, build_builtin
-from cosim.fmi.handle import FMUHandle, _checked, _extract, _typed, fmu_error
+from cosim.fmi.handle import FMUHandle, _checked, _extract, _typed, fmu_error, split_structural
 from cosim.fmi.model import (
     INDEXED_NAMES,
     FMUInfo,
@@ -384,18 +384,6 @@ def _reached(t: float, te: float) -> bool:
     return t >= te - 1e-12 * max(1.0, abs(te))
 
 
-def _split_structural(info: FMUInfo, starts: list[tuple[int, Any, str]]) -> tuple[list, list]:
-    """The start values ``(value reference, value, type)`` split as the co-simulation
-    handle splits them: FMI 3 structural parameters (set in Configuration Mode by
-    :meth:`FMUHandle.initialize`), and the others (set in Initialization Mode)."""
-    if info.fmi_version != 3:
-        return [], starts
-    structural = {
-        v.valueReference for v in info.md.modelVariables if v.causality == "structuralParameter"
-    }
-    return [e for e in starts if e[0] in structural], [e for e in starts if e[0] not in structural]
-
-
 def _labels(info: FMUInfo, vs: list[Any]) -> str:
     """A port's variables for its doc: ``q[1], q[2]``, an FMI 3 array as ``u[3]``."""
     return ", ".join(info.label(v) for v in vs)
@@ -494,7 +482,7 @@ class _Instance(FMUHandle):
                 f.instantiate(callbacks=cb, loggingOn=True)
             self.instantiated = True
             # FMI 3 structural parameters go in Configuration Mode (FMUHandle.initialize)
-            self._config, self._starts = _split_structural(info, self._start_values(p, initial))
+            self._config, self._starts = split_structural(info, self._start_values(p, initial))
         except BaseException:
             self.close()
             raise
