@@ -20,6 +20,7 @@ step from the annotation, else the FMUs' common DefaultExperiment stepSize, else
 stopTime, else the FMUs', else 1 s. The scenario is validated before import succeeds. Refused
 with a clear error: nested Systems, signal dictionaries, connections to the System's own
 connectors, transformations, parameter mappings, sources outside the archive. No unit conversion.
+The FMUs are unpacked bounded (:mod:`cosim.fmi.unzip`), nothing written where one is refused.
 """
 
 from __future__ import annotations
@@ -27,7 +28,6 @@ from __future__ import annotations
 import math
 import os
 import re
-import shutil
 import xml.etree.ElementTree as ET
 import zipfile
 from dataclasses import dataclass, field
@@ -511,6 +511,7 @@ def import_ssp(ssp: str | Path, out: str | Path, fmu_dir: str | Path | None = No
     from cosim import api
     from cosim.errors import FMUError
     from cosim.fmi.model import default_experiment, read_fmu
+    from cosim.fmi.unzip import extract as extract_archive
 
     ssp, out = Path(ssp), Path(out)
     if not ssp.is_file():
@@ -526,18 +527,19 @@ def import_ssp(ssp: str | Path, out: str | Path, fmu_dir: str | Path | None = No
                 raise SSPError(f"{ssp}:{SSD}: the System has no components")
             for comp in ss.components.values():
                 try:
-                    zi = z.getinfo(comp.member)
+                    z.getinfo(comp.member)
                 except KeyError:
                     raise SSPError(
                         f"{ssp}:{SSD}: component '{comp.name}' references {comp.member}, which "
                         "the archive does not contain"
                     ) from None
-                dest = folder / comp.member
-                dest.parent.mkdir(parents=True, exist_ok=True)
-                with z.open(zi) as src, open(dest, "wb") as dst:
-                    shutil.copyfileobj(src, dst)
     except (zipfile.BadZipFile, zipfile.LargeZipFile, NotImplementedError, EOFError) as e:
         raise SSPError(f"{ssp}: cannot read the archive ({e})") from None
+    members = list(dict.fromkeys(c.member for c in ss.components.values()))
+    try:  # bounded: sizes, ratios and paths checked before a byte is written
+        extract_archive(ssp, folder, members=members)
+    except FMUError as e:
+        raise SSPError(str(e)) from None
     names: set[str] = set()
     block_of = {c: _block_name(c, names) for c in ss.components}
     blocks: dict[str, Any] = {}

@@ -1,6 +1,9 @@
 """An FMU's model description, read and checked before any run: FMI version, interface, ports
 grouped from ``q[1]``/``q_1`` names or mapped explicitly (FMI 3 arrays with their resolved
-sizes), output dependencies (feedthrough), and ``cosim fmu inspect``.
+sizes), output dependencies (feedthrough), and ``cosim fmu inspect``. The archive is checked
+first, as running it would unpack it (:mod:`cosim.fmi.unzip`: total size, compression ratio,
+entries, paths), so an FMU that could not be unpacked is refused at validation and by
+``cosim fmu inspect``.
 
 Variable types. The diagram carries floats (Python ``float``, IEEE double); every numeric
 scalar FMI type is a port and a parameter:
@@ -66,6 +69,8 @@ from cosim.fmi.types import (  # noqa: F401  (re-exported: the conversions' old 
     start_value,
     to_fmi,
 )
+from cosim.fmi.unzip import check as check_archive
+from cosim.fmi.unzip import extract as extract_archive
 
 INDEXED_NAMES = [
     re.compile(r"^(?P<base>.+)\[(?P<i>\d+)\]$"),
@@ -217,6 +222,7 @@ def _open(path: Path) -> tuple[Any, int, list[str]]:
         raise FMUError(f"FMU file not found: {path}")
     if not zipfile.is_zipfile(path):
         raise FMUError(f"{path} is not an FMU (not a zip archive)")
+    check_archive(path)  # what running it would unpack: refused here, before any run
     try:
         md = read_model_description(str(path), validate=False)
         with zipfile.ZipFile(path) as z:
@@ -458,7 +464,6 @@ def compile_fmu(path: Path, out: Path | None = None) -> Path:
     import subprocess
     import tempfile
 
-    from fmpy import extract
     from fmpy.build import build_platform_binary
     from fmpy.util import create_zip_archive
 
@@ -476,7 +481,7 @@ def compile_fmu(path: Path, out: Path | None = None) -> Path:
     with tempfile.TemporaryDirectory(prefix="teleop-cosim-compile-") as tmp:
         unzip, build = Path(tmp) / "fmu", Path(tmp) / "build"
         build.mkdir()
-        extract(str(path), str(unzip))
+        extract_archive(path, unzip)
         try:
             build_platform_binary(unzip, build_dir=build)
         except subprocess.CalledProcessError as e:

@@ -10,11 +10,15 @@
   ``metrics.json``, ``run.json``, ``scenario.resolved.yaml``, the plots its ``run.json`` lists,
   temporary files of ours). A folder holding anything else, a ``signals.csv`` without a
   ``run.json`` included, is refused with the names: nothing a run did not write is deleted.
+  A ``run.json`` that a full disk cut short (empty, or the beginning of one of ours that does
+  not parse) still marks an earlier run's folder, and so does one of a run that never closed
+  (``status: running``): their plots are not listed, so every ``plots/*.png`` counts as theirs.
 - **No half-written file.** JSON, YAML and plots are written to a uniquely named temporary
   file in the same folder and renamed over the target (a reader sees the old or the new
   file); on a write error the temporary file is removed and :class:`OutputWriteError` names
   the file. ``signals.csv`` is streamed and kept whole-row: a failed write is cut back to the
-  last whole row.
+  last whole row. The last resort for ``run.json`` on a full disk, :func:`overwrite_in_place`,
+  leaves the old text or the new one, never a mix, and no empty file where it need not.
 """
 
 from __future__ import annotations
@@ -140,29 +144,34 @@ class RunFolder:
         """Remove an earlier run's files; refuse a folder that holds anything else. A file is
         an earlier run's only if that run's ``run.json`` is there: the run files it names
         (``signals.csv``, ``metrics.json``, ``scenario.resolved.yaml``, the plots it lists) and
-        temporary files of ours."""
-        previous = read_run_json(self.path / "run.json")
+        temporary files of ours. A ``run.json`` cut short by a full disk (:func:`cut_short`)
+        or of a run that never closed (``status: running``) lists no plots: every
+        ``plots/*.png`` is then the earlier run's."""
+        run_json = self.path / "run.json"
+        previous = read_run_json(run_json)
+        unclosed = cut_short(run_json) if previous is None else previous.get("status") == "running"
+        earlier = previous is not None or unclosed
         plots = set(previous.get("plots", [])) if previous is not None else set()
+
+        def plot_of_earlier_run(f: Path) -> bool:
+            if not f.is_file() or f.is_symlink():
+                return False
+            listed = f"{PLOTS_DIR}/{f.name}" in plots or (unclosed and f.name.endswith(".png"))
+            return listed or _ours(f.name, plots=True)
+
         stale: list[Path] = []
         foreign: list[str] = []
         for entry in sorted(self.path.iterdir()):
             name = entry.name
             if name == LOCK_NAME:
                 continue
-            if (name in RUN_FILES and previous is not None) or _ours(name):
+            if (name in RUN_FILES and earlier) or _ours(name):
                 if entry.is_file() or entry.is_symlink():
                     stale.append(entry)
                     continue
             elif name == PLOTS_DIR and entry.is_dir() and not entry.is_symlink():
                 inside = sorted(entry.iterdir())
-                others = [
-                    f.name
-                    for f in inside
-                    if not (
-                        f.is_file()
-                        and (f"{PLOTS_DIR}/{f.name}" in plots or _ours(f.name, plots=True))
-                    )
-                ]
+                others = [f.name for f in inside if not plot_of_earlier_run(f)]
                 if not others:
                     stale.extend(inside)
                     stale.append(entry)
@@ -187,24 +196,69 @@ class RunFolder:
                 raise OutputWriteError(f, f"cannot remove the earlier run's file: {e}") from None
 
 
+#: how every ``run.json`` of ours begins, whitespace left out (``json_text`` of ``run_info``)
+RUN_JSON_HEAD = '{"status":'
+#: the most of a ``run.json`` that is read (a run's is a few kB)
+RUN_JSON_MAX = 1_000_000
+
+
+def _run_json_text(path: Path) -> str | None:
+    """The text of ``path`` if it is a regular file (not a link) of at most
+    :data:`RUN_JSON_MAX` bytes, else None."""
+    if path.is_symlink() or not path.is_file():
+        return None
+    try:
+        with open(path, "rb") as f:
+            raw = f.read(RUN_JSON_MAX + 1)
+    except OSError:
+        return None
+    return raw.decode("utf-8", "replace") if len(raw) <= RUN_JSON_MAX else None
+
+
 def read_run_json(path: Path) -> dict | None:
     """The ``run.json`` of an earlier run in the folder, or None (absent, or not a run's)."""
     import json
 
-    if path.is_symlink() or not path.is_file():
+    text = _run_json_text(path)
+    if text is None:
         return None
     try:
-        data = json.loads(path.read_text(encoding="utf-8")[:1_000_000])
-    except (OSError, ValueError):
+        data = json.loads(text)
+    except ValueError:
         return None
     if not isinstance(data, dict) or "status" not in data or "versions" not in data:
         return None
     return data
 
 
+def cut_short(path: Path) -> bool:
+    """Whether ``path`` is a ``run.json`` of ours that a full disk cut short: empty (or only
+    NUL bytes and blanks, as some file systems leave an unwritten end), or the beginning of
+    one (it starts as every run's does, ``{"status":``) that does not parse. Another tool's
+    ``run.json``, valid JSON or text that starts otherwise, is not."""
+    import json
+
+    text = _run_json_text(path)
+    if text is None:
+        return False
+    body = text.strip(" \t\r\n\x00")
+    if not body:
+        return True
+    head = "".join(body[:64].split())
+    if not (head.startswith(RUN_JSON_HEAD) or RUN_JSON_HEAD.startswith(head)):
+        return False
+    try:
+        json.loads(body)
+    except ValueError:
+        return True
+    return False
+
+
 def is_run_folder(path: Path) -> bool:
-    """Whether ``path`` holds a run (its ``run.json``): other commands must not write there."""
-    return read_run_json(Path(path) / "run.json") is not None
+    """Whether ``path`` holds a run (its ``run.json``, also one cut short by a full disk):
+    other commands must not write there."""
+    run_json = Path(path) / "run.json"
+    return read_run_json(run_json) is not None or cut_short(run_json)
 
 
 def _read_pid(fd: int) -> int | None:
@@ -237,14 +291,72 @@ def write_atomic(path: Path, data: bytes | str) -> None:
 
 
 def overwrite_in_place(path: Path, data: bytes | str) -> None:
-    """The last resort for a small file when :func:`write_atomic` failed (a full disk has no
-    room for a second copy): truncate ``path`` and write ``data`` into the space it freed."""
+    """The last resort for ``run.json`` when :func:`write_atomic` failed (a full disk has no
+    room for a second copy): write ``data`` over the file's old text, in the room that text
+    holds, and cut the file to the new length.
+
+    It leaves the old text or the new one, never a mix: the old file is not truncated first,
+    and if the new text does not fit, the old one is put back (it fits in its own room). A
+    file that was empty or absent and could not be written is removed, unless the folder
+    holds other files of the run (``signals.csv``, ...): an empty ``run.json`` then still marks
+    the folder as a run's (:func:`cut_short`), so a later run may reuse it. Any failure is an
+    :class:`OutputWriteError` naming ``path``."""
     raw = data.encode("utf-8") if isinstance(data, str) else data
     try:
-        with open(path, "wb") as f:
-            f.write(raw)
+        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
     except OSError as e:
         raise OutputWriteError(path, e) from None
+    try:
+        old = _read_fd(fd, RUN_JSON_MAX)
+        try:
+            _write_at_start(fd, raw)
+            os.ftruncate(fd, len(raw))  # shrinking needs no room
+        except OSError as e:
+            detail = ""
+            if old:
+                try:
+                    _write_at_start(fd, old)
+                    os.ftruncate(fd, len(old))
+                    detail = " (its earlier text is kept)"
+                except OSError:
+                    old = None
+            if not old:
+                with contextlib.suppress(OSError):
+                    os.ftruncate(fd, 0)
+                if not _other_run_files(path):
+                    with contextlib.suppress(OSError):
+                        os.unlink(path)
+            raise OutputWriteError(path, e, detail) from None
+    finally:
+        os.close(fd)
+
+
+def _read_fd(fd: int, limit: int) -> bytes | None:
+    """The whole file ``fd`` is open on, or None if it is longer than ``limit`` bytes."""
+    size = os.fstat(fd).st_size
+    if size > limit:
+        return None
+    parts, at = [], 0
+    while at < size:
+        chunk = os.pread(fd, size - at, at)
+        if not chunk:
+            break
+        parts.append(chunk)
+        at += len(chunk)
+    return b"".join(parts)
+
+
+def _write_at_start(fd: int, raw: bytes) -> None:
+    view, done = memoryview(raw), 0
+    while done < len(view):
+        done += os.pwrite(fd, view[done:], done)
+
+
+def _other_run_files(path: Path) -> bool:
+    """Whether ``path``'s folder holds a run file besides ``path`` (or a plots folder)."""
+    folder = path.parent
+    names = [n for n in (*RUN_FILES, PLOTS_DIR) if n != path.name]
+    return any(os.path.lexists(folder / n) for n in names)
 
 
 class CsvWriter:
