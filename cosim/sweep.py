@@ -7,41 +7,62 @@ A run is one scenario with ``--set`` overrides: a point of the cartesian product
 A seed ``s`` sets every ``noise`` block's seed to ``seed0 + 1009 s`` (``seed0`` its seed in the
 scenario, below 1009), so the blocks keep distinct streams and a seed gives the same draws in
 every scenario: two scenarios on the same seeds are paired. (A block's seed is at most 1e6, so
-``s`` goes to about 990.)
+``s`` goes to 991.) A sweep of more than :data:`MAX_RUNS` runs is refused before anything is
+planned (``max_runs`` raises the limit).
 
-Each run is keyed by a hash of its resolved scenario (after the overrides) and its seed. Rows
-are appended to ``DIR/runs.jsonl`` as runs finish, so an interrupted sweep loses only the runs
-in flight, and rerunning it skips every run already complete (a failed run is tried again).
+Each run is keyed by a hash of its resolved scenario (after the overrides), its seed, and the
+content (sha256) of every file it reads: the scenario and the bases it ``extends``, and each
+FMU (a ``path``, or the built-in plant's built FMU). Replacing a file under the same name makes
+its runs new ones. Rows are appended to ``DIR/runs.jsonl`` as runs finish, so an interrupted
+sweep loses only the runs in flight, and rerunning it skips every run already complete (a
+failed run is tried again). A damaged line of ``runs.jsonl`` (not UTF-8, cut by a crash, not a
+row) is skipped with a warning naming it, and its run is done again.
+
 ``DIR/runs.csv`` (one row per run) and ``DIR/summary.csv`` (per scenario and grid point: n,
 mean, standard deviation and the 95 % confidence interval of each metric over the seeds, from
 Student's t; for two scenarios on the same seeds the paired difference and its interval) are
-written at the end, and on an interruption. Two sweeps into one folder at once are refused.
+written at the end, and on an interruption. While a sweep adds rows they are out of date: it
+removes them when it starts running and leaves ``DIR/summary.stale`` saying so until they are
+written again (only a sweep killed outright leaves it behind; the next one says so).
+
+Ctrl-C, SIGTERM and SIGHUP stop a sweep at once: the runs in flight are abandoned (their worker
+processes killed), the rows already finished are kept. Worker processes die with the sweep
+however it ends (``PR_SET_PDEATHSIG`` on Linux), and never hold the folder's lock, so a killed
+sweep's folder is free again at once. Two sweeps into one folder at once are refused.
 """
 
 from __future__ import annotations
 
 import contextlib
-import csv
 import hashlib
-import io
 import itertools
 import json
 import math
 import os
+import signal
 import sys
+import threading
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from cosim import api
-from cosim.errors import CosimError
-from cosim.results.rundir import RunFolder, write_atomic
+from cosim.errors import CosimError, RunInterrupted
+from cosim.results.rundir import LOCK_NAME, RunFolder, write_atomic
+from cosim.results.sweep_files import (
+    SweepError,
+    end_with_newline,
+    read_done,
+    write_outputs,
+)
 
 SEED_STRIDE = 1009  # seed of a noise block in run s: seed0 + SEED_STRIDE * s
 MAX_SEED = 1_000_000  # the noise block's largest seed
+MAX_RUNS = 100_000  # the most runs a sweep plans unless told otherwise (``max_runs``)
+STALE_NAME = "summary.stale"  # beside summary.csv while it is out of date
 
 
 @dataclass(frozen=True)
@@ -55,10 +76,6 @@ class RunSpec:
     key: str
     allow_extends: tuple[str, ...] = ()
     keep_signals: str | None = None  # a folder for the run's files, or None
-
-
-class SweepError(CosimError):
-    """A sweep that cannot run as given (the message says why)."""
 
 
 def parse_axes(specs: Sequence[str], what: str) -> list[tuple[str, list[str]]]:
@@ -92,8 +109,9 @@ def _split(text: str) -> list[str]:
     return [v for v in vals if v]
 
 
-def parse_seeds(text: str | None) -> list[int | None]:
-    """``A:B`` -> A ... B-1; None -> one run with the scenario's own seeds."""
+def parse_seeds(text: str | None) -> Sequence[int | None]:
+    """``A:B`` -> A ... B-1 (a ``range``: nothing is materialised); None -> one run with the
+    scenario's own seeds."""
     if text is None:
         return [None]
     a, colon, b = text.partition(":")
@@ -103,7 +121,98 @@ def parse_seeds(text: str | None) -> list[int | None]:
         raise SweepError(f"--seeds {text!r}: expected A:B (A to B-1), e.g. 0:100") from None
     if not colon or not 0 <= lo < hi:
         raise SweepError(f"--seeds {text!r}: expected 0 <= A < B")
-    return list(range(lo, hi))
+    top = MAX_SEED // SEED_STRIDE
+    if hi - 1 > top:
+        raise SweepError(
+            f"--seeds {text!r}: seeds go up to {top} (a noise block's seed becomes seed0 + "
+            f"{SEED_STRIDE} s, at most {MAX_SEED}), so B is at most {top + 1}"
+        )
+    return range(lo, hi)
+
+
+def count_runs(
+    scenarios: Sequence[str],
+    grid: Sequence[tuple[str, list[str]]] = (),
+    zipped: Sequence[tuple[str, list[str]]] = (),
+    seeds: Sequence[int | None] = (None,),
+) -> tuple[int, str]:
+    """The number of runs of a sweep and how it is made up (``2 scenarios x 6 grid points x
+    100 seeds``), from the axes' lengths alone."""
+    points = math.prod(len(v) for _, v in grid) * (len(zipped[0][1]) if zipped else 1)
+    total = len(scenarios) * points * len(seeds)
+    parts = [f"{len(scenarios)} scenario(s)", f"{points:,} grid point(s)"]
+    if len(seeds) != 1 or seeds[0] is not None:
+        parts.append(f"{len(seeds):,} seed(s)")
+    return total, " x ".join(parts)
+
+
+class _FileDigests:
+    """sha256 of files' contents, each file read once per plan (cached by path, size and
+    modification time)."""
+
+    def __init__(self) -> None:
+        self._cache: dict[tuple[str, int, int], str] = {}
+
+    def __call__(self, path: Path) -> str:
+        st = path.stat()
+        key = (str(path), st.st_size, st.st_mtime_ns)
+        digest = self._cache.get(key)
+        if digest is None:
+            h = hashlib.sha256()
+            with open(path, "rb") as f:
+                for chunk in iter(lambda: f.read(1 << 20), b""):
+                    h.update(chunk)
+            digest = self._cache[key] = h.hexdigest()
+        return digest
+
+
+def _tree_files(node: Any, found: set[str]) -> None:
+    """Every file a loaded tree's mappings, lists and keys remember coming from (the scenario
+    and the bases it extends; see :mod:`cosim.scenario.yamlio`)."""
+    stack = [node]
+    while stack:
+        n = stack.pop()
+        if isinstance(n, dict):
+            locs = [getattr(n, "loc", None), *getattr(n, "key_loc", {}).values()]
+            stack.extend(n.values())
+        elif isinstance(n, list):
+            locs = [getattr(n, "loc", None), *getattr(n, "item_loc", ())]
+            stack.extend(n)
+        else:
+            continue
+        for loc in locs:
+            name = getattr(loc, "file", None)
+            if name:
+                found.add(name)
+
+
+def run_inputs(sc: Any, dg: Any, digest: Callable[[Path], str]) -> list[str]:
+    """``name<TAB>sha256`` of every file the run of ``sc`` (validated as ``dg``) reads: the
+    scenario file and its ``extends`` bases (named relative to the scenario's folder), each
+    FMU a block opens (``path``, or a built-in plant's built FMU: named by the block) and any
+    other block parameter naming an existing file beside the scenario (a data file)."""
+    base = Path(sc.base_dir)
+    files: set[str] = set()
+    if sc.path is not None:
+        files.add(str(sc.path))
+    _tree_files(sc.raw, files)
+    out: dict[str, str] = {}
+    for name in files:
+        p = Path(name)
+        if p.is_file():  # not "<scenario>", "--set", ...
+            out[f"file {os.path.relpath(p.resolve(), base.resolve())}"] = digest(p)
+    for bname, node in dg.nodes.items():
+        fmu = getattr(getattr(node.block, "info", None), "path", None)
+        if isinstance(fmu, Path) and fmu.is_file():
+            out[f"block {bname} fmu"] = digest(fmu)
+        spec = sc.blocks.get(bname)
+        for pname, v in spec.params.items() if spec is not None else ():
+            if isinstance(v, str) and v and len(v) < 4096 and "\0" not in v:
+                p = base / v
+                with contextlib.suppress(OSError, ValueError):
+                    if p.is_file():
+                        out[f"block {bname} {pname}"] = digest(p)
+    return [f"{k}\t{v}" for k, v in sorted(out.items())]
 
 
 def plan(
@@ -114,17 +223,29 @@ def plan(
     *,
     allow_extends: Sequence[str] = (),
     keep_signals: Path | None = None,
+    max_runs: int = MAX_RUNS,
 ) -> list[RunSpec]:
     """Every run: scenario x grid point (cartesian over ``grid``, together over ``zipped``)
     x seed. Each scenario and point is loaded and validated here, so a mistake stops the sweep
-    before any run (naming the point)."""
+    before any run (naming the point). More than ``max_runs`` runs are refused first, from
+    the axes' lengths, before anything is loaded."""
     if zipped and len({len(v) for _, v in zipped}) != 1:
         sizes = ", ".join(f"{n}: {len(v)}" for n, v in zipped)
         raise SweepError(f"--zip axes must have as many values each ({sizes})")
     names = [n for n, _ in grid] + [n for n, _ in zipped]
     if len(set(names)) != len(names):
         raise SweepError("a parameter is swept twice (in --grid or --zip)")
+    total, made_of = count_runs(scenarios, grid, zipped, seeds)
+    if total > max_runs:
+        raise SweepError(
+            f"the sweep has {total:,} runs ({made_of}), more than the limit of {max_runs:,}: "
+            "sweep fewer values or seeds, or raise the limit with --max-runs N "
+            "(max_runs=N in the Python API)"
+        )
     zip_points = list(zip(*[v for _, v in zipped])) if zipped else [()]
+    numbered = [s for s in seeds if s is not None]
+    top = max(numbered) if numbered else None
+    digest = _FileDigests()
     specs: list[RunSpec] = []
     for path in scenarios:
         for combo in itertools.product(*[v for _, v in grid]):
@@ -133,31 +254,37 @@ def plan(
                 sets = [f"{n}={v}" for n, v in point]
                 try:
                     sc = api.load(path, sets, allow_extends=list(allow_extends) or None)
-                    api.validate(sc)
+                    dg = api.validate(sc)
+                    inputs = run_inputs(sc, dg, digest)
                 except CosimError as e:
                     where = ", ".join(sets) or "no override"
                     raise SweepError(f"{path} at {where}:\n{e}") from None
+                except OSError as e:
+                    raise SweepError(
+                        f"{path}: cannot read {e.filename or 'a file it uses'}: {e.strerror or e}"
+                    ) from None
                 noise = {
                     name: int(spec.params.get("seed", 0))
                     for name, spec in sc.blocks.items()
                     if spec.type == "noise"
                 }
+                if top is not None and not noise:
+                    raise SweepError(f"{path}: --seeds given, but it has no noise block")
+                if top is not None and any(
+                    not 0 <= seed0 < SEED_STRIDE or seed0 + SEED_STRIDE * top > MAX_SEED
+                    for seed0 in noise.values()
+                ):
+                    raise SweepError(
+                        f"{path}: seed {top} does not fit: noise seeds become seed0 + "
+                        f"{SEED_STRIDE} s (seed0 below {SEED_STRIDE}, at most {MAX_SEED})"
+                    )
                 resolved = json.dumps(api.plain_tree(sc.raw), sort_keys=True, default=str)
+                reads = "\n".join(inputs)
                 for s in seeds:
-                    if s is not None and not noise:
-                        raise SweepError(f"{path}: --seeds given, but it has no noise block")
-                    if s is not None and any(
-                        not 0 <= seed0 < SEED_STRIDE or seed0 + SEED_STRIDE * s > MAX_SEED
-                        for seed0 in noise.values()
-                    ):
-                        raise SweepError(
-                            f"{path}: seed {s} does not fit: noise seeds become seed0 + "
-                            f"{SEED_STRIDE} s (seed0 below {SEED_STRIDE}, at most {MAX_SEED})"
-                        )
                     extra = [] if s is None else [
                         f"{b}.seed={seed0 + SEED_STRIDE * s}" for b, seed0 in noise.items()
                     ]  # fmt: skip
-                    key = hashlib.sha256(f"{resolved}\n{s}".encode()).hexdigest()[:16]
+                    key = hashlib.sha256(f"{resolved}\n{s}\n{reads}".encode()).hexdigest()[:16]
                     specs.append(
                         RunSpec(
                             str(path), (*sets, *extra), point, s, key, tuple(allow_extends),
@@ -168,7 +295,9 @@ def plan(
 
 
 def run_one(spec: RunSpec) -> dict[str, Any]:
-    """Run ``spec`` and return its row (never raises for a failing run: it is recorded)."""
+    """Run ``spec`` and return its row (never raises for a failing run: it is recorded). A run
+    ended by a signal is marked with ``_signal`` (its number): the sweep stops there and does
+    not record it."""
     t0 = time.perf_counter()
     row: dict[str, Any] = {
         "key": spec.key,
@@ -182,6 +311,8 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
         )
         res = api.run(sc, out_dir=spec.keep_signals, plots=False)
         row.update(status=res.status, error=res.run.get("error"), metrics=res.metrics)
+        if isinstance(res.error, RunInterrupted) or res.run.get("error_type") == "RunInterrupted":
+            row["_signal"] = _signal_of(str(res.run.get("error") or ""))
     except CosimError as e:
         row.update(status="failed", error=str(e), metrics={})
     except Exception as e:  # a bug must not cost the sweep: record it
@@ -190,30 +321,36 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
     return row
 
 
+def _signal_of(error: str) -> int:
+    """The signal behind a run's ``interrupted at ...`` / ``terminated by SIGTERM at ...``
+    (:meth:`cosim.engine.interrupts.RunSignal.describe`)."""
+    for part in error.replace("(", " ").split():
+        if part.startswith("SIG") and hasattr(signal, part):
+            return int(getattr(signal, part))
+    return int(signal.SIGINT)
+
+
 @dataclass
 class Outcome:
-    """What a sweep did: its rows (old and new), how many it ran now, whether it was cut."""
+    """What a sweep did: its rows (old and new), how many it ran now, whether it was cut, and
+    the warnings about its folder (damaged lines of ``runs.jsonl``, an out-of-date summary)."""
 
     rows: list[dict[str, Any]]
     ran: int = 0
     skipped: int = 0
     interrupted: str | None = None
     files: list[Path] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
 
 
-def read_done(path: Path) -> dict[str, dict[str, Any]]:
-    """The rows of ``runs.jsonl`` by key (the last one of a key wins)."""
-    done: dict[str, dict[str, Any]] = {}
-    if not path.is_file():
-        return done
-    for line in path.read_text(encoding="utf-8").splitlines():
-        try:
-            row = json.loads(line)
-        except ValueError:  # a line cut by a crash
-            continue
-        if isinstance(row, dict) and "key" in row:
-            done[row["key"]] = row
-    return done
+def _stale_note(out: Path) -> str:
+    return (
+        f"runs.csv and summary.csv of this sweep are being rewritten: a sweep (pid {os.getpid()}"
+        f") began adding rows to {out / 'runs.jsonl'} at "
+        f"{time.strftime('%Y-%m-%d %H:%M:%S')}. If this file is still here, it stopped before "
+        "writing them (it was killed), and plots/ is out of date too: run the same cosim "
+        "sweep command again, it runs only what is missing and writes them.\n"
+    )
 
 
 def execute(
@@ -223,66 +360,190 @@ def execute(
     workers: int | None = None,
     scheduler: str | None = None,
     progress: Callable[[int, int, float], None] | None = None,
+    warn: Callable[[str], None] | None = None,
 ) -> Outcome:
     """Run what is not already complete in ``out`` (locked meanwhile), appending each row to
     ``out/runs.jsonl`` as it finishes; then write ``runs.csv``, ``summary.csv`` and plots.
-    An interrupt (Ctrl-C, SIGTERM) stops submitting, waits for nothing, and still writes the
-    files for what is done."""
-    from cosim.engine.interrupts import describe_interrupt, ending_signals_raise
+    An interrupt (Ctrl-C, SIGTERM, SIGHUP) stops at once: the runs in flight are abandoned,
+    and the files are still written for what is done. ``warn`` is told each warning as it
+    arises (they are also in :attr:`Outcome.warnings`)."""
+    from cosim.engine.interrupts import InterruptGuard, describe_interrupt
 
     out.mkdir(parents=True, exist_ok=True)
     lock = RunFolder(out)
     lock.acquire()
-    try:
-        with ending_signals_raise():
-            jsonl = out / "runs.jsonl"
-            done = read_done(jsonl)
-            todo = [s for s in specs if done.get(s.key, {}).get("status") != "complete"]
-            outcome = Outcome([], skipped=len(specs) - len(todo))
-            t0 = time.monotonic()
-            with open(jsonl, "a", encoding="utf-8") as log:
+    guard = InterruptGuard()  # every ending signal raises; deferred while a row is written
+    warnings: list[str] = []
 
-                def record(row: dict[str, Any]) -> None:
+    def say(message: str) -> None:
+        warnings.append(message)
+        if warn is not None:
+            warn(message)
+
+    try:
+        _load_output_modules()  # now, so that a signal later ends the sweep in a blink
+        jsonl = out / "runs.jsonl"
+        found: list[str] = []
+        done = read_done(jsonl, found)
+        for w in found:
+            say(w)
+        stale = out / STALE_NAME
+        if stale.exists():
+            say(
+                f"the last sweep into {out} was killed before writing runs.csv and "
+                "summary.csv (they were out of date, or missing); they are written now"
+            )
+        todo = [s for s in specs if done.get(s.key, {}).get("status") != "complete"]
+        outcome = Outcome([], skipped=len(specs) - len(todo), warnings=warnings)
+        if todo:  # the summary is about to fall behind runs.jsonl: say so, remove it
+            write_atomic(stale, _stale_note(out))
+            for name in ("runs.csv", "summary.csv"):
+                with contextlib.suppress(FileNotFoundError):
+                    (out / name).unlink()
+            if end_with_newline(jsonl):
+                say(f"{jsonl} ended in a cut line: a newline was added before the new rows")
+        t0 = time.monotonic()
+        with open(jsonl, "a", encoding="utf-8") as log:
+
+            def record(row: dict[str, Any]) -> None:
+                signum = row.pop("_signal", None)
+                if signum is not None:  # the run was stopped by a signal: so is the sweep
+                    from cosim.engine.interrupts import RunSignal
+
+                    raise RunSignal(signum)
+                with guard:  # a signal now waits for the whole line
                     done[row["key"]] = row
                     log.write(json.dumps(row, default=str) + "\n")
                     log.flush()
                     outcome.ran += 1
-                    if progress is not None:
-                        progress(outcome.ran, len(todo), time.monotonic() - t0)
+                if progress is not None:
+                    progress(outcome.ran, len(todo), time.monotonic() - t0)
 
-                try:
-                    if scheduler is not None:
-                        _on_dask(todo, scheduler, record)
-                    else:
-                        _on_processes(todo, workers, record)
-                except KeyboardInterrupt as e:
-                    outcome.interrupted = describe_interrupt(e, 0.0).split(" at t=")[0]
-                except BrokenExecutor as e:  # a worker process died (killed, out of memory)
-                    outcome.interrupted = f"a worker process was lost ({e})"
-            outcome.rows = [done[s.key] for s in specs if s.key in done]
+            try:
+                if scheduler is not None:
+                    _on_dask(todo, scheduler, record)
+                else:
+                    _on_processes(todo, workers, record, lock_file=out / LOCK_NAME)
+            except KeyboardInterrupt as e:
+                outcome.interrupted = describe_interrupt(e, 0.0).split(" at t=")[0]
+            except BrokenExecutor as e:  # a worker process died (killed, out of memory)
+                outcome.interrupted = f"a worker process was lost ({e})"
+        outcome.rows = [done[s.key] for s in specs if s.key in done]
+        guard.closing = True
+        with guard:  # the summary is short: a signal now waits for it
             outcome.files = write_outputs(outcome.rows, out)
-            return outcome
+            with contextlib.suppress(FileNotFoundError):
+                stale.unlink()
+        if guard.deferred is not None and outcome.interrupted is None:
+            from cosim.engine.interrupts import RunSignal
+
+            outcome.interrupted = describe_interrupt(RunSignal(guard.deferred), 0.0).split(
+                " at t="
+            )[0]
+        return outcome
     finally:
+        guard.close()
         lock.release()
 
 
-def _on_processes(todo: Sequence[RunSpec], workers: int | None, record) -> None:
+def _load_output_modules() -> None:
+    """Import what :func:`write_outputs` needs (SciPy's t, Matplotlib: a second or so) before
+    the runs rather than after them: an interrupted sweep then writes its files at once."""
+    import matplotlib
+    from scipy.stats import t  # noqa: F401
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot
+
+
+# -- local worker processes ------------------------------------------------------------------
+
+
+def _worker_start(parent: int, lock_id: tuple[int, int] | None) -> None:
+    """Initializer of a local worker process: it dies with the sweep (``PR_SET_PDEATHSIG``
+    on Linux, else a thread watching ``os.getppid()``), drops its copy of the folder's lock
+    (a forked worker inherits the descriptor, and an ``flock`` lasts while any copy is open),
+    and leaves Ctrl-C, SIGTERM and SIGHUP to the sweep, which stops its workers itself."""
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            PR_SET_PDEATHSIG = 1
+            libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+    if os.getppid() != parent:  # the sweep ended before the line above
+        os._exit(1)
+    if not sys.platform.startswith("linux"):
+
+        def watch() -> None:
+            while os.getppid() == parent:
+                time.sleep(0.5)
+            os._exit(1)
+
+        threading.Thread(target=watch, name="cosim-sweep-parent-watch", daemon=True).start()
+    if lock_id is not None:
+        _close_copies(lock_id)
+    with contextlib.suppress(AttributeError, ValueError, OSError):
+        signal.pthread_sigmask(
+            signal.SIG_BLOCK,
+            [getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n)],
+        )
+
+
+def _close_copies(ident: tuple[int, int]) -> None:
+    """Close every descriptor of this process open on the file ``(st_dev, st_ino)``."""
+    folder = "/proc/self/fd" if os.path.isdir("/proc/self/fd") else "/dev/fd"
+    try:
+        fds = [int(n) for n in os.listdir(folder) if n.isdigit()]
+    except OSError:
+        fds = list(range(3, 1024))
+    for fd in fds:
+        if fd < 3:
+            continue
+        try:
+            st = os.fstat(fd)
+        except OSError:
+            continue
+        if (st.st_dev, st.st_ino) == ident:
+            with contextlib.suppress(OSError):
+                os.close(fd)
+
+
+def _kill_workers(pool: ProcessPoolExecutor) -> None:
+    """End the pool's worker processes now (they ignore the ending signals: SIGKILL)."""
+    procs = getattr(pool, "_processes", None) or {}  # the pool's own table of its workers
+    for proc in list(procs.values()):
+        with contextlib.suppress(OSError, AttributeError, ValueError):
+            proc.kill()
+
+
+def _on_processes(
+    todo: Sequence[RunSpec], workers: int | None, record, *, lock_file: Path | None = None
+) -> None:
     n = workers or os.cpu_count() or 1
     if n == 1 or len(todo) <= 1:
         for s in todo:
             record(run_one(s))
         return
-    with ProcessPoolExecutor(max_workers=n) as pool:
+    lock_id = None
+    if lock_file is not None:
+        with contextlib.suppress(OSError):
+            st = os.stat(lock_file)
+            lock_id = (st.st_dev, st.st_ino)
+    pool = ProcessPoolExecutor(
+        max_workers=n, initializer=_worker_start, initargs=(os.getpid(), lock_id)
+    )
+    try:
         pending = {pool.submit(run_one, s) for s in todo}
-        try:
-            while pending:
-                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for f in finished:
-                    record(f.result())
-        except BaseException:
-            for f in pending:
-                f.cancel()
-            raise
+        while pending:
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for f in finished:
+                record(f.result())
+    except BaseException:
+        _kill_workers(pool)  # the runs in flight are abandoned, not waited for
+        raise
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _on_dask(todo: Sequence[RunSpec], address: str, record) -> None:
@@ -302,173 +563,12 @@ def _on_dask(todo: Sequence[RunSpec], address: str, record) -> None:
             for f in as_completed(futures):
                 record(f.result())
         except BaseException:
-            client.cancel(futures)
+            with contextlib.suppress(Exception):
+                client.cancel(futures, asynchronous=False)
             raise
     finally:
-        client.close()
-
-
-# -- outputs ---------------------------------------------------------------------------------
-
-
-def _t95(n: int) -> float:
-    from scipy.stats import t
-
-    return float(t.ppf(0.975, n - 1)) if n > 1 else math.nan
-
-
-def _stats(values: Sequence[float]) -> dict[str, float]:
-    n = len(values)
-    mean = sum(values) / n
-    std = math.sqrt(sum((v - mean) ** 2 for v in values) / (n - 1)) if n > 1 else math.nan
-    half = _t95(n) * std / math.sqrt(n) if n > 1 else math.nan
-    return {"n": n, "mean": mean, "std": std, "ci95_low": mean - half, "ci95_high": mean + half}
-
-
-def summarise(rows: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Per scenario and grid point, per metric: n, mean, std, 95 % CI over the complete runs'
-    seeds; and for each pair of scenarios with runs on the same seeds at a point, the paired
-    difference (first minus second, in the order given)."""
-    groups: dict[tuple[str, str], dict[int | None, dict[str, float]]] = {}
-    order: list[str] = []
-    for r in rows:
-        if r.get("status") != "complete":
-            continue
-        point = json.dumps(r["point"], sort_keys=True)
-        groups.setdefault((r["scenario"], point), {})[r["seed"]] = r["metrics"]
-        if r["scenario"] not in order:
-            order.append(r["scenario"])
-    out = []
-    for (scen, point), by_seed in groups.items():
-        metrics = sorted({m for ms in by_seed.values() for m in ms})
-        for m in metrics:
-            vals = [ms[m] for ms in by_seed.values() if isinstance(ms.get(m), int | float)]
-            if vals:
-                out.append({"scenario": scen, "point": point, "metric": m, **_stats(vals)})
-    for a, b in itertools.combinations(order, 2):
-        for (scen, point), by_a in groups.items():
-            if scen != a or (b, point) not in groups:
-                continue
-            by_b = groups[(b, point)]
-            seeds = [s for s in by_a if s in by_b]
-            if not seeds:
-                continue
-            for m in sorted(
-                {m for s in seeds for m in by_a[s]} & {m for s in seeds for m in by_b[s]}
-            ):
-                diff = [
-                    by_a[s][m] - by_b[s][m]
-                    for s in seeds
-                    if isinstance(by_a[s].get(m), int | float)
-                    and isinstance(by_b[s].get(m), int | float)
-                ]
-                if diff:
-                    out.append(
-                        {"scenario": f"{a} - {b}", "point": point, "metric": m, **_stats(diff)}
-                    )
-    return out
-
-
-def write_outputs(rows: list[dict[str, Any]], out: Path) -> list[Path]:
-    """``runs.csv``, ``summary.csv`` and the plots of the metrics against each swept
-    parameter with their confidence bands."""
-    params = sorted({p for r in rows for p in r["point"]})
-    metrics = sorted({m for r in rows for m in r.get("metrics", {})})
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["key", "scenario", *params, "seed", "status", "error", "wall_s", *metrics])
-    for r in rows:
-        w.writerow(
-            [r["key"], r["scenario"], *[r["point"].get(p, "") for p in params], r["seed"],
-             r["status"], r.get("error") or "", f"{r.get('wall_s', 0.0):.4f}",
-             *[_num(r.get("metrics", {}).get(m)) for m in metrics]]
-        )  # fmt: skip
-    write_atomic(out / "runs.csv", buf.getvalue())
-    summary = summarise(rows)
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["scenario", *params, "metric", "n", "mean", "std", "ci95_low", "ci95_high"])
-    for s in summary:
-        point = json.loads(s["point"])
-        w.writerow(
-            [s["scenario"], *[point.get(p, "") for p in params], s["metric"], s["n"],
-             *[_num(s[k]) for k in ("mean", "std", "ci95_low", "ci95_high")]]
-        )  # fmt: skip
-    write_atomic(out / "summary.csv", buf.getvalue())
-    files = [out / "runs.csv", out / "summary.csv"]
-    files += plot_summary(summary, params, out / "plots")
-    return files
-
-
-def _num(v: Any) -> str:
-    return repr(float(v)) if isinstance(v, int | float) and math.isfinite(v) else ""
-
-
-def plot_summary(summary: list[dict[str, Any]], params: list[str], folder: Path) -> list[Path]:
-    """One PNG per metric and swept parameter with numeric values: the mean against the
-    parameter, one line per scenario, its 95 % band shaded (the other parameters' points as
-    separate lines)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    made: list[Path] = []
-    points = [json.loads(s["point"]) for s in summary]
-    for param in params:
-        # parameters that vary with this one (a --zip group) do not split the lines
-        tied = {
-            q
-            for q in params
-            if q != param
-            and all(
-                len({pt.get(q) for pt in points if pt.get(param) == v}) == 1
-                for v in {pt.get(param) for pt in points}
-            )
-        }
-        for metric in sorted({s["metric"] for s in summary}):
-            lines: dict[str, list[tuple[float, float, float, float]]] = {}
-            for s in summary:
-                if s["metric"] != metric or " - " in s["scenario"]:
-                    continue
-                point = json.loads(s["point"])
-                try:
-                    x = float(point[param])
-                except (KeyError, ValueError):
-                    continue
-                rest = ", ".join(
-                    f"{k}={v}" for k, v in point.items() if k != param and k not in tied
-                )
-                label = Path(s["scenario"]).stem + (f" ({rest})" if rest else "")
-                lines.setdefault(label, []).append((x, s["mean"], s["ci95_low"], s["ci95_high"]))
-            if not lines or all(len(v) < 2 for v in lines.values()):
-                continue
-            fig, ax = plt.subplots(figsize=(6.0, 3.8))
-            for label, pts in sorted(lines.items()):
-                pts.sort()
-                xs, ys, lo, hi = zip(*pts)
-                (line,) = ax.plot(xs, ys, "o-", label=label)
-                if all(math.isfinite(v) for v in lo + hi):
-                    ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.2)
-            ax.set_xlabel(param)
-            ax.set_ylabel(metric)
-            ax.grid(True, alpha=0.3)
-            ax.legend(fontsize=7)
-            fig.tight_layout()
-            b = io.BytesIO()
-            try:
-                fig.savefig(b, format="png", dpi=110)
-            finally:
-                plt.close(fig)
-            folder.mkdir(parents=True, exist_ok=True)
-            path = folder / f"{_safe(metric)}_vs_{_safe(param)}.png"
-            write_atomic(path, b.getvalue())
-            made.append(path)
-    return made
-
-
-def _safe(name: str) -> str:
-    return "".join(c if c.isalnum() or c in "_.-" else "_" for c in name)
+        with contextlib.suppress(Exception):
+            client.close(timeout=2)
 
 
 def progress_bar() -> Callable[[int, int, float], None] | None:
@@ -489,4 +589,15 @@ def progress_bar() -> Callable[[int, int, float], None] | None:
     return show
 
 
-__all__ = ["RunSpec", "SweepError", "execute", "parse_axes", "parse_seeds", "plan", "run_one"]
+__all__ = [
+    "MAX_RUNS",
+    "RunSpec",
+    "SweepError",
+    "count_runs",
+    "execute",
+    "parse_axes",
+    "parse_seeds",
+    "plan",
+    "read_done",
+    "run_one",
+]
