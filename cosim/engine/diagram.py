@@ -5,8 +5,10 @@
 validating everything before the first step and raising one
 :class:`~cosim.errors.ScenarioError` with every problem found (file and line each): unknown block
 type, unknown port, unknown or ill-typed parameter, size mismatch, input driven twice,
-unconnected input, algebraic loop, and a run whose recorded output would exceed
-``solver.max_output_bytes``.
+unconnected input, a declared feedthrough that leaves out an input the block's traced
+``output`` reads (:mod:`cosim.engine.dependencies`), algebraic loop, and a run whose recorded
+output would exceed ``solver.max_output_bytes``. A declaration that claims more than the trace
+shows is kept and reported in :attr:`Diagram.notes`.
 """
 
 from __future__ import annotations
@@ -17,9 +19,10 @@ from typing import Any
 
 from cosim.engine.block import Block, ExternalStateBlock, Params, ParamValueError, Port
 from cosim.engine.coupling import held_in_loop
+from cosim.engine.dependencies import feedthrough_messages
 from cosim.engine.registry import close_matches, lookup
 from cosim.engine.spec import ConnectionSpec, Scenario, SignalRef
-from cosim.errors import AlgebraicLoopError, Location, Problem, ScenarioError
+from cosim.errors import AlgebraicLoopError, Location, Problem, ScenarioError, printable
 
 
 @dataclass
@@ -65,10 +68,15 @@ class Wire:
 
 @dataclass
 class Diagram:
+    """A validated diagram. ``notes``: findings that are no problem but worth a word
+    (``file:line: note: ...``, escaped): a declared feedthrough wider than the traced code
+    reads, kept as declared."""
+
     scenario: Scenario
     nodes: dict[str, Node]
     wires: list[Wire]
     loops: list[list[tuple[str, str]]] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
 
     def output_ref_size(self, ref: SignalRef) -> int:
         n = self.nodes[ref.block]
@@ -104,6 +112,7 @@ def _ports_list(ports: tuple[Port, ...], sizes: dict[str, int]) -> str:
 def build_diagram(sc: Scenario) -> Diagram:
     """Resolve and validate ``sc``; raise :class:`ScenarioError` listing every problem."""
     problems: list[Problem] = []
+    notes: list[str] = []
     nodes: dict[str, Node] = {}
     for name, bs in sc.blocks.items():
         cls = lookup(bs.type)
@@ -121,6 +130,7 @@ def build_diagram(sc: Scenario) -> Diagram:
             continue
         block = cls()
         p, msgs = block.resolve_params(bs.params)
+        params_ok = not msgs
         for m in msgs:
             key = m.split("'")[1] if m.count("'") >= 2 else None
             problems.append(
@@ -183,6 +193,10 @@ def build_diagram(sc: Scenario) -> Diagram:
             problems.append(Problem("initial", f"block '{name}' ({bs.type}): {e}", loc))
             x0 = None
         nodes[name] = Node(name, block, p, x0, in_sizes, out_sizes, bs.loc)
+        if params_ok and not isinstance(block, ExternalStateBlock):  # FMUs: their description
+            errors, wider = feedthrough_messages(f"block '{name}' ({bs.type})", block, p, in_sizes)
+            problems += [Problem("feedthrough", m, bs.loc) for m in errors]
+            notes += [printable(f"{bs.loc}: note: {m}") for m in wider]
 
     wires = _check_wires(sc, nodes, problems)
     _check_unconnected(sc, nodes, wires, problems)
@@ -190,7 +204,7 @@ def build_diagram(sc: Scenario) -> Diagram:
     _check_output_size(sc, nodes, problems)
     if problems:
         raise ScenarioError(problems)
-    dg = Diagram(sc, nodes, wires)
+    dg = Diagram(sc, nodes, wires, notes=notes)
     loops = find_loops(dg)
     dg.loops = loops
     if loops and sc.solver.loops.mode == "error":
