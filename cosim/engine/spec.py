@@ -20,6 +20,9 @@ ENGINES = ("compiled", "python", "interpreted")
 #: how continuous native blocks are integrated over a step (:mod:`cosim.engine.coupling`):
 #: auto = monolithic where no block is an FMU, else cosimulation
 COUPLINGS = ("auto", "monolithic", "cosimulation")
+#: where a run's simulation runs (cosim.engine.supervise): process = a forked process a
+#: supervisor watches (an FMU's crash or hang fails the run, not the program); none = here
+ISOLATIONS = ("auto", "process", "none")
 MAX_OUTPUT_BYTES = 2e9  # default solver.max_output_bytes: the recorded CSV a run may write
 
 _REF = re.compile(
@@ -109,6 +112,11 @@ class SolverSpec:
     loc: Location = field(default_factory=Location)
     max_output_bytes: float = MAX_OUTPUT_BYTES  # of recorded CSV; checked by build_diagram
     key_loc: dict[str, Location] = field(default_factory=dict)  # where each key was given
+    #: one of ISOLATIONS: where the simulation runs (cosim.engine.supervise); auto = in a
+    #: supervised process of its own where the diagram has FMU blocks, else in this one
+    isolation: str = "auto"
+    #: s, or None: the longest an FMU call may take under isolation before the run fails
+    fmu_timeout: float | None = None
 
     def where(self, key: str) -> Location:
         """Location of ``solver.<key>``, or of the solver section where not given."""
@@ -177,6 +185,9 @@ class Scenario:
     transparency: TransparencySpec | None = None
     # solver keys the scenario leaves out, taken from its FMUs' DefaultExperiment (cosim.api)
     solver_from_fmus: dict[str, float] = field(default_factory=dict)
+    #: what the user should know that is not a problem (an FMU loading native code from
+    #: outside the scenario's folder): one line each, printed by ``cosim validate``
+    notes: list[str] = field(default_factory=list)
 
     @property
     def base_dir(self) -> str:

@@ -7,6 +7,11 @@ the functions in :data:`FUNCTIONS`.
 
 Values are real: a power whose result would be complex (a negative base to a non-integer
 power, ``(-8)**0.5``) raises :class:`NoRealValueError`, never returns a complex number.
+
+Numbers are doubles: a literal beyond a double's range (``1e999``, an integer of 400 digits)
+is refused when the expression is compiled, and every operation is on doubles, so no
+expression computes a huge integer (``10**10**10`` is ``10.0**1e10``, refused as an exponent
+beyond 1000). A power that overflows is an evaluation error that names it.
 """
 
 from __future__ import annotations
@@ -159,13 +164,35 @@ def checked(fn: Callable[[float], float], text: str) -> Callable[[float], float]
     return call
 
 
+def _number(node: ast.Constant, text: str) -> float:
+    """The literal ``node`` of ``text`` as a double; an :class:`ExpressionError` if no double
+    holds it (``1e999`` would be inf, ``float()`` of a 400-digit integer raises)."""
+    try:
+        v = float(node.value)
+    except OverflowError:
+        v = math.inf
+    if math.isfinite(v):
+        return v
+    literal = ast.get_source_segment(text.strip(), node) or repr(node.value)
+    shown = (
+        literal
+        if len(literal) <= 24
+        else f"{literal[:12]}...{literal[-6:]} ({len(literal)} characters)"
+    )
+    raise ExpressionError(
+        f"the number {shown} in expression "
+        f"{text if len(text) <= 60 else text[:57] + '...'!r} is beyond a double's range "
+        "(about 1.8e308): write a smaller number"
+    )
+
+
 def _build(node: ast.AST, text: str) -> Callable[[float], float]:
     if (
         isinstance(node, ast.Constant)
         and isinstance(node.value, int | float)
         and not isinstance(node.value, bool)
     ):
-        v = float(node.value)
+        v = _number(node, text)
         return lambda t: v
     if isinstance(node, ast.Name):
         if node.id == "t":
@@ -188,7 +215,12 @@ def _build(node: ast.AST, text: str) -> Callable[[float], float]:
                 base, ex = a(t), b(t)
                 if abs(ex) > 1e3:
                     raise ValueError("exponent too large")
-                r = base**ex
+                try:
+                    r = base**ex
+                except OverflowError:
+                    raise OverflowError(
+                        f"'{shown}' is ({base!r})**{ex!r}, beyond a double's range"
+                    ) from None
                 if r.__class__ is complex:
                     raise NoRealValueError(
                         f"'{shown}' is ({base!r})**{ex!r}: a negative base to a non-integer "

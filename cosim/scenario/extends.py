@@ -11,6 +11,14 @@ included), under the project's shipped ``scenarios/`` folder, and under the fold
 checked, and a file outside them is refused unread. A relative name is looked for beside the
 file first, then in the shipped ``scenarios/`` (``extends: architectures/base.yaml`` works
 from any folder).
+
+Loading is bounded as each file is (:mod:`cosim.scenario.yamlio`): at most
+:data:`MAX_EXTENDS_FILES` files in all (a list of bases counts each, a base extended twice
+twice), merging does at most :data:`~cosim.scenario.yamlio.MAX_VALUES` steps (a part two
+trees share through an alias is merged once, and shared in the result), and the merged tree
+holds at most ``MAX_VALUES`` values with its aliases expanded. The tree returned remembers
+the folders it was allowed to read from (``trusted_roots``), for the loader's notes on FMUs
+loaded from elsewhere.
 """
 
 from __future__ import annotations
@@ -20,9 +28,21 @@ from pathlib import Path
 from typing import Any
 
 from cosim.errors import Location, Problem, ScenarioError
-from cosim.scenario.yamlio import YList, YMap, load_yaml_file, load_yaml_text, where, ymap
+from cosim.scenario.yamlio import (
+    BOUNDED_VALUES,
+    MAX_VALUES,
+    YList,
+    YMap,
+    load_yaml_file,
+    load_yaml_text,
+    tree_size_problem,
+    where,
+    ymap,
+)
 
 MAX_EXTENDS_DEPTH = 10
+#: files one scenario may be merged from (itself and every base, each time it is extended)
+MAX_EXTENDS_FILES = 50
 # the project's shipped scenarios (and their fragments), which any scenario may extend
 SHIPPED_SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
@@ -53,11 +73,47 @@ def _real(path: str | Path, what: str) -> str:
         ) from None
 
 
+class _Budget:
+    """What one load may still do: files to read, merge steps to take."""
+
+    def __init__(self) -> None:
+        self.files = MAX_EXTENDS_FILES
+        self.merge_steps = MAX_VALUES
+
+    def read(self, path: Path, loc: Location) -> None:
+        """Count one more file read; refuse past :data:`MAX_EXTENDS_FILES`."""
+        self.files -= 1
+        if self.files < 0:
+            raise ScenarioError(
+                [
+                    Problem(
+                        "extends",
+                        f"reading {path} would make more than {MAX_EXTENDS_FILES} files merged "
+                        "into one scenario (each base counts each time it is extended): "
+                        "extend fewer bases",
+                        loc,
+                    )
+                ]
+            )
+
+
+def _finished(tree: YMap, roots: tuple[Path, ...], top: str) -> YMap:
+    """The merged ``tree`` of file ``top``, checked for its size with aliases expanded,
+    knowing its roots."""
+    bad = tree_size_problem(tree, "the scenario merged with its bases", Location(top, 1))
+    if bad is not None:
+        raise ScenarioError([bad])
+    tree.trusted_roots = roots
+    return tree
+
+
 def load_raw(path: str | Path, *, allow_extends: list[str | Path] | None = None) -> YMap:
     """Load ``path`` and everything it ``extends``, merged (no parsing beyond that). Bases are
     read only from :func:`extends_roots` of ``path``'s folder and ``allow_extends``."""
     path = Path(path)
-    return _load_raw(path, extends_roots(path.parent, allow_extends), 0, ())
+    roots = extends_roots(path.parent, allow_extends)
+    tree = _load_raw(path, roots, 0, (), _Budget(), Location(str(path)))
+    return _finished(tree, roots, str(path))
 
 
 def load_raw_text(
@@ -71,10 +127,20 @@ def load_raw_text(
     ``base_dir``."""
     doc = load_yaml_text(text, filename)
     roots = extends_roots(base_dir, allow_extends)
-    return _resolve_extends(doc, Path(base_dir), filename, roots, 0, ())
+    budget = _Budget()
+    budget.read(Path(filename), Location(filename))
+    tree = _resolve_extends(doc, Path(base_dir), filename, roots, 0, (), budget)
+    return _finished(tree, roots, filename)
 
 
-def _load_raw(path: Path, roots: tuple[Path, ...], depth: int, seen: tuple[str, ...]) -> YMap:
+def _load_raw(
+    path: Path,
+    roots: tuple[Path, ...],
+    depth: int,
+    seen: tuple[str, ...],
+    budget: _Budget,
+    loc: Location,
+) -> YMap:
     key = _real(path, "scenario file")
     if key in seen:
         chain = " -> ".join([*seen, key])
@@ -89,8 +155,9 @@ def _load_raw(path: Path, roots: tuple[Path, ...], depth: int, seen: tuple[str, 
                 )
             ]
         )
+    budget.read(path, loc)
     doc = load_yaml_file(path)
-    return _resolve_extends(doc, path.parent, str(path), roots, depth, (*seen, key))
+    return _resolve_extends(doc, path.parent, str(path), roots, depth, (*seen, key), budget)
 
 
 def _extends_problem(b: str, bp: Path, roots: tuple[Path, ...], loc: Location) -> Problem | None:
@@ -112,7 +179,13 @@ def _extends_problem(b: str, bp: Path, roots: tuple[Path, ...], loc: Location) -
 
 
 def _resolve_extends(
-    doc: Any, base_dir: Path, filename: str, roots: tuple[Path, ...], depth: int, seen
+    doc: Any,
+    base_dir: Path,
+    filename: str,
+    roots: tuple[Path, ...],
+    depth: int,
+    seen: tuple[str, ...],
+    budget: _Budget,
 ) -> YMap:
     if doc is None:
         doc = ymap({}, Location(filename, 1))
@@ -167,11 +240,11 @@ def _resolve_extends(
                     )
                 ]
             )
-        base = _load_raw(bp, roots, depth + 1, seen)
-        merged = base if merged is None else merge(merged, base)
+        base = _load_raw(bp, roots, depth + 1, seen, budget, doc.where("extends"))
+        merged = base if merged is None else _merge(merged, base, budget, doc.where("extends"))
     child = YMap({k: v for k, v in doc.items() if k != "extends"})
     child.loc, child.key_loc = doc.loc, dict(doc.key_loc)
-    return merge(merged, child)
+    return _merge(merged, child, budget, doc.where("extends"))
 
 
 def _exists(path: Path) -> bool:
@@ -182,8 +255,57 @@ def _exists(path: Path) -> bool:
 
 
 def merge(base: Any, over: Any, path: tuple = ()) -> Any:
-    """Merge ``over`` onto ``base`` (both raw YAML trees); see the module docstring."""
-    if isinstance(base, YMap) and isinstance(over, YMap):
+    """Merge ``over`` onto ``base`` (both raw YAML trees); see the module docstring. Neither
+    is changed; the result shares what it does not change with them."""
+    return _Merger(MAX_VALUES).merge(base, over, path)
+
+
+def _merge(base: Any, over: Any, budget: _Budget, loc: Location) -> Any:
+    """:func:`merge` within ``budget``'s merge steps (a :class:`ScenarioError` at ``loc``,
+    the ``extends`` that asked for it, past them)."""
+    m = _Merger(budget.merge_steps)
+    try:
+        return m.merge(base, over, ())
+    except _OutOfSteps:
+        raise ScenarioError(
+            [
+                Problem(
+                    "extends",
+                    f"merging the bases takes more than {MAX_VALUES:,} steps (keys merged, "
+                    f"with aliases expanded): {BOUNDED_VALUES}, or extend smaller bases",
+                    loc,
+                )
+            ]
+        ) from None
+    finally:
+        budget.merge_steps = m.steps
+
+
+class _OutOfSteps(Exception):
+    pass
+
+
+class _Merger:
+    """One :func:`merge`, counting its steps (a key of ``over`` merged is one, and so is a
+    connection of either side when the two lists are merged by destination). Two mappings
+    merged once are not merged again where the trees share them (aliases): the result is
+    remembered by the pair and the part of the path the rules read (its first key, its last
+    and whether it has 0, 1 or more keys), and shared."""
+
+    def __init__(self, steps: int):
+        self.steps = steps
+        self.done: dict[tuple, Any] = {}
+
+    def merge(self, base: Any, over: Any, path: tuple) -> Any:
+        if not (isinstance(base, YMap) and isinstance(over, YMap)):
+            return over
+        memo = (id(base), id(over), min(len(path), 2), path[:1], path[-1:])
+        done = self.done.get(memo)
+        if done is not None:
+            return done
+        self.steps -= len(over)
+        if self.steps < 0:
+            raise _OutOfSteps
         out = YMap(base)
         out.loc, out.key_loc = base.loc, dict(base.key_loc)
         for k, v in over.items():
@@ -192,6 +314,10 @@ def merge(base: Any, over: Any, path: tuple = ()) -> Any:
                 out.key_loc.pop(k, None)
                 continue
             if path == () and k == "connections":
+                for side in (base.get(k), v):
+                    self.steps -= len(side) if isinstance(side, list) else 0
+                if self.steps < 0:
+                    raise _OutOfSteps
                 out[k] = _merge_connections(base.get(k), v)
             elif (
                 path == ("blocks",)
@@ -207,12 +333,12 @@ def merge(base: Any, over: Any, path: tuple = ()) -> Any:
                 and isinstance(v, YMap)
                 and not (path[-1:] == ("params",) or path[-1:] == ("initial",))
             ):
-                out[k] = merge(out[k], v, (*path, k))
+                out[k] = self.merge(out[k], v, (*path, k))
             else:
                 out[k] = v
             out.key_loc[k] = over.where(k)
+        self.done[memo] = out
         return out
-    return over
 
 
 def _conn_dest(c: Any) -> str | None:

@@ -22,19 +22,30 @@ A scenario is a YAML mapping::
 ``extends`` is merged first (:mod:`cosim.scenario.extends`), then ``--set`` overrides apply,
 then the tree is parsed into a :class:`cosim.engine.spec.Scenario`, every problem collected
 with its file and line.
+
+An FMU block (``fmu``, ``fmu_model_exchange``) loads native code from its ``path``: one that
+resolves (relative to the scenario's folder, symlinks followed) outside the folders the
+scenario may extend from (its own folder, the shipped ``scenarios/``, ``--allow-extends``) is
+not refused but noted in ``Scenario.notes``, which ``cosim validate`` prints.
 """
 
 from __future__ import annotations
 
 import math
+import os
 import re
 import reprlib
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
+from cosim.engine.block import Param, ParamValueError, coerce_param
 from cosim.engine.spec import (
     ALGORITHMS,
     COUPLINGS,
     ENGINES,
+    ISOLATIONS,
     MAX_OUTPUT_BYTES,
     BlockSpec,
     ConnectionSpec,
@@ -43,10 +54,10 @@ from cosim.engine.spec import (
 )
 from cosim.errors import Location, Problem, ScenarioError
 from cosim.scenario.checks import is_number, signal_ref, unknown_keys
-from cosim.scenario.extends import load_raw, load_raw_text
+from cosim.scenario.extends import extends_roots, load_raw, load_raw_text
 from cosim.scenario.outputs import parse_metrics, parse_plots, parse_record, parse_transparency
 from cosim.scenario.overrides import apply_overrides
-from cosim.scenario.yamlio import YList, YMap, where, ymap
+from cosim.scenario.yamlio import YList, YMap, tree_size_problem, where, ymap
 
 TOP_KEYS = (
     "description",
@@ -71,6 +82,8 @@ SOLVER_KEYS = (
     "record_every",
     "loops",
     "max_output_bytes",
+    "isolation",
+    "fmu_timeout",
 )
 LOOP_KEYS = ("mode", "method", "tolerance", "max_iterations", "relaxation")
 
@@ -86,6 +99,9 @@ def parse(raw: YMap, path: Path | None = None) -> Scenario:
     fname = str(path) if path else "<scenario>"
     if not isinstance(raw, YMap):
         raise ScenarioError([Problem("structure", "a scenario must be a mapping", Location(fname))])
+    too_big = tree_size_problem(raw, "the scenario", raw.loc)  # after --set, or made in Python
+    if too_big is not None:
+        raise ScenarioError([too_big])
     unknown_keys(raw, TOP_KEYS, "the scenario", problems)
 
     desc = raw.get("description", "")
@@ -172,6 +188,7 @@ def parse(raw: YMap, path: Path | None = None) -> Scenario:
     sc = Scenario(
         path, raw, desc, blocks, connections, solver, record, metrics, plots, transparency
     )
+    sc.notes = fmu_notes(sc)
     if problems:
         # report the blocks' and wiring's problems too, all at once
         from cosim.engine.diagram import build_diagram
@@ -266,6 +283,99 @@ def _has_fmu(raw: YMap) -> bool:
     )
 
 
+@dataclass(frozen=True)
+class Setting:
+    """One setting of ``solver:`` (or ``solver.loops:``): a parameter declaration, coerced
+    and checked as a block's parameter is (:func:`cosim.engine.block.coerce_param`: ``float``
+    is a finite number, ``choice`` one of ``choices``, ``any`` as given), then ``ok`` on the
+    coerced value and ``convert`` to what the spec holds. ``expected`` finishes the error
+    "solver.<key> must be <expected>, got <value>"."""
+
+    param: Param
+    expected: str
+    ok: Callable[[Any], bool] = lambda v: True
+    convert: Callable[[Any], Any] = lambda v: v
+
+    @property
+    def key(self) -> str:
+        return self.param.name
+
+
+def _count(v: Any) -> bool:
+    """An integer >= 1 (not a float, even 2.0: a count is written as one)."""
+    return isinstance(v, int) and not isinstance(v, bool) and v >= 1
+
+
+def _choice(key: str, choices: tuple[str, ...], expected: str | None = None) -> Setting:
+    return Setting(
+        Param(key, choices[0], kind="choice", choices=choices),
+        expected or "one of " + ", ".join(choices),
+    )
+
+
+#: solver.step, stop and start: seconds, finite (step and stop are required but with FMUs)
+TIME_SETTINGS = tuple(Setting(Param(k, 0.0), "a number (s)") for k in ("step", "stop", "start"))
+SOLVER_SETTINGS = (
+    _choice("algorithm", ALGORITHMS),
+    _choice("engine", ENGINES),
+    _choice("coupling", COUPLINGS),
+    Setting(Param("record_every", 1, kind="any"), "an integer >= 1", _count),
+    Setting(
+        Param("max_output_bytes", MAX_OUTPUT_BYTES, kind="any"),
+        "a positive number of bytes of recorded CSV "
+        f"(default {MAX_OUTPUT_BYTES:g}; .inf for no limit)",
+        lambda v: is_number(v) and v > 0,  # NaN is not > 0; .inf means no limit
+        float,
+    ),
+    _choice("isolation", ISOLATIONS),
+    Setting(
+        Param("fmu_timeout", None, kind="any"),
+        "a positive number of seconds an FMU call may take, or null for no limit",
+        lambda v: v is None or (is_number(v) and 0 < v < math.inf),
+        lambda v: None if v is None else float(v),
+    ),
+)
+LOOP_SETTINGS = (
+    _choice("mode", ("error", "iterate"), "'error' or 'iterate'"),
+    _choice("method", ("newton", "fixed_point"), "'newton' or 'fixed_point'"),
+    Setting(Param("tolerance", 1e-10), "a positive, finite number", lambda v: v > 0),
+    Setting(Param("max_iterations", 50, kind="any"), "an integer >= 1", _count),
+    Setting(Param("relaxation", 1.0), "in (0, 1]", lambda v: 0 < v <= 1),
+)
+
+
+def _apply_settings(
+    node: YMap,
+    settings: tuple[Setting, ...],
+    prefix: str,
+    target: Any,
+    problems: list[Problem],
+) -> None:
+    """Each of ``settings`` that ``node`` gives, coerced onto ``target`` (the defaults stay
+    where a key is left out or refused); each refusal a problem at its key's line."""
+    for st in settings:
+        if st.key not in node:
+            continue
+        value = node[st.key]
+        try:
+            out = coerce_param(st.param, value, {})
+            good = st.ok(out)
+            if good:
+                out = st.convert(out)
+        except (ParamValueError, ArithmeticError, TypeError):  # OverflowError: float(10**400)
+            good = False
+        if good:
+            setattr(target, st.key, out)
+        else:
+            problems.append(
+                Problem(
+                    "solver",
+                    f"{prefix}{st.key} must be {st.expected}, got {reprlib.repr(value)}",
+                    node.where(st.key),
+                )
+            )
+
+
 def _parse_solver(raw: YMap, problems: list[Problem]) -> SolverSpec:
     node = raw.get("solver")
     s = SolverSpec(loc=raw.where("solver") if "solver" in raw else raw.loc)
@@ -288,60 +398,14 @@ def _parse_solver(raw: YMap, problems: list[Problem]) -> SolverSpec:
         return s
     unknown_keys(node, SOLVER_KEYS, "solver", problems)
     s.key_loc = dict(node.key_loc)
-    for key in ("step", "stop", "start"):
-        if key in node:
-            v = node[key]
-            if not is_number(v) or v != v or abs(v) == float("inf"):
-                problems.append(
-                    Problem(
-                        "solver", f"solver.{key} must be a number (s), got {v!r}", node.where(key)
-                    )
-                )
-            else:
-                setattr(s, key, float(v))
-        elif key in ("step", "stop") and not fmu:
-            problems.append(Problem("solver", f"solver.{key} is required (s)", s.loc))
+    _apply_settings(node, TIME_SETTINGS, "solver.", s, problems)
+    if not fmu:
+        for key in ("step", "stop"):
+            if key not in node:
+                problems.append(Problem("solver", f"solver.{key} is required (s)", s.loc))
     if not fmu or {"step", "stop"} <= set(node):  # else once the FMUs have given them
         _check_times(s, node, problems)
-    for key, allowed in (
-        ("algorithm", ALGORITHMS),
-        ("engine", ENGINES),
-        ("coupling", COUPLINGS),
-    ):
-        value = node.get(key, getattr(s, key))
-        if value not in allowed:
-            problems.append(
-                Problem(
-                    "solver",
-                    f"solver.{key} must be one of {', '.join(allowed)}, got {value!r}",
-                    node.where(key),
-                )
-            )
-        else:
-            setattr(s, key, value)
-    re_ = node.get("record_every", 1)
-    if isinstance(re_, bool) or not isinstance(re_, int) or re_ < 1:
-        problems.append(
-            Problem(
-                "solver",
-                f"solver.record_every must be an integer >= 1, got {re_!r}",
-                node.where("record_every"),
-            )
-        )
-    else:
-        s.record_every = re_
-    mob = node.get("max_output_bytes", s.max_output_bytes)
-    if not is_number(mob) or not mob > 0:  # NaN is not > 0; .inf means no limit
-        problems.append(
-            Problem(
-                "solver",
-                "solver.max_output_bytes must be a positive number of bytes of recorded CSV "
-                f"(default {MAX_OUTPUT_BYTES:g}; .inf for no limit), got {mob!r}",
-                node.where("max_output_bytes"),
-            )
-        )
-    else:
-        s.max_output_bytes = float(mob)
+    _apply_settings(node, SOLVER_SETTINGS, "solver.", s, problems)
     loops = node.get("loops")
     if loops is not None:
         if not isinstance(loops, YMap):
@@ -350,62 +414,7 @@ def _parse_solver(raw: YMap, problems: list[Problem]) -> SolverSpec:
             )
         else:
             unknown_keys(loops, LOOP_KEYS, "solver.loops", problems)
-            ls = s.loops
-            mode = loops.get("mode", ls.mode)
-            if mode not in ("error", "iterate"):
-                problems.append(
-                    Problem(
-                        "solver",
-                        f"solver.loops.mode must be 'error' or 'iterate', got {mode!r}",
-                        loops.where("mode"),
-                    )
-                )
-            else:
-                ls.mode = mode
-            method = loops.get("method", ls.method)
-            if method not in ("newton", "fixed_point"):
-                problems.append(
-                    Problem(
-                        "solver",
-                        f"solver.loops.method must be 'newton' or 'fixed_point', got {method!r}",
-                        loops.where("method"),
-                    )
-                )
-            else:
-                ls.method = method
-            tol = loops.get("tolerance", ls.tolerance)
-            if not is_number(tol) or not tol > 0:
-                problems.append(
-                    Problem(
-                        "solver",
-                        f"solver.loops.tolerance must be a positive number, got {tol!r}",
-                        loops.where("tolerance"),
-                    )
-                )
-            else:
-                ls.tolerance = float(tol)
-            mi = loops.get("max_iterations", ls.max_iterations)
-            if isinstance(mi, bool) or not isinstance(mi, int) or mi < 1:
-                problems.append(
-                    Problem(
-                        "solver",
-                        f"solver.loops.max_iterations must be an integer >= 1, got {mi!r}",
-                        loops.where("max_iterations"),
-                    )
-                )
-            else:
-                ls.max_iterations = mi
-            rel = loops.get("relaxation", ls.relaxation)
-            if not is_number(rel) or not 0 < rel <= 1:
-                problems.append(
-                    Problem(
-                        "solver",
-                        f"solver.loops.relaxation must be in (0, 1], got {rel!r}",
-                        loops.where("relaxation"),
-                    )
-                )
-            else:
-                ls.relaxation = float(rel)
+            _apply_settings(loops, LOOP_SETTINGS, "solver.loops.", s.loops, problems)
     return s
 
 
@@ -461,6 +470,36 @@ def _check_times(s: SolverSpec, node: YMap, problems: list[Problem]) -> None:
                     node.where("stop"),
                 )
             )
+
+
+#: block types that load native code from their ``path`` parameter
+FMU_TYPES = ("fmu", "fmu_model_exchange")
+
+
+def fmu_notes(sc: Scenario) -> list[str]:
+    """A note for each FMU block whose ``path`` resolves (as the FMU block resolves it:
+    relative to the scenario's folder, symlinks followed) outside the folders the scenario
+    was allowed to read (``trusted_roots`` of the merged tree: its folder, the shipped
+    scenarios, ``--allow-extends``; those of the scenario's folder where the tree does not
+    say). Whether the file exists is the FMU block's to say."""
+    roots = getattr(sc.raw, "trusted_roots", None) or extends_roots(sc.base_dir)
+    notes = []
+    for name, b in sc.blocks.items():
+        fp = b.params.get("path")
+        if b.type not in FMU_TYPES or not isinstance(fp, str) or not fp:
+            continue
+        try:
+            real = Path(os.path.realpath(Path(sc.base_dir) / fp))
+        except (OSError, ValueError):  # a NUL in the name: the FMU block refuses it
+            continue
+        if any(real == r or r in real.parents for r in roots):
+            continue
+        notes.append(
+            f"block '{name}' loads native code from {real}, outside the scenario's folder "
+            f"and the folders it may extend from ({b.param_loc.get('path', b.loc)}); pass "
+            "--allow-extends DIR to trust it (allow_extends=[DIR] in the Python API)"
+        )
+    return notes
 
 
 def load_scenario(

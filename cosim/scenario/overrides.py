@@ -8,13 +8,42 @@ from __future__ import annotations
 import difflib
 
 from cosim.errors import Location, Problem, ScenarioError
-from cosim.scenario.yamlio import YMap, copy_tree, load_yaml_text, ymap
+from cosim.scenario.yamlio import YMap, copy_node, load_yaml_text, ymap
+
+
+class _Own:
+    """The mappings one call of :func:`apply_overrides` has copied (and so may change)."""
+
+    def __init__(self) -> None:
+        self.ids: set[int] = set()
+
+    def node(self, node: dict) -> dict:
+        """``node`` itself if this call made it, else a (shallow) copy of it this call owns."""
+        if id(node) in self.ids:
+            return node
+        out = copy_node(node) if isinstance(node, YMap) else dict(node)
+        self.ids.add(id(out))
+        return out
+
+    def child(self, parent: dict, key: str, loc: Location) -> object:
+        """``parent[key]`` made this call's own (a new empty mapping where it is missing);
+        anything but a mapping is returned as it is, for the caller to refuse."""
+        v = parent.get(key) if key in parent else None
+        if key not in parent:
+            v = ymap({}, loc)
+            self.ids.add(id(v))
+            parent[key] = v  # where it is missing: no key location (the parent's is used)
+        elif isinstance(v, dict):
+            v = self.node(v)
+            parent[key] = v
+        return v
 
 
 def apply_overrides(raw: YMap, sets: list[str]) -> YMap:
     """Apply ``--set`` overrides: ``block.param=value``, ``block.initial.state=value``,
     ``solver.key=value`` (``solver.loops.key=value``). Values are YAML (``[1, 2]``, ``1e-3``)."""
-    raw = copy_tree(raw)
+    own = _Own()
+    raw = own.node(raw)
     problems: list[Problem] = []
     cl = Location("<command line>")
     for s in sets:
@@ -34,14 +63,14 @@ def apply_overrides(raw: YMap, sets: list[str]) -> YMap:
             problems.append(Problem("override", f"'--set {s}': expected NAME.PARAM=VALUE", cl))
             continue
         if parts[0] in ("solver", "transparency"):  # sections of the scenario, not blocks
-            target = raw.setdefault(parts[0], ymap({}, cl))
+            target = own.child(raw, parts[0], cl)
             if not isinstance(target, dict):
                 problems.append(Problem("override", f"{parts[0]} is not a mapping", cl))
                 continue
             for part in parts[1:-1]:
-                target = target.setdefault(part, ymap({}, cl))
-                if not isinstance(target, dict):
+                if not isinstance(target, YMap):
                     break
+                target = own.child(target, part, cl)
             if isinstance(target, YMap):
                 target[parts[-1]] = value
                 target.key_loc[parts[-1]] = cl
@@ -72,14 +101,18 @@ def apply_overrides(raw: YMap, sets: list[str]) -> YMap:
                 Problem("override", f"'--set {s}': block '{parts[0]}' is not a mapping", cl)
             )
             continue
+        blk = own.child(own.child(raw, "blocks", cl), parts[0], cl)
         section, key = (
             ("initial", parts[2])
             if (len(parts) == 3 and parts[1] == "initial")
             else ("params", ".".join(parts[1:]))
         )
         sec = blk.get(section)
-        if not isinstance(sec, YMap):
+        if isinstance(sec, YMap):
+            sec = own.child(blk, section, cl)
+        else:
             sec = ymap({} if not isinstance(sec, dict) else dict(sec), cl)
+            own.ids.add(id(sec))
             blk[section] = sec
             blk.key_loc[section] = cl
         sec[key] = value

@@ -4,17 +4,24 @@ Mappings load as :class:`YMap` and sequences as :class:`YList`; both carry the
 :class:`~cosim.errors.Location` of themselves and of each key/item, so that every validation
 message can name the file and line. Loading is safe (no Python tags: PyYAML's SafeLoader) and
 bounded: file size (never more than ``MAX_FILE_BYTES + 1`` bytes are read), number of aliases,
-nesting depth. Duplicate keys are errors. A file is text: control characters other than tab,
-newline and carriage return are refused with their line, and so is anything that is not a
-regular file (a FIFO, a device, a directory) or is made up by the kernel (``/proc``, ``/sys``).
+nesting depth, and the size after aliases are expanded (:data:`MAX_VALUES`, counted on the
+composed nodes before anything is built, each shared node once, so a "billion laughs" file is
+refused in milliseconds); a recursive alias (``&a [*a]``) is refused too. A loaded tree keeps
+its aliases' sharing (one object for one anchor), and so do its copies (:func:`copy_tree`):
+whoever changes a tree in place copies the containers on the path it changes
+(:func:`copy_node`). Duplicate keys are errors. A file is text: control characters other
+than tab, newline and carriage return are refused with their line, and so is anything that is
+not a regular file (a FIFO, a device, a directory) or is made up by the kernel (``/proc``,
+``/sys``).
 
 One schema, YAML 1.2's core schema, serves scenario files and ``--set`` values alike, with no
 YAML 1.1 surprises: only ``true``/``false`` (also ``True``, ``TRUE``, ...) are booleans,
 ``null``/``~``/nothing is null, decimal integers and floats (``1e-3``, ``.5``, ``.inf``,
-``.nan``) are numbers; ``0x10``, ``0o17``, ``1:00``, ``1_000``, ``yes``, ``on``, ``y`` and
-dates stay strings, so where a number is expected the usual "expected a number" error names
-them. Tags beyond null, bool, int, float, str, seq and map (``!!timestamp``, ``!!binary``,
-``!!set``, Python's) are errors.
+``.nan``) are numbers (one beyond a double's range, ``1e400`` or an integer of 400 digits,
+is refused: ``.inf`` is how infinity is written); ``0x10``, ``0o17``, ``1:00``, ``1_000``,
+``yes``, ``on``, ``y`` and dates stay strings, so where a number is expected the usual
+"expected a number" error names them. Tags beyond null, bool, int, float, str, seq and map
+(``!!timestamp``, ``!!binary``, ``!!set``, Python's) are errors.
 """
 
 from __future__ import annotations
@@ -24,6 +31,7 @@ import math
 import os
 import re
 import stat
+import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -35,6 +43,10 @@ from cosim.errors import Location, Problem, ScenarioError
 MAX_FILE_BYTES = 1_000_000
 MAX_ALIASES = 100
 MAX_DEPTH = 50
+#: values a tree may hold with its aliases expanded (each scalar, list, mapping and key is
+#: one): far beyond any scenario, far below what would exhaust memory or time
+MAX_VALUES = 1_000_000
+BOUNDED_VALUES = "scenario files are bounded: refer to big lists or mappings fewer times"
 
 
 class YMap(dict):
@@ -57,26 +69,99 @@ class YList(list):
         return self.item_loc[i] if 0 <= i < len(self.item_loc) else self.loc
 
 
-def copy_tree(node: Any) -> Any:
-    """A copy of a loaded tree: new mappings and lists (with their key and item locations),
-    the same scalars and locations (never changed in place)."""
+def copy_node(node: Any) -> Any:
+    """A shallow copy of one loaded mapping or list: a new container holding the same items,
+    with its own key (item) locations and any other attribute the loader set. Anything else
+    is returned as it is."""
     if isinstance(node, YMap):
-        out = YMap((k, copy_tree(v)) for k, v in node.items())
+        out: Any = YMap(node)
         out.loc, out.key_loc = node.loc, dict(node.key_loc)
-        for k, v in vars(node).items():  # any other attribute the loader set
-            if k not in ("loc", "key_loc"):
-                setattr(out, k, v)
-        return out
-    if isinstance(node, YList):
-        out = YList(copy_tree(v) for v in node)
+        skip = ("loc", "key_loc")
+    elif isinstance(node, YList):
+        out = YList(node)
         out.loc, out.item_loc = node.loc, list(node.item_loc)
-        for k, v in vars(node).items():
-            if k not in ("loc", "item_loc"):
-                setattr(out, k, v)
+        skip = ("loc", "item_loc")
+    else:
+        return node
+    for k, v in vars(node).items():
+        if k not in skip:
+            setattr(out, k, v)
+    return out
+
+
+def copy_tree(node: Any, memo: dict[int, Any] | None = None) -> Any:
+    """A copy of a loaded tree: new mappings and lists (with their key and item locations),
+    the same scalars and locations (never changed in place). A node the tree holds twice (an
+    alias) is copied once and shared in the copy as in the original, so the work is the
+    number of distinct nodes, never the size with aliases expanded (:data:`MAX_VALUES`)."""
+    memo = {} if memo is None else memo
+    done = memo.get(id(node))
+    if done is not None:
+        return done
+    if isinstance(node, YMap | YList):
+        out = copy_node(node)
+        memo[id(node)] = out  # before the items: a tree that holds itself stays finite
+        if isinstance(out, YMap):
+            for k, v in out.items():
+                out[k] = copy_tree(v, memo)
+        else:
+            out[:] = [copy_tree(v, memo) for v in out]
         return out
     if isinstance(node, dict | list):  # plain containers (not from a file)
-        return copy.deepcopy(node)
+        out = copy.deepcopy(node)
+        memo[id(node)] = out
+        return out
     return node
+
+
+def tree_size_problem(
+    node: Any, what: str, loc: Location | None = None, limit: int = MAX_VALUES
+) -> Problem | None:
+    """``None`` if the tree ``node`` holds at most ``limit`` values with its aliases expanded
+    (each scalar, list, mapping and key one), else the problem, at the smallest mapping or
+    list that goes over the limit (``what``, at ``loc`` if given, where that is the whole
+    tree: ``"the merged scenario"``). Each shared node is counted once (memoized), so the
+    count costs the number of distinct nodes; a tree that holds itself is a problem too."""
+    sizes: dict[int, int] = {}
+    open_: set[int] = set()
+
+    def size(v: Any) -> int:
+        if not isinstance(v, dict | list):
+            return 1
+        known = sizes.get(id(v))
+        if known is not None:
+            return known
+        if id(v) in open_:
+            raise _Over(v, -1)
+        open_.add(id(v))
+        n = 1 + (sum(1 + size(x) for x in v.values()) if isinstance(v, dict) else sum(map(size, v)))
+        open_.discard(id(v))
+        if n > limit:
+            raise _Over(v, n)
+        sizes[id(v)] = n
+        return n
+
+    try:
+        size(node)
+    except _Over as e:
+        kind = "mapping" if isinstance(e.node, dict) else "list"
+        whole = e.node is node
+        if e.size < 0:
+            msg = f"a {kind} in {what} contains itself: remove the recursive alias"
+        else:
+            msg = (
+                f"{what if whole else 'this ' + kind} holds {e.size:,} values with its aliases "
+                f"expanded, more than the limit of {limit:,}: {BOUNDED_VALUES}"
+            )
+        return Problem("yaml", msg, loc if whole and loc is not None else where(e.node))
+    except RecursionError:
+        return Problem("yaml", f"{what} is nested too deeply", loc or where(node))
+    return None
+
+
+class _Over(Exception):
+    def __init__(self, node: Any, size: int):
+        self.node, self.size = node, size
 
 
 def where(node: Any, key: Any = None) -> Location:
@@ -98,21 +183,43 @@ def _make_loader(filename: str):
         pass
 
     state = {"aliases": 0}
+    open_anchors: dict[str, int] = {}  # anchors of the nodes being composed (an alias to one
+    # of them is recursive)
+    refs: dict[int, list[str]] = {}  # id(node) -> the aliases among its items (for messages)
 
     def compose_node(self, parent, index):
         if self.check_event(yaml.AliasEvent):
             state["aliases"] += 1
+            ev = self.peek_event()
             if state["aliases"] > MAX_ALIASES:
-                ev = self.peek_event()
                 raise _Bounded(f"more than {MAX_ALIASES} aliases", ev.start_mark)
+            if open_anchors.get(ev.anchor):
+                raise _Bounded(
+                    f"alias *{ev.anchor} is inside the node &{ev.anchor} names (a recursive "
+                    "alias: the tree would contain itself); refer to another node",
+                    ev.start_mark,
+                    fix="",
+                )
+            if parent is not None:
+                refs.setdefault(id(parent), []).append(ev.anchor)
         depth = getattr(self, "_depth", 0)
         if depth > MAX_DEPTH:
             raise _Bounded(f"nesting deeper than {MAX_DEPTH}", self.peek_event().start_mark)
         self._depth = depth + 1
+        anchor = getattr(self.peek_event(), "anchor", None)
+        if anchor is not None:
+            open_anchors[anchor] = open_anchors.get(anchor, 0) + 1
         try:
             return yaml.SafeLoader.compose_node(self, parent, index)
         finally:
             self._depth = depth
+            if anchor is not None:
+                open_anchors[anchor] -= 1
+
+    def compose_document(self):
+        node = yaml.SafeLoader.compose_document(self)
+        _check_expanded(self, node, refs)  # before anything is built from it
+        return node
 
     def loc(node) -> Location:
         return Location(filename, node.start_mark.line + 1)
@@ -154,6 +261,7 @@ def _make_loader(filename: str):
         seq.extend(self.construct_object(n, deep=True) for n in node.value)
 
     Loader.compose_node = compose_node
+    Loader.compose_document = compose_document
     # the schema (module docstring): these resolvers replace PyYAML's YAML 1.1 ones, and
     # only these tags have a constructor (any other is "could not determine a constructor")
     Loader.yaml_implicit_resolvers = {}
@@ -162,7 +270,7 @@ def _make_loader(filename: str):
     Loader.yaml_constructors = {
         "tag:yaml.org,2002:null": _scalar(_NULL, lambda v: None, "null"),
         "tag:yaml.org,2002:bool": _scalar(_BOOL, lambda v: v.lower() == "true", "true or false"),
-        "tag:yaml.org,2002:int": _scalar(_INT, lambda v: int(v, 10), "a decimal integer"),
+        "tag:yaml.org,2002:int": _scalar(_INT, _int, "a decimal integer"),
         "tag:yaml.org,2002:float": _scalar(_FLOAT, _float, "a decimal number"),
         "tag:yaml.org,2002:str": yaml.SafeLoader.construct_yaml_str,
         "tag:yaml.org,2002:seq": construct_yaml_seq,
@@ -197,7 +305,41 @@ def _float(v: str) -> float:
         return -math.inf if low.startswith("-") else math.inf
     if low == ".nan":
         return math.nan
-    return float(v)
+    f = float(v)
+    if math.isinf(f):
+        raise _OutOfRange(
+            f"{_shown(v)} is beyond a double's range (about 1.8e308): write .inf for infinity, "
+            "or a smaller number"
+        )
+    return f
+
+
+#: digits of the largest double's integer part (1.8e308): a longer integer is beyond it
+_FLOAT_DIGITS = len(str(int(sys.float_info.max)))
+
+
+def _int(v: str) -> int:
+    """A decimal integer within a double's range (every number in a scenario is used as a
+    float or a small count: one beyond 1.8e308 is a mistake, and ``float()`` of it raises)."""
+    digits = v.lstrip("+-").lstrip("0")
+    if len(digits) <= _FLOAT_DIGITS:
+        i = int(v, 10)
+        if abs(i) <= sys.float_info.max:
+            return i
+    raise _OutOfRange(
+        f"the integer {_shown(v)} ({len(digits)} digits) is beyond a double's range (about "
+        "1.8e308): write a smaller number (or .inf for infinity)"
+    )
+
+
+def _shown(v: str, most: int = 40) -> str:
+    """A scalar's text for a message, cut to ``most`` characters (a file may hold a scalar of
+    a megabyte)."""
+    return repr(v) if len(v) <= most else f"{v[: most // 2]!r}...{v[-8:]!r}"
+
+
+class _OutOfRange(ValueError):
+    """A number the schema recognises but no double holds; the message says so."""
 
 
 def _scalar(pattern: re.Pattern, convert: Callable[[str], Any], expected: str) -> Callable:
@@ -209,18 +351,75 @@ def _scalar(pattern: re.Pattern, convert: Callable[[str], Any], expected: str) -
         if pattern.match(value):
             try:
                 return convert(value)
-            except ValueError:  # an integer of more digits than Python converts
+            except _OutOfRange as e:
+                raise _Bounded(str(e), node.start_mark, fix="") from None
+            except ValueError:  # not expected: the pattern matched
                 pass
         raise yaml.constructor.ConstructorError(
-            None, None, f"{node.tag}: expected {expected}, got {value!r}", node.start_mark
+            None,
+            None,
+            f"{node.tag}: expected {expected}, got {_shown(value)}",
+            node.start_mark,
         )
 
     return construct
 
 
 class _Bounded(Exception):
-    def __init__(self, what, mark):
+    def __init__(self, what, mark, fix="scenario files are bounded; simplify the file"):
         self.what, self.mark = what, mark
+        self.message = f"{what}: {fix}" if fix else what
+
+
+def _check_expanded(loader: yaml.SafeLoader, root: yaml.Node | None, refs: dict) -> None:
+    """Raise :class:`_Bounded` if the composed document ``root`` would hold more than
+    :data:`MAX_VALUES` values, or nest deeper than :data:`MAX_DEPTH`, with its aliases
+    expanded. Each node is counted once (an alias is the node it names: its count is
+    remembered), so this costs the number of distinct nodes. A mapping's merge keys (``<<``)
+    are resolved here (PyYAML's ``flatten_mapping``, which construction would call), each
+    source counted first, so the mapping is counted as it will be built. The error is at the
+    smallest list or mapping over the limit, naming the aliases among its items (``refs``:
+    id(node) -> the anchors of its items that are aliases)."""
+    counted: dict[int, tuple[int, int]] = {}  # id(node) -> (values, levels)
+
+    def count(node: yaml.Node, depth: int) -> tuple[int, int]:
+        known = counted.get(id(node))
+        if known is None:
+            if depth > MAX_DEPTH:
+                raise _Bounded(
+                    f"nesting deeper than {MAX_DEPTH} with its aliases expanded", node.start_mark
+                )
+            if isinstance(node, yaml.ScalarNode):
+                known = (1, 1)
+            else:
+                mapping = isinstance(node, yaml.MappingNode)
+                items = [n for pair in node.value for n in pair] if mapping else node.value
+                sub = [count(item, depth + 1) for item in items]
+                if mapping and any(k.tag == "tag:yaml.org,2002:merge" for k, _ in node.value):
+                    loader.flatten_mapping(node)  # its sources are counted: each is bounded
+                    sub = [count(n, depth + 1) for pair in node.value for n in pair]
+                values = 1 + sum(v for v, _ in sub)
+                levels = 1 + max((lv for _, lv in sub), default=0)
+                if values > MAX_VALUES:
+                    kind = "mapping" if mapping else "list"
+                    via = ", ".join(f"*{a}" for a in dict.fromkeys(refs.get(id(node), ())))
+                    raise _Bounded(
+                        f"this {kind} holds {values:,} values with its aliases "
+                        f"{f'({via}) ' if via else ''}expanded, more than the limit of "
+                        f"{MAX_VALUES:,}",
+                        node.start_mark,
+                        fix=BOUNDED_VALUES,
+                    )
+                known = (values, levels)
+            counted[id(node)] = known
+        if depth + known[1] - 1 > MAX_DEPTH:
+            raise _Bounded(
+                f"nesting deeper than {MAX_DEPTH} with its aliases expanded", node.start_mark
+            )
+        return known
+
+    if root is not None:
+        count(root, 0)
 
 
 class _Duplicate(Exception):
@@ -287,7 +486,7 @@ def load_yaml_text(text: str, filename: str = "<scenario>") -> Any:
             [
                 Problem(
                     "yaml",
-                    f"{e.what}: scenario files are bounded; simplify the file",
+                    e.message,
                     Location(filename, e.mark.line + 1),
                 )
             ]
