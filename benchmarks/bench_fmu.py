@@ -17,6 +17,11 @@ t_k), the robot's ``q`` recorded. The same co-simulation four ways:
   why not otherwise): the same two FMUs, connections and step, a last-value observer to read
   the result, ``simulate_until(20 s)``.
 
+- **isolation**: generated Python and C (from the cache), each with ``solver.isolation:
+  none`` (in this process) and ``process`` (forked and supervised, rows over a pipe, the
+  heartbeat written around each FMI call): the wall time of ``api.simulate`` end to end
+  (fork, pipe and result included), side by side.
+
 Every row's final ``q`` is compared with the C engine's (the bare loop and the engines make
 the same FMI calls, so they agree to the bit; libcosim to its own initialization).
 """
@@ -113,6 +118,23 @@ def engine(robot_path: str, pd_path: str, steps: int, name: str) -> tuple[float,
     return rr.sim_wall_s, m.codegen_s, list(rr.data[-2:])
 
 
+def isolated(robot_path: str, pd_path: str, steps: int, name: str, iso: str) -> tuple:
+    """End-to-end wall time of one supervised-or-not run (``solver.isolation``)."""
+    import dataclasses
+
+    text = SCENARIO.format(
+        r0=Q_REF[0], r1=Q_REF[1], pd=pd_path, robot=robot_path, h=H, stop=steps * H, engine=name
+    )
+    dg = api.validate(api.loads(text))
+    dg.scenario.solver = dataclasses.replace(dg.scenario.solver, isolation=iso)
+    m = Master(dg)
+    t0 = time.perf_counter()
+    rr, res = api.simulate(dg, master=m, supervised=True)
+    wall = time.perf_counter() - t0
+    assert rr.status == "complete" and res.run["isolation"] == iso, (rr.error, res.run)
+    return wall, None, list(rr.data[-2:])
+
+
 def libcosim(robot_path: str, pd_path: str, steps: int) -> tuple[float, list[float]] | str:
     try:
         from libcosimpy.CosimExecution import CosimExecution
@@ -176,6 +198,10 @@ def main() -> None:
     engine(robot, pd, n, "compiled")  # fill the cache
     c = min((engine(robot, pd, n, "compiled") for _ in range(rep)), key=lambda r: r[0])
     rows.append(("C engine, from the cache", c[0], c[1], c[2]))
+    for eng in ("python", "compiled"):
+        for iso in ("none", "process"):
+            r = min((isolated(robot, pd, n, eng, iso) for _ in range(rep)), key=lambda r: r[0])
+            rows.append((f"{eng}, isolation: {iso} (end to end)", r[0], r[1], r[2]))
     lc = [libcosim(robot, pd, n) for _ in range(rep)]
     if isinstance(lc[0], str):
         rows.append(("libcosim (libcosimpy)", lc[0], None, None))
@@ -183,14 +209,14 @@ def main() -> None:
         best = min(lc, key=lambda r: r[0])
         rows.append(("libcosim (libcosimpy)", best[0], None, best[1]))
     ref_q = c[2]
-    print(f"{'':<36} {'wall s':>8} {'us/step':>8} {'/ bare':>7} {'codegen s':>9}  final q - C's")
+    print(f"{'':<42} {'wall s':>8} {'us/step':>8} {'/ bare':>7} {'codegen s':>9}  final q - C's")
     for name, wall, gen, q in rows:
         if isinstance(wall, str):
-            print(f"{name:<36} {wall}")
+            print(f"{name:<42} {wall}")
             continue
         dq = max(abs(a - r) for a, r in zip(q, ref_q))
         gen_t = f"{gen:9.3f}" if gen is not None else " " * 9
-        print(f"{name:<36} {wall:8.3f} {1e6 * wall / n:8.2f} {wall / b[0]:7.2f} {gen_t}  {dq:.1e}")
+        print(f"{name:<42} {wall:8.3f} {1e6 * wall / n:8.2f} {wall / b[0]:7.2f} {gen_t}  {dq:.1e}")
 
 
 if __name__ == "__main__":

@@ -20,6 +20,7 @@ from cosim.analysis.linearize import Linearization
 from cosim.analysis.linearize import linearize as linearize_diagram
 from cosim.analysis.transparency import analyse as analyse_transparency
 from cosim.analysis.transparency import check as check_transparency
+from cosim.engine import supervise
 from cosim.engine.diagram import Diagram, build_diagram
 from cosim.engine.interrupts import InterruptGuard, describe_interrupt, ending_signals_raise
 from cosim.engine.master import Master, RunResult
@@ -125,16 +126,32 @@ def simulate(
     on_rows: Callable[[list[float]], None] | None = None,
     progress: Callable[[float], None] | None = None,
     master: Master | None = None,
+    supervised: bool = False,
 ) -> tuple[RunResult, Results]:
     """Run a validated diagram in memory. A failed run returns what was computed so far with
-    ``status == "failed"`` (it does not raise)."""
+    ``status == "failed"`` (it does not raise).
+
+    ``supervised`` (as :func:`run` runs it): under ``solver.isolation: process`` (``auto``:
+    where the diagram has FMU blocks) the simulation runs in a forked process that this one
+    supervises (:mod:`cosim.engine.supervise`): an FMU that crashes, hangs past
+    ``solver.fmu_timeout`` or ignores a signal fails the run (``run.json`` names the
+    block, the FMI call and the time) instead of ending or freezing this process. The
+    results are the same bit for bit; the master's final states (``master.X``) stay in that
+    process. Not ``supervised`` (the default), the run is in this process."""
     m = master if master is not None else Master(dg)
     every = max(1, m.n_steps // 200)
-    rr = m.run(on_rows=on_rows, progress=progress, progress_every=every)
+    isolate, how = supervise.isolated(m) if supervised else (False, "none")
+    if isolate:
+        timeout = getattr(dg.scenario.solver, "fmu_timeout", None)
+        rr = supervise.run_supervised(
+            m, on_rows=on_rows, progress=progress, progress_every=every, timeout=timeout
+        )
+    else:
+        rr = m.run(on_rows=on_rows, progress=progress, progress_every=every)
     data = np.frombuffer(rr.data, dtype=float)  # a view: the run's array is not changed again
     res = Results(rr.columns, data, {}, {})
     res.metrics = compute_metrics(dg.scenario.metrics, res)
-    res.run = run_info(dg.scenario, rr)
+    res.run = run_info(dg.scenario, rr, isolation=how)
     res.error = getattr(m, "error", None)
     return rr, res
 
@@ -211,7 +228,12 @@ def run(
     (a second run on it raises :class:`~cosim.results.rundir.OutputFolderError`), emptied of an
     earlier run's files first, and refused if it holds anything else. SIGTERM and SIGHUP end
     the run as Ctrl-C does, with a ``run.json`` that says so. If even ``run.json`` cannot be
-    written, :class:`~cosim.results.rundir.OutputWriteError` is raised."""
+    written, :class:`~cosim.results.rundir.OutputWriteError` is raised.
+
+    ``solver.isolation`` (``auto``: ``process`` where the diagram has FMU blocks and this
+    process runs one thread, else ``none``) runs the simulation in a supervised process
+    (:mod:`cosim.engine.supervise`): an FMU's crash, a call past ``solver.fmu_timeout`` s, or
+    a hung call under a signal fails the run naming the block, the FMI call and the time."""
     if isinstance(scenario, Scenario):
         sc = scenario
     else:
@@ -219,7 +241,7 @@ def run(
     dg = validate(sc)
     sc = dg.scenario  # with the solver values taken from the FMUs, if any
     if out_dir is None:
-        res = simulate(dg, progress=progress)[1]
+        res = simulate(dg, progress=progress, supervised=True)[1]
         add_transparency(dg, res)
         return res
     with ending_signals_raise(), RunFolder(out_dir) as folder:
@@ -252,7 +274,7 @@ def _run_in_folder(
         master = Master(dg)  # compiled once: its columns open the CSV before the run
         sink = CsvSink(out / "signals.csv", ["time", *master.c.rec_names])
         write_json(info_path, run_info(sc, None, started=started))
-        _, res = simulate(dg, on_rows=on_rows, progress=progress, master=master)
+        _, res = simulate(dg, on_rows=on_rows, progress=progress, master=master, supervised=True)
     except (CosimError, KeyboardInterrupt) as e:  # before the run proper: nothing computed
         error = e if isinstance(e, CosimError) else RunInterrupted(describe_interrupt(e, 0.0))
         info = run_info(sc, None, started=started, status="failed")

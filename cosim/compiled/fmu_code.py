@@ -35,6 +35,7 @@ from itertools import chain
 from typing import Any
 
 from cosim.compiled import fmu_types_code
+from cosim.engine import heartbeat
 from cosim.engine.symbolic import Sym
 from cosim.errors import FMUError
 from cosim.fmi.block import FMUBlock
@@ -159,6 +160,22 @@ typedef int (*cf3_set_t)(void *, const uint32_t *, size_t, const double *, size_
 typedef int (*cf3_get_t)(void *, const uint32_t *, size_t, double *, size_t);
 typedef int (*cf3_step_t)(void *, double, double, bool, bool *, bool *, bool *, double *);
 
+/* The supervisor's heartbeat (cosim.engine.heartbeat, solver.isolation: process): FX slot
+   [15] of every FMU points to its record (NULL: none), [14] is the block's code there; around
+   each FMI call, the call count, the block, the function and the time. */
+#define HB_IN(F, code, t)                                                                   \
+    do {                                                                                     \
+        volatile double *hb_ = (volatile double *)(F)[15];                                   \
+        if (hb_) {                                                                           \
+            hb_[0] += 1.0; hb_[1] = (double)(long)(F)[14]; hb_[2] = (code); hb_[3] = (t);    \
+        }                                                                                    \
+    } while (0)
+#define HB_OUT(F)                                                                           \
+    do {                                                                                     \
+        volatile double *hb_ = (volatile double *)(F)[15];                                   \
+        if (hb_) hb_[2] = 0.0;                                                               \
+    } while (0)
+
 /* One FMU's FX slots: [0] instance, [1] fmi2SetReal / fmi3SetFloat64, [2] fmi2GetReal /
    fmi3GetFloat64, [3] fmi2DoStep / fmi3DoStep, [4] input and [5] output value references,
    [6] the last inputs set (n_in doubles) then the outputs read (n_out), [7] flags (two longs:
@@ -180,8 +197,10 @@ static int cf_set(void **F, int v3, int n, const double *u, double t, int what, 
         if (i == n) return 0;
     }
     if (n > 0) {
+        HB_IN(F, v3 ? HBC_SET3 : HBC_SET2, t);
         int s = v3 ? ((cf3_set_t)F[1])(F[0], (const uint32_t *)F[4], (size_t)n, u, (size_t)n)
                    : ((cf2_set_t)F[1])(F[0], (const unsigned int *)F[4], (size_t)n, u);
+        HB_OUT(F);
         if (s > 1) return cf_fail(E, EI, j, what, s, t, 0.0);
     }
     memcpy(last, u, (size_t)n * sizeof(double));
@@ -196,9 +215,11 @@ static int cf_get(void **F, int v3, int n_in, int n, double *y, double t, long j
     long *fl = (long *)F[7];
     if (!fl[1]) {
         if (n > 0) {
+            HB_IN(F, v3 ? HBC_GET3 : HBC_GET2, t);
             int s = v3 ? ((cf3_get_t)F[2])(F[0], (const uint32_t *)F[5], (size_t)n, held,
                                            (size_t)n)
                        : ((cf2_get_t)F[2])(F[0], (const unsigned int *)F[5], (size_t)n, held);
+            HB_OUT(F);
             if (s > 1) return cf_fail(E, EI, j, 1, s, t, 0.0);
         }
         fl[1] = 1;
@@ -213,11 +234,15 @@ static int cf_step(void **F, int v3, double t, double h, long j, double *E, long
     if (v3) {
         bool event = false, terminate = false, early = false;
         double last_t = 0.0;
+        HB_IN(F, HBC_STEP3, t);
         int s = ((cf3_step_t)F[3])(F[0], t, h, true, &event, &terminate, &early, &last_t);
+        HB_OUT(F);
         if (s > 1) return cf_fail(E, EI, j, 3, s, t, h);
         if (terminate) return cf_fail(E, EI, j, 4, s, t, h);
     } else {
+        HB_IN(F, HBC_STEP2, t);
         int s = ((cf2_step_t)F[3])(F[0], t, h, 1);
+        HB_OUT(F);
         if (s > 1) return cf_fail(E, EI, j, 3, s, t, h);
     }
     return 0;
@@ -225,6 +250,30 @@ static int cf_step(void **F, int v3, double t, double h, long j, double *E, long
 """.replace("ERR_FMU", str(ERR_FMU))
     + fmu_types_code.C_TYPED
 )
+for _name, _fname in (
+    ("HBC_SET2", "fmi2SetReal"),
+    ("HBC_SET3", "fmi3SetFloat64"),
+    ("HBC_GET2", "fmi2GetReal"),
+    ("HBC_GET3", "fmi3GetFloat64"),
+    ("HBC_STEP2", "fmi2DoStep"),
+    ("HBC_STEP3", "fmi3DoStep"),
+    ("HBC_TSET2", "fmi2Set* (typed inputs)"),
+    ("HBC_TSET3", "fmi3Set* (typed inputs)"),
+    ("HBC_TGET2", "fmi2Get* (typed outputs)"),
+    ("HBC_TGET3", "fmi3Get* (typed outputs)"),
+    ("HBC_DER2", "fmi2GetRealOutputDerivatives"),
+    ("HBC_DER3", "fmi3GetOutputDerivatives"),
+):
+    C_HEADER = C_HEADER.replace(_name, f"{heartbeat.function_code(_fname)}.0")
+
+
+def bind_heartbeat(FX: Any, a: int, b: int) -> None:
+    """FX slots ``a + 14``, ``a + 15`` of block ``b``: its code in the supervisor's
+    heartbeat and the heartbeat's address (None: no supervisor; the C skips its stores)."""
+    hb = heartbeat.ACTIVE
+    if hb is not None:
+        FX[a + 14] = int(hb.block_code(hb.blocks[b]))
+        FX[a + 15] = hb.address
 
 
 def translate_call(tr: Any, tgt: ast.expr, val: ast.expr, depth: int) -> bool:
@@ -292,10 +341,12 @@ def bind(fmus: list[FMUCall], X: list, t0: float) -> tuple[Any, list]:
     for g in fmus:
         if hasattr(g, "bind"):  # a Model Exchange block (cosim.compiled.me_code.MECall)
             keep += g.bind(FX, X)
+            bind_heartbeat(FX, SLOTS * g.index, g.b)
             continue
         x = X[g.b]
         if x.pending:
             x.initialize(t0)
+        bind_heartbeat(FX, SLOTS * g.index, g.b)
         if g.typed:
             keep += fmu_types_code.bind_typed(g, x, FX, SLOTS * g.index)
             continue

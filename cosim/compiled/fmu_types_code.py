@@ -174,7 +174,9 @@ static int ct_set(void **F, int v3, int n, const double *u, double t, int what, 
                 return ct_fail(E, EI, j, what, 0, t, k, CT_REFUSED);
             }
         }
+        HB_IN(F, v3 ? HBC_TSET3 : HBC_TSET2, t);
         int s = ct_call(F[0], v3, gs + k);
+        HB_OUT(F);
         if (s > 1) return ct_fail(E, EI, j, what, s, t, k, CT_STATUS);
     }
     memcpy(last, u, (size_t)n * sizeof(double));
@@ -192,7 +194,9 @@ static int ct_get(void **F, int v3, int n_in, int n, double *y, double t, long j
     if (!fl[1]) {
         const ct_group *gs = (const ct_group *)F[2];
         for (long k = 0; k < cnt[1]; k++) {
+            HB_IN(F, v3 ? HBC_TGET3 : HBC_TGET2, t);
             int s = ct_call(F[0], v3, gs + k);
+            HB_OUT(F);
             if (s > 1) return ct_fail(E, EI, j, 1, s, t, k, CT_STATUS);
             for (long i = 0; i < gs[k].n; i++)
                 if (!ct_read(gs + k, i, held + gs[k].pos[i]))
@@ -200,8 +204,10 @@ static int ct_get(void **F, int v3, int n_in, int n, double *y, double t, long j
         }
         if (cnt[2] > 0) {
             double *d = held + (n - cnt[3]);
+            HB_IN(F, v3 ? HBC_DER3 : HBC_DER2, t);
             int s = v3 ? ((ct3d_t)F[5])(F[0], F[8], (size_t)cnt[2], F[9], d, (size_t)cnt[3])
                        : ((ct2d_t)F[5])(F[0], F[8], (size_t)cnt[2], F[9], d);
+            HB_OUT(F);
             if (s > 1) return ct_fail(E, EI, j, 1, s, t, -1, CT_DERIVS);
         }
         fl[1] = 1;

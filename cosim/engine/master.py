@@ -118,6 +118,9 @@ class Master:
             if self.coupling == "monolithic"
             else None
         )
+        #: values per block of rows the interpreter hands to ``on_rows`` (a supervised run
+        #: hands smaller blocks: the rows a crash loses are those of the last block)
+        self.flush_values = 2000
         self.compiled = None  # the generated run function (cosim.compiled), made on first run
         self.engine_used = "interpreted"
         self.engine_note = ""
@@ -354,7 +357,7 @@ class Master:
         data = array("d")
         pending: list[float] = []
         chunks: list[bytes] = []
-        flush_every = max(1, 2000 // ncol) * ncol
+        flush_every = max(1, self.flush_values // ncol) * ncol
         record_every = self.record_every
         mono = self.mono
         gs = self.algorithm == "gauss-seidel" and mono is None

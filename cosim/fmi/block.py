@@ -55,6 +55,7 @@ from pathlib import Path
 from typing import Any
 
 from cosim.engine.block import ExternalStateBlock, Param, Params, Port
+from cosim.engine.heartbeat import TIME
 from cosim.engine.registry import register
 from cosim.errors import FMUError
 from cosim.fmi.derivatives import apply_output_derivatives
@@ -194,6 +195,8 @@ class FMUBlock(ExternalStateBlock):
     def output(self, t, x: FMUHandle, u, p):
         if x.pending:
             x.initialize(t)
+        if x.beat is not None:  # supervised (solver.isolation: process): the call's time
+            x.beat[TIME] = t
         try:
             x.set_inputs(u)
             return x.outputs()
@@ -203,6 +206,8 @@ class FMUBlock(ExternalStateBlock):
     def step(self, t, h, x: FMUHandle, u, p):
         if x.pending:
             x.initialize(t)
+        if x.beat is not None:
+            x.beat[TIME] = t
         try:
             x.set_inputs(u)
             x.do_step(t, h)

@@ -19,6 +19,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from cosim.engine import heartbeat
 from cosim.engine.block import Params
 from cosim.errors import FMUError
 from cosim.fmi.model import FMUInfo
@@ -37,17 +38,28 @@ def _extract(path: Path, private: bool = False) -> tuple[str, str]:
     ``private``: a folder of this instance's own, for an FMU that declares
     ``canBeInstantiatedOnlyOncePerProcess``: its binary is then a file of its own, which the
     dynamic loader loads apart from every other instance's copy (a different file, so its
-    globals are its own), instead of a second instance sharing the first one's library."""
-    from fmpy import extract
+    globals are its own), instead of a second instance sharing the first one's library.
 
-    key = hashlib.sha256(path.read_bytes()).hexdigest()
+    The unzipping is bounded (:func:`cosim.fmi.unzip.extract`: total size, compression ratio,
+    entries, paths checked before writing, bytes counted while writing); a refused or failed
+    one leaves no folder behind."""
+    from cosim.fmi.unzip import extract
+
+    digest = hashlib.sha256()
+    try:
+        with open(path, "rb") as f:
+            while chunk := f.read(1 << 20):
+                digest.update(chunk)
+    except OSError as e:
+        raise FMUError(f"cannot read the FMU {path}: {e.strerror or e}") from None
+    key = digest.hexdigest()
     if private:
         key += f":{next(_PRIVATE)}"
     entry = _EXTRACTED.get(key)
     if entry is None or not Path(entry[0]).is_dir():
         d = tempfile.mkdtemp(prefix="teleop-cosim-fmu-")
         try:
-            extract(str(path), d)
+            extract(path, d)
         except BaseException:
             shutil.rmtree(d, ignore_errors=True)
             raise
@@ -77,9 +89,29 @@ def _remove_extracted() -> None:
 _STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 
 
-def _checked(fname: str, cfunc):
+def _checked(fname: str, cfunc, block: str | None = None):
     """The one place the hot path's FMI calls go through: call, check the status (OK and
-    Warning pass), raise :class:`FMUError` naming the function and the status."""
+    Warning pass), raise :class:`FMUError` naming the function and the status.
+
+    Under a supervisor (:data:`cosim.engine.heartbeat.ACTIVE`, ``solver.isolation:
+    process``) a call of ``block``'s also says in the heartbeat that the block is inside
+    ``fname`` until it returns, so a crash or a hang there is named."""
+    hb = heartbeat.ACTIVE
+    if hb is not None and block is not None:
+        view, b, f = hb.view, hb.block_code(block), float(heartbeat.function_code(fname))
+        SEQ, BLOCK, FUNC = heartbeat.SEQ, heartbeat.BLOCK, heartbeat.FUNC
+
+        def watched(*args):
+            view[SEQ] += 1.0
+            view[BLOCK] = b
+            view[FUNC] = f
+            status = cfunc(*args)
+            view[FUNC] = 0.0
+            if status > 1:
+                label = _STATUS[status] if 0 <= status < len(_STATUS) else "illegal status"
+                raise FMUError(f"{fname} returned status {status} ({label})")
+
+        return watched
 
     def call(*args):
         status = cfunc(*args)
@@ -117,7 +149,9 @@ class _Typed:
     from ``place`` on and is set or read in the same call (``nValues``). ``n`` is the number
     of values (of ``buf``), ``n_vr`` the number of value references (of ``vr``)."""
 
-    def __init__(self, f: Any, v3: bool, typ: str, items: list, setter: bool):
+    def __init__(
+        self, f: Any, v3: bool, typ: str, items: list, setter: bool, block: str | None = None
+    ):
         sized = [(it[0], it[1], it[2], it[3] if len(it) > 3 else 1) for it in items]
         self.pos = [k + i for k, _, _, m in sized for i in range(m)]
         self.meta = [(port, v, _label(v, i)) for _, port, v, m in sized for i in range(m)]
@@ -130,7 +164,8 @@ class _Typed:
         )
         buf = self.buf = (ct * self.n)()
         self.fname, self.vr = fname, vr  # the raw function's name and the references
-        fn, comp, n, nvr = _checked(fname, f._functions[fname]), f.component, self.n, self.n_vr
+        fn, comp = _checked(fname, f._functions[fname], block), f.component
+        n, nvr = self.n, self.n_vr
         if v3:
             self.call = lambda: fn(comp, vr, nvr, buf, n)
         else:
@@ -184,10 +219,16 @@ def _size(v: Any, sizes: dict[str, int] | None) -> int:
 
 
 def _typed(
-    f: Any, v3: bool, ports: list, setter: bool, sizes: dict[str, int] | None = None
+    f: Any,
+    v3: bool,
+    ports: list,
+    setter: bool,
+    sizes: dict[str, int] | None = None,
+    block: str | None = None,
 ) -> list[_Typed]:
     """One :class:`_Typed` per FMI type among ``ports`` (``(port, variables)``); ``sizes``
-    gives the number of values of each array variable (default: fmpy's shape)."""
+    gives the number of values of each array variable (default: fmpy's shape); ``block``
+    names the calls in the heartbeat (:func:`_checked`)."""
     by_type: dict[str, list] = {}
     k = 0
     for port, vs in ports:
@@ -195,7 +236,7 @@ def _typed(
             m = _size(v, sizes)
             by_type.setdefault(v.type, []).append((k, port, v, m))
             k += m
-    groups = [_Typed(f, v3, typ, items, setter) for typ, items in by_type.items()]
+    groups = [_Typed(f, v3, typ, items, setter, block) for typ, items in by_type.items()]
     if len(groups) == 1:
         groups[0].whole = True
     return groups
@@ -206,7 +247,7 @@ class _Derivatives:
     of ``fmi2GetRealOutputDerivatives`` / ``fmi3GetOutputDerivatives`` (``n`` values of
     ``n_vr`` value references, an FMI 3 array's elements in row-major order)."""
 
-    def __init__(self, f: Any, v3: bool, info: FMUInfo):
+    def __init__(self, f: Any, v3: bool, info: FMUInfo, block: str | None = None):
         outs = dict(info.outputs)
         vars_, orders = [], []
         self.sizes = []
@@ -221,7 +262,7 @@ class _Derivatives:
         order_arr = self.order = (ot * self.n_vr)(*orders)
         buf = self.buf = (ctypes.c_double * self.n)()
         fn, comp, n, nvr = (
-            _checked(self.fname, f._functions[self.fname]),
+            _checked(self.fname, f._functions[self.fname], block),
             f.component,
             self.n,
             self.n_vr,
@@ -253,6 +294,8 @@ class FMUHandle:
         self.fmu = None
         self.instantiated = False
         self.t_last = None
+        #: the supervisor's heartbeat view (the block writes its call's time there), or None
+        self.beat = heartbeat.beat()
         md = info.md
         once = bool(getattr(md.coSimulation, "canBeInstantiatedOnlyOncePerProcess", False))
         self._unzip_key, unzip = _extract(info.path, private=once)
@@ -270,6 +313,9 @@ class FMUHandle:
             self._release_folder()
             raise
         f = self.fmu
+        hb = heartbeat.ACTIVE
+        if hb is not None:
+            hb.enter(name, "instantiation")
         if v3:
 
             def log3(env, status, category, message):
@@ -291,6 +337,8 @@ class FMUHandle:
             # dangle once this instance is gone (messages arrive unformatted instead)
             self._callbacks = cb
             f.instantiate(callbacks=cb, loggingOn=True)
+        if hb is not None:
+            hb.leave()
         self.instantiated = True
         try:
             self._config, self._starts = split_structural(info, self._start_values(p, initial))
@@ -320,10 +368,10 @@ class FMUHandle:
         comp = f.component
         fns = f._functions  # the raw ctypes functions; status checked by _checked below
         # one typed setter / getter per FMI type among the inputs / outputs
-        self._in_typed = _typed(f, v3, info.inputs, True, sizes)
-        self._out_typed = _typed(f, v3, info.outputs, False, sizes)
+        self._in_typed = _typed(f, v3, info.inputs, True, sizes, name)
+        self._out_typed = _typed(f, v3, info.outputs, False, sizes, name)
         # the output derivative ports, after the outputs, read with one call
-        self._derivs = _Derivatives(f, v3, info) if info.derivatives else None
+        self._derivs = _Derivatives(f, v3, info, name) if info.derivatives else None
         for m in self._derivs.sizes if self._derivs else []:
             self.out_slices.append((k, k + m))
             k += m
@@ -333,7 +381,7 @@ class FMUHandle:
             flags = [ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()]
             last_t = ctypes.c_double()
             refs = [ctypes.byref(b) for b in flags]
-            do3 = _checked("fmi3DoStep", fns["fmi3DoStep"])
+            do3 = _checked("fmi3DoStep", fns["fmi3DoStep"], name)
 
             def do_step3(t: float, h: float) -> None:
                 do3(comp, t, h, True, refs[0], refs[1], refs[2], ctypes.byref(last_t))
@@ -342,7 +390,7 @@ class FMUHandle:
 
             self._do_step = do_step3
         else:
-            do2 = _checked("fmi2DoStep", fns["fmi2DoStep"])
+            do2 = _checked("fmi2DoStep", fns["fmi2DoStep"], name)
             self._do_step = lambda t, h: do2(comp, t, h, 1)
 
     def initialize(self, t0: float) -> None:
@@ -352,6 +400,9 @@ class FMUHandle:
         (``fmi3EnterConfigurationMode`` ... ``fmi3ExitConfigurationMode``)."""
         self.pending = False
         f, v3 = self.fmu, self.info.fmi_version == 3
+        hb = heartbeat.ACTIVE
+        if hb is not None:
+            hb.enter(self.name, "initialization", t0)
         try:
             if self._config:  # FMI 3 structural parameters: in Configuration Mode, first
                 f.enterConfigurationMode()
@@ -374,6 +425,8 @@ class FMUHandle:
             raise
         except Exception as e:
             raise fmu_error(self, f"initialization at t={t0:.6g} s", e) from None
+        if hb is not None:
+            hb.leave()
         self.t_start = t0
 
     def _by_state(self, starts: list) -> tuple[list, list]:
@@ -462,6 +515,9 @@ class FMUHandle:
             self._release_folder()
             return
         self.fmu = None
+        hb = heartbeat.ACTIVE
+        if hb is not None:
+            hb.enter(self.name, "termination")
         # cleanup must not mask the run's own outcome: a failing terminate still frees
         with contextlib.suppress(Exception):
             if self.instantiated:
@@ -470,6 +526,8 @@ class FMUHandle:
                 f.freeInstance()
             else:
                 f.freeLibrary()
+        if hb is not None:
+            hb.leave()
         self._release_folder()
 
     def _release_folder(self) -> None:

@@ -63,6 +63,7 @@ import zipfile
 from pathlib import Path
 from typing import Any
 
+from cosim.engine import heartbeat
 from cosim.engine.block import (
     SUBSTEPS,
     ContinuousBlock,
@@ -452,6 +453,7 @@ class _Instance(FMUHandle):
 
         self.info, self.name, self.log = info, name, []
         self.fmu, self.instantiated, self.pending = None, False, True
+        self.beat = heartbeat.beat()  # the supervisor's record (FMUHandle), or None
         md = info.md
         v3 = self.v3 = info.fmi_version == 3
         # an FMU instantiable once per process: a copy of the library of its own (handle.py)
@@ -493,8 +495,8 @@ class _Instance(FMUHandle):
         for _, vs in info.outputs:
             self.out_slices.append((k, k + info.port_size(vs)))
             k += info.port_size(vs)
-        self._in_typed = _typed(f, v3, info.inputs, True, sizes)
-        self._out_typed = _typed(f, v3, info.outputs, False, sizes)
+        self._in_typed = _typed(f, v3, info.inputs, True, sizes, name)
+        self._out_typed = _typed(f, v3, info.outputs, False, sizes, name)
         self._last_in = self._cached = None
         self._derivs = None  # FMUHandle's output derivatives (co-simulation only)
         # the Model Exchange hot path: raw functions, status checked, preallocated buffers
@@ -503,11 +505,11 @@ class _Instance(FMUHandle):
         fns, comp = f._functions, f.component
         pre = "fmi3" if v3 else "fmi2"
         der_name = "fmi3GetContinuousStateDerivatives" if v3 else "fmi2GetDerivatives"
-        set_time = _checked(f"{pre}SetTime", fns[f"{pre}SetTime"])
-        set_x = _checked(f"{pre}SetContinuousStates", fns[f"{pre}SetContinuousStates"])
-        get_dx = _checked(der_name, fns[der_name])
-        get_x = _checked(f"{pre}GetContinuousStates", fns[f"{pre}GetContinuousStates"])
-        get_z = _checked(f"{pre}GetEventIndicators", fns[f"{pre}GetEventIndicators"])
+        set_time = _checked(f"{pre}SetTime", fns[f"{pre}SetTime"], name)
+        set_x = _checked(f"{pre}SetContinuousStates", fns[f"{pre}SetContinuousStates"], name)
+        get_dx = _checked(der_name, fns[der_name], name)
+        get_x = _checked(f"{pre}GetContinuousStates", fns[f"{pre}GetContinuousStates"], name)
+        get_z = _checked(f"{pre}GetEventIndicators", fns[f"{pre}GetEventIndicators"], name)
         xb, dxb = (ctypes.c_double * nx)(), (ctypes.c_double * nx)()
         zb = (ctypes.c_double * max(nz, 1))()
         self._xb = xb
@@ -535,6 +537,8 @@ class _Instance(FMUHandle):
     def point(self, t: float, x: list[float], u) -> None:
         """Make ``t``, ``x`` and ``u`` the FMU's time, states and inputs (calls skipped for
         what it holds already)."""
+        if self.beat is not None:  # supervised: the time of the calls that follow
+            self.beat[heartbeat.TIME] = t
         if self._at is None or self._at[0] != t or self._at[1] != x:
             self._set_time(t)
             self._xb[: self.nx] = x
