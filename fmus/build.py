@@ -10,12 +10,16 @@ this module
 3. compiles ``fmus/src/*.c`` for the FMI version and the plant's C files with
    ``$CC``/``gcc``/``cc -shared -fPIC -O2 -std=c99`` against the FMI headers shipped
    with fmpy,
-4. zips everything into ``<cache>/<plant>_fmi<N>_<key>.fmu``.
+4. zips everything into ``<cache>/<plant>_fmi<N>_<key>.fmu``, mode 0600, with its digest
+   record ``<plant>_fmi<N>_<key>.json`` (its sha256 and the whole key) beside it.
 
 The cache key hashes every input that changes the result: the C sources, ``plant.toml``,
 this file, the FMI headers, the FMI version, the effective parameter values and the
 compiler's identity.  A second call with the same inputs returns the cached file without
-compiling (``BuildResult.rebuilt`` is False; the logger ``fmus.build`` says which).
+compiling (``BuildResult.rebuilt`` is False; the logger ``fmus.build`` says which), if the
+file matches its digest record; one that does not (corrupted, planted, an older version's) is
+rebuilt. The cache folder must be private (:func:`private_cache_dir`: created 0700; one that
+others could write to is refused with :class:`UnsafeCacheError`).
 
 Default cache folder: ``$TELEOP_COSIM_CACHE`` or ``~/.cache/teleop-cosim/fmus``.
 """
@@ -28,6 +32,7 @@ import logging
 import os
 import shlex
 import shutil
+import stat
 import subprocess
 import tempfile
 import threading
@@ -60,6 +65,7 @@ __all__ = [
     "FMUBuildError",
     "FMUParameterError",
     "Plant",
+    "UnsafeCacheError",
     "Variable",
     "build",
     "build_fmu",
@@ -159,6 +165,211 @@ def _compiler_identity(cc: list[str]) -> str:
     return _compiler_ids[cache_key]
 
 
+# ---- private cache folders -------------------------------------------------------------
+#
+# A cache holds code this process loads and runs (a compiled run's shared library, an FMU's
+# binary). Whoever can write the folder, or a folder above it, can put their code there under
+# the expected name, and a digest beside it proves nothing: they can write a matching one. So
+# the folder is the guard, as ssh's StrictModes treats ~/.ssh: every folder from the cache up to
+# the home folder (or to the root) is owned by the user or root and writable by neither group
+# nor others (a root-owned sticky folder such as /tmp is fine: nobody can rename another's
+# entry in it). A folder that fails is refused, never repaired or used. The digest record each
+# build writes beside its file (the file's sha256 and the key it was built for) catches what
+# the folder check cannot: a truncated or corrupted file, a file left by an older version, a
+# file copied in under another build's name; such a file is rebuilt.
+
+#: the permissions of what a cache creates, whatever the umask
+PRIVATE_DIR_MODE = 0o700
+PRIVATE_FILE_MODE = 0o600
+RECORD_FORMAT = 1
+MAX_RECORD_BYTES = 64 * 1024
+#: :func:`verify_cached`'s reason for a file without a record (an older version's, quietly
+#: rebuilt; any other reason is worth a warning)
+NO_RECORD = "it has no digest record"
+_OPEN_FLAGS = os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0)
+
+
+class UnsafeCacheError(FMUBuildError):
+    """A cache folder others could write to (it, or a folder above it, is group- or
+    world-writable, or owned by someone else): nothing in it is loaded and nothing written."""
+
+
+def _owner(uid: int) -> str:
+    try:
+        import pwd
+
+        return f"{pwd.getpwuid(uid).pw_name} (uid {uid})"
+    except (ImportError, KeyError):
+        return f"uid {uid}"
+
+
+def cache_problem(folder: Path) -> str | None:
+    """Why the existing ``folder`` cannot be trusted as a cache, with the fix, or None: the
+    first folder from it up to the home folder (or the root) that is not owned by the user or
+    root, or is writable by its group or others (a root-owned sticky folder such as /tmp
+    excepted)."""
+    if not hasattr(os, "geteuid"):  # pragma: no cover - no POSIX owners to check
+        return None
+    me = os.geteuid()
+    real = Path(os.path.realpath(folder))
+    try:
+        home: Path | None = Path(os.path.realpath(Path.home()))
+    except (RuntimeError, KeyError, OSError):  # no home folder: check up to the root
+        home = None
+    own_folder = "set TELEOP_COSIM_CACHE to a folder of your own"
+    p = real
+    while True:
+        try:
+            st = os.lstat(p)
+        except OSError as e:
+            return f"{p} cannot be examined ({e.strerror}); {own_folder}"
+        if not stat.S_ISDIR(st.st_mode):
+            return f"{p} is not a folder; {own_folder}"
+        if st.st_uid not in (me, 0):
+            return f"{p} is owned by {_owner(st.st_uid)}, not by you or root; {own_folder}"
+        writable = st.st_mode & 0o022
+        if writable and not (p != real and st.st_uid == 0 and st.st_mode & stat.S_ISVTX):
+            who = {0o020: "its group", 0o002: "others", 0o022: "its group and others"}
+            return (
+                f"{p} is writable by {who[writable]} (mode {stat.S_IMODE(st.st_mode):04o}); "
+                f"`chmod go-w {shlex.quote(str(p))}` and delete what the cache holds (files "
+                f"planted while it was open would pass their digests), or {own_folder}"
+            )
+        if p == home or p.parent == p:
+            return None
+        p = p.parent
+
+
+def refusal(what: str, folder: Path, problem: str) -> str:
+    """The message for a cache refused for ``problem`` (:func:`cache_problem`)."""
+    return (
+        f"the {what} cache {folder} is not private, so nothing is loaded from it or "
+        f"written to it: {problem}"
+    )
+
+
+def private_cache_dir(folder: Path, what: str) -> Path:
+    """``folder`` resolved, created where missing with mode 0700 (whatever the umask), after
+    :func:`cache_problem` found nothing; raises :class:`UnsafeCacheError` naming ``what`` (the
+    cache's name in the message) and the folder at fault, or OSError if it cannot be made."""
+    folder = Path(os.path.abspath(Path(folder).expanduser()))
+    missing = []
+    p = folder
+    while not os.path.lexists(p) and p.parent != p:
+        missing.append(p)
+        p = p.parent
+    for p in reversed(missing):
+        try:
+            os.mkdir(p, PRIVATE_DIR_MODE)
+        except FileExistsError:  # made meanwhile by another process: checked below
+            continue
+        os.chmod(p, PRIVATE_DIR_MODE)  # the umask may have taken bits off, never added
+    problem = cache_problem(folder)
+    if problem is not None:
+        raise UnsafeCacheError(refusal(what, folder, problem))
+    return Path(os.path.realpath(folder))
+
+
+def record_path(artifact: Path) -> Path:
+    """The digest record beside a cached file: ``run_KEY.so`` -> ``run_KEY.json``."""
+    return artifact.with_suffix(".json")
+
+
+def _open_trusted(path: Path) -> tuple[int | None, str | None]:
+    """An open descriptor of the regular file ``path`` (not a symbolic link), owned by the
+    user or root and writable by neither group nor others, or (None, why not)."""
+    try:
+        fd = os.open(path, _OPEN_FLAGS | getattr(os, "O_CLOEXEC", 0))
+    except FileNotFoundError:
+        return None, f"{path.name} is missing"
+    except OSError as e:
+        return None, f"{path.name} cannot be opened ({e.strerror}; a symbolic link?)"
+    st = os.fstat(fd)
+    why = None
+    if not stat.S_ISREG(st.st_mode):
+        why = f"{path.name} is not a regular file"
+    elif hasattr(os, "geteuid") and st.st_uid not in (os.geteuid(), 0):
+        why = f"{path.name} is owned by {_owner(st.st_uid)}"
+    elif st.st_mode & 0o022:
+        why = f"{path.name} is writable by others (mode {stat.S_IMODE(st.st_mode):04o})"
+    if why is not None:
+        os.close(fd)
+        return None, why
+    return fd, None
+
+
+def _digest_fd(fd: int) -> str:
+    h = hashlib.sha256()
+    with os.fdopen(fd, "rb") as f:  # closes fd
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def verify_cached(artifact: Path, binding: dict[str, str]) -> str | None:
+    """None if the cached ``artifact`` can be used: its digest record (:func:`record_path`)
+    is a private regular file that names it, holds ``binding`` (the build's key, the digest
+    of its source) and the sha256 that the private regular file ``artifact`` has. Otherwise
+    why not (:data:`NO_RECORD` for a file without one)."""
+    fd, why = _open_trusted(record_path(artifact))
+    if fd is None:
+        return NO_RECORD if why and why.endswith("is missing") else why
+    with os.fdopen(fd, "rb") as f:
+        raw = f.read(MAX_RECORD_BYTES + 1)
+    try:
+        rec = json.loads(raw.decode("utf-8")) if len(raw) <= MAX_RECORD_BYTES else None
+    except (UnicodeDecodeError, ValueError):
+        rec = None
+    if not isinstance(rec, dict) or rec.get("format") != RECORD_FORMAT:
+        return "its digest record cannot be read"
+    if rec.get("file") != artifact.name or any(rec.get(k) != v for k, v in binding.items()):
+        return "its digest record is for another build"
+    fd, why = _open_trusted(artifact)
+    if fd is None:
+        return why
+    if _digest_fd(fd) != rec.get("sha256"):
+        return "it does not match its digest (corrupted or replaced)"
+    return None
+
+
+def _private_temp(path: Path) -> Path:
+    """A unique temporary name beside ``path`` (other processes and threads may build the
+    same file): ``NAME.PID.THREAD.tmp``."""
+    return path.with_name(f"{path.name}.{os.getpid()}.{threading.get_ident()}.tmp")
+
+
+def _create_private(tmp: Path):
+    """``tmp`` created (it must not exist, nor be a link) for writing, mode 0600."""
+    fd = os.open(
+        tmp,
+        os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0)
+        | getattr(os, "O_CLOEXEC", 0),
+        PRIVATE_FILE_MODE,
+    )  # fmt: skip
+    os.fchmod(fd, PRIVATE_FILE_MODE)  # the umask may have taken bits off, never added
+    return os.fdopen(fd, "wb")
+
+
+def seal_cached(tmp: Path, artifact: Path, binding: dict[str, str]) -> None:
+    """Make the finished ``tmp`` (written by this process in a private cache folder) the
+    cached ``artifact``: mode 0600, its digest record written (atomically, 0600), then both
+    renamed into place. A reader that finds the pair half-replaced by another build rebuilds."""
+    os.chmod(tmp, PRIVATE_FILE_MODE)
+    fd, why = _open_trusted(tmp)
+    if fd is None:  # pragma: no cover - only this user can write the private folder
+        raise FMUBuildError(f"the file just built cannot be read back: {why}")
+    rec = {"format": RECORD_FORMAT, "file": artifact.name, **binding, "sha256": _digest_fd(fd)}
+    record = record_path(artifact)
+    rec_tmp = _private_temp(record)
+    try:
+        with _create_private(rec_tmp) as f:
+            f.write(json.dumps(rec, indent=1, sort_keys=True).encode())
+        os.replace(tmp, artifact)
+        os.replace(rec_tmp, record)
+    finally:
+        rec_tmp.unlink(missing_ok=True)
+
+
 def _fmi_header_dir() -> Path:
     import fmpy
 
@@ -255,8 +466,13 @@ def build(
     key = key_hash.hexdigest()[:20]
 
     cache = Path(cache_dir) if cache_dir is not None else default_cache_dir()
+    try:
+        cache = private_cache_dir(cache, "FMU")
+    except OSError as e:
+        raise FMUBuildError(f"cannot create the FMU cache {cache}: {e.strerror or e}") from None
     fmu_name = f"{p.name}_fmi{fmi_version}_{key}.fmu"
     cached = cache / fmu_name
+    binding = {"key": key_hash.hexdigest()}  # the whole key: the name holds 20 digits of it
 
     result_kw = dict(
         key=key,
@@ -267,13 +483,15 @@ def build(
         params=dict(values),
     )
     rebuilt = False
-    if cached.is_file() and zipfile.is_zipfile(cached):
+    why = verify_cached(cached, binding) if os.path.lexists(cached) else "not built yet"
+    if why is None:
         log.info("using cached FMU %s", cached)
     else:
-        log.info("building %s (FMI %d.0) with %s", fmu_name, fmi_version, cc[0])
-        cache.mkdir(parents=True, exist_ok=True)
+        if why not in ("not built yet", NO_RECORD):
+            log.warning("rebuilding the cached FMU %s: %s", cached, why)
+        log.info("building %s (FMI %d.0) with %s (%s)", fmu_name, fmi_version, cc[0], why)
         _compile_and_package(
-            p, fmi_version, values, token, files, cc, header_dir, folder, suffix, cached
+            p, fmi_version, values, token, files, cc, header_dir, folder, suffix, cached, binding
         )
         rebuilt = True
 
@@ -332,6 +550,7 @@ def _compile_and_package(
     folder: str,
     suffix: str,
     target: Path,
+    binding: dict[str, str],
 ) -> None:
     with tempfile.TemporaryDirectory(prefix=f"{plant.name}_fmi{fmi_version}_") as tmpdir:
         tmp = Path(tmpdir)
@@ -375,17 +594,19 @@ def _compile_and_package(
         if proc.stderr.strip():
             log.warning("compiler warnings for %s:\n%s", plant.name, proc.stderr)
 
-        part = target.with_name(f"{target.name}.part{os.getpid()}.{threading.get_ident()}")
+        part = _private_temp(target)
         try:
-            with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as zf:
+            with (
+                _create_private(part) as out,
+                zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as zf,
+            ):
                 _zip_write(zf, "modelDescription.xml", md)
                 _zip_write(zf, f"binaries/{folder}/{lib.name}", lib.read_bytes())
                 for f in sorted(src.iterdir()):
                     _zip_write(zf, f"sources/{f.name}", f.read_bytes())
-            os.replace(part, target)
+            seal_cached(part, target, binding)  # 0600, its digest recorded, renamed
         finally:
-            if part.exists():
-                part.unlink()
+            part.unlink(missing_ok=True)
 
 
 def _zip_write(zf: zipfile.ZipFile, name: str, data: bytes) -> None:

@@ -1,5 +1,6 @@
 """The C backend at run time: the translated C built by gcc into a shared library (cached by a
-hash of the code, the flags and the compiler, under ``$TELEOP_COSIM_CACHE/codegen``), and
+hash of the code, the flags and the compiler, under ``$TELEOP_COSIM_CACHE/codegen``, a private
+folder, each library checked against its digest record before it is loaded), and
 :class:`CRunner`, which runs it chunk by chunk through ctypes and hands its failures back to
 Python, where the interpreter names them.
 """
@@ -9,6 +10,7 @@ from __future__ import annotations
 import ast
 import ctypes
 import hashlib
+import logging
 import os
 import subprocess
 import threading
@@ -55,45 +57,71 @@ def optimization_flag(n_steps: int) -> str:
 #: gcc runs this process made (a cached library is not a build): what a sweep counts
 BUILDS = [0]
 
+log = logging.getLogger(__name__)
+_warned: set[str] = set()  # the refused cache folders this process has warned of
+
 
 def build(source: str, opt: str = "-O0") -> tuple[ctypes.CDLL, float]:
     """Compile ``source`` to a shared library (cached); returns it and the build seconds.
 
     The source holds no parameter values (they are run-time constants, ``KD``/``KU``), so a
     diagram's structure builds once and every run of it with other numbers loads the same
-    library."""
-    from fmus.build import _compiler_identity, find_compiler
+    library. The cache folder must be private (:func:`fmus.build.private_cache_dir`): one
+    that others could write to is refused, and the run goes on as generated Python
+    (:class:`NotTranslatable` says why). gcc reads the source on its standard input and
+    writes ``run_KEY.so`` (mode 0600) beside its digest record ``run_KEY.json``: the
+    library's sha256, the whole key and the source's sha256. A library that does not match
+    its record (corrupted, planted, built for another source) is rebuilt, never loaded."""
+    from fmus.build import (
+        NO_RECORD,
+        FMUBuildError,
+        UnsafeCacheError,
+        _compiler_identity,
+        find_compiler,
+        private_cache_dir,
+        seal_cached,
+        verify_cached,
+    )
 
     cc = find_compiler()
     flags = [opt, *CFLAGS]
-    key = hashlib.sha256(
+    full_key = hashlib.sha256(
         "\n".join([_compiler_identity(cc), " ".join(flags), source]).encode()
-    ).hexdigest()[:24]
-    d = cache_dir()
-    lib = d / f"run_{key}.so"
+    ).hexdigest()
+    key = full_key[:24]
+    binding = {"key": full_key, "source_sha256": hashlib.sha256(source.encode()).hexdigest()}
     t0 = time.perf_counter()
     try:
-        if not lib.exists():
-            d.mkdir(parents=True, exist_ok=True)
-            src = d / f"run_{key}.c"
-            # unique temporary names: runs in other processes or threads may build it too
-            uniq = f"{os.getpid()}.{threading.get_ident()}"
-            src_tmp = d / f"run_{key}.{uniq}.c"
-            src_tmp.write_text(source, encoding="utf-8")
-            os.replace(src_tmp, src)
-            tmp = d / f"run_{key}.{uniq}.so"
+        try:
+            d = private_cache_dir(cache_dir(), "compiled run")
+        except UnsafeCacheError as e:
+            if str(e) not in _warned:
+                _warned.add(str(e))
+                log.warning("%s", e)
+            raise NotTranslatable(str(e)) from None
+        lib = d / f"run_{key}.so"
+        why = verify_cached(lib, binding) if os.path.lexists(lib) else NO_RECORD
+        if why is not None:
+            if why != NO_RECORD:  # not an older version's library: worth saying
+                log.warning("rebuilding the compiled run %s: %s", lib, why)
+            # a unique temporary name: runs in other processes or threads may build it too
+            tmp = d / f"run_{key}.{os.getpid()}.{threading.get_ident()}.so"
             BUILDS[0] += 1
-            r = subprocess.run(
-                [*cc, *flags, "-o", str(tmp), str(src), "-lm"],
-                capture_output=True,
-                text=True,
-                timeout=600,
-            )
-            if r.returncode != 0:
-                raise NotTranslatable(f"the C compiler failed: {r.stderr[-2000:]}")
-            os.replace(tmp, lib)
+            try:
+                r = subprocess.run(
+                    [*cc, *flags, "-x", "c", "-", "-x", "none", "-o", str(tmp), "-lm"],
+                    input=source,
+                    capture_output=True,
+                    text=True,
+                    timeout=600,
+                )
+                if r.returncode != 0:
+                    raise NotTranslatable(f"the C compiler failed: {r.stderr[-2000:]}")
+                seal_cached(tmp, lib, binding)  # 0600, its digest recorded, renamed
+            finally:
+                tmp.unlink(missing_ok=True)
         return ctypes.CDLL(str(lib)), time.perf_counter() - t0
-    except (OSError, subprocess.SubprocessError) as e:  # no cache folder, a broken compiler
+    except (OSError, subprocess.SubprocessError, FMUBuildError) as e:  # a broken compiler
         raise NotTranslatable(f"cannot build the C code: {e}") from e
 
 
@@ -170,9 +198,11 @@ class CRunner:
                     if ki is not None:
                         self.k = SI[ki]
                         self.t = master.t0 + self.k * master.h
-                    if nrows.value:
-                        append(ctypes.string_at(R, nrows.value * tr.ncol * 8))
-                flush()
+                    delivered = nrows.value
+                    if delivered:
+                        append(ctypes.string_at(R, delivered * tr.ncol * 8))
+                if delivered:  # a chunk that failed before its first row (at the start
+                    flush()  # point, or between rows) hands the sink no empty batch
                 if progress is not None and every and self.k >= next_progress:
                     progress(master.t0 + self.k * master.h)
                     next_progress = self.k + every

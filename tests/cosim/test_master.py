@@ -189,9 +189,9 @@ class UnusedDivision(StaticBlock):
             "block 'c' failed in step at t=0 s: ValueError: math domain error",
         ),
         (  # an expression that fails names itself, also when compiled
-            "blocks: {c: {type: expression, params: {expr: 'sin(1e309 + t)'}}}\n"
+            "blocks: {c: {type: expression, params: {expr: 'sin(1e308*10 + t)'}}}\n"
             "solver: {step: 1.0, stop: 3.0}\n",
-            "expression(s) ['sin(1e309 + t)'] failed at t=0 s: math domain error",
+            "expression(s) ['sin(1e308*10 + t)'] failed at t=0 s: math domain error",
         ),
         (  # an unused value's error is raised as the interpreter raises it
             "blocks: {c: {type: constant, params: {value: 0.0}}, b: {type: test_unused_division}}\n"
