@@ -53,6 +53,8 @@ def cmd_run(args) -> int:
     from cosim import api
 
     sc = api.load(args.scenario, args.set, allow_extends=args.allow_extends)
+    for note in sc.notes:  # what the user should know before it runs (native code, ...)
+        _err(f"note: {note}")
     out = Path(args.out) if args.out else Path("runs") / Path(args.scenario).stem
     bar = _progress_bar(sc.solver.stop, sc.solver.start)
     try:
@@ -87,6 +89,9 @@ def cmd_validate(args) -> int:
             + ")"
         )
     )
+    # an FMU's native code from outside the scenario's folder; a feedthrough wider than read
+    for note in [*dg.scenario.notes, *dg.notes]:
+        print(terminal_safe(f"  {note}"))
     return 0
 
 
@@ -106,107 +111,10 @@ def cmd_blocks(args) -> int:
         hint = f"; did you mean {', '.join(close)}?" if close else ""
         _err(f"unknown block type '{args.type}'{hint}")
         return 1
+    from cosim.describe import describe_block
+
     print(describe_block(args.type, cls))
     return 0
-
-
-def describe_block(name: str, cls) -> str:
-    import inspect
-
-    blk = cls()
-    p, _ = blk.resolve_params({})
-    with contextlib.suppress(CosimError):
-        blk.configure(name, p, ".")
-    lines = [f"{name} ({cls.kind}): {cls.__module__}.{cls.__name__}", ""]
-    lines += ["  " + s for s in inspect.cleandoc(cls.__doc__ or "").splitlines()]
-
-    def size(port):
-        try:
-            return str(blk.port_size(port, p))
-        except (AttributeError, TypeError, ValueError):
-            return str(port.size)
-
-    lines += ["", "inputs:"]
-    for port in blk.inputs:
-        d = "" if port.default is None else f"  default {port.default}"
-        lines.append(f"  {port.name}[{size(port)}]{d}  {port.doc}")
-    if not blk.inputs:
-        lines.append("  (none)")
-    lines += ["outputs (feedthrough = inputs an output depends on directly):"]
-    for port in blk.outputs:
-        ft = ", ".join(blk.feedthrough_of(port)) or "none"
-        lines.append(f"  {port.name}[{size(port)}]  feedthrough: {ft}  {port.doc}")
-    lines += ["parameters:"]
-    for s in blk.params:
-        extra = f" one of {', '.join(s.choices)}" if s.choices else ""
-        lines.append(f"  {s.name} = {s.default!r}  ({s.kind}{extra})  {s.doc}")
-    if not blk.params:
-        lines.append("  (none)")
-    if blk.states:
-        lines += ["states (initial: {name: value}):"]
-        for s in blk.states:
-            lines.append(f"  {s.name}[{s.size}] = {s.default!r}  {s.doc}")
-    lines += ["compiled engine (with the default parameters):", "  " + _compiled_as(blk, p)]
-    return "\n".join(lines)
-
-
-def _compiled_as(blk, p) -> str:
-    """Whether the compiled engine inlines the block's methods or calls them."""
-    from cosim.compiled.trace import trace_block
-    from cosim.engine.block import ExternalStateBlock
-
-    if isinstance(blk, ExternalStateBlock):
-        return "called (an FMU): the diagram runs as generated Python, not C"
-    try:
-        sizes = [blk.port_size(port, p) for port in blk.inputs]
-        n_x = len(blk.initial_state(p, {})) if blk.has_state else 0
-        tb = trace_block(blk, p, sizes, n_x, 1e-3)
-    except Exception as e:  # a block whose defaults cannot be traced at all
-        return f"not checked ({type(e).__name__})"
-    parts = [
-        f"{what} {'inlined' if fn is not None else 'called'}"
-        for what, fn in (("output", tb.output), ("step", tb.step))
-        if what == "output" or blk.has_state
-    ]
-    tail = (
-        ""
-        if all("inlined" in x for x in parts)
-        else " (a called method keeps the diagram in Python)"
-    )
-    return ", ".join(parts) + tail
-
-
-def to_dot(dg) -> str:
-    """The wired diagram in Graphviz DOT: record nodes with ports, delayed wires dashed,
-    wires inside algebraic loops red."""
-    in_loop = {(b, p) for loop in dg.loops for b, p in loop}
-
-    def esc(s: str) -> str:
-        return s.replace('"', r"\"").replace("{", r"\{").replace("}", r"\}").replace("|", r"\|")
-
-    lines = [
-        "digraph cosim {",
-        "  rankdir=LR;",
-        "  node [shape=record, fontsize=10];",
-        "  edge [fontsize=8];",
-    ]
-    for name, n in dg.nodes.items():
-        ins = "|".join(f"<i_{p.name}> {p.name}" for p in n.block.inputs)
-        outs = "|".join(f"<o_{p.name}> {p.name}" for p in n.block.outputs)
-        label = f"{{{{{ins}}}|{esc(name)}\\n({n.block.type_name})|{{{outs}}}}}"
-        lines.append(f'  "{name}" [label="{label}"];')
-    for w in dg.wires:
-        sn, dn = dg.nodes[w.src], dg.nodes[w.dst]
-        sp, dp = sn.block.outputs[w.src_port].name, dn.block.inputs[w.dst_port].name
-        attrs = []
-        if w.delayed:
-            attrs.append('style=dashed, label="z^-1"')
-        if (w.src, sp) in in_loop:
-            attrs.append("color=red")
-        a = f" [{', '.join(attrs)}]" if attrs else ""
-        lines.append(f'  "{w.src}":o_{sp} -> "{w.dst}":i_{dp}{a};')
-    lines.append("}")
-    return "\n".join(lines) + "\n"
 
 
 def cmd_graph(args) -> int:
@@ -221,6 +129,8 @@ def cmd_graph(args) -> int:
         # an algebraic loop is worth drawing: draw with loops allowed
         sc.solver.loops.mode = "iterate"
         dg = build_diagram(sc)
+    from cosim.describe import to_dot
+
     dot = to_dot(dg)
     if not args.output:
         sys.stdout.write(dot)
@@ -320,6 +230,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--keep-signals", action="store_true", help="keep each run's folder (DIR/runs/KEY)"
     )
     p.add_argument("--allow-extends", action="append", default=None, metavar="DIR")
+    p.add_argument(
+        "--max-runs", type=int, default=None, metavar="N",
+        help="refuse a sweep of more than N runs (default: 100000)",
+    )  # fmt: skip
     p.set_defaults(fn=cmd_sweep)
 
     p = sub.add_parser(
@@ -413,13 +327,17 @@ def _run_of(run_dir: Path, scenario: str) -> None:
 
 
 def cmd_sweep(args) -> int:
-    """Plan (every point validated first), run what is not done yet, summarise."""
+    """Plan (its size checked first, every point validated), run what is not done yet,
+    summarise. Ctrl-C, SIGTERM and SIGHUP stop it at once with what finished kept (exit 1)."""
     from cosim import sweep as sw
 
     out = Path(args.out)
     _not_a_run_folder(out, "--out")
     if args.workers is not None and args.workers < 1:
         raise CosimError(f"--workers {args.workers}: expected at least 1")
+    max_runs = sw.MAX_RUNS if args.max_runs is None else args.max_runs
+    if max_runs < 1:
+        raise CosimError(f"--max-runs {max_runs}: expected at least 1")
     specs = sw.plan(
         args.scenarios,
         sw.parse_axes(args.grid, "--grid"),
@@ -427,10 +345,19 @@ def cmd_sweep(args) -> int:
         sw.parse_seeds(args.seeds),
         allow_extends=args.allow_extends or (),
         keep_signals=(out / "runs") if args.keep_signals else None,
+        max_runs=max_runs,
     )
     bar = sw.progress_bar()
+
+    def warn(message: str) -> None:
+        if bar is not None:
+            sys.stderr.write("\n")
+        _err(f"warning: {message}")
+
     try:
-        res = sw.execute(specs, out, workers=args.workers, scheduler=args.scheduler, progress=bar)
+        res = sw.execute(
+            specs, out, workers=args.workers, scheduler=args.scheduler, progress=bar, warn=warn
+        )
     finally:
         if bar is not None:
             sys.stderr.write("\n")
@@ -444,7 +371,7 @@ def cmd_sweep(args) -> int:
     for r in failed[:5]:
         _err(f"failed: {r['scenario']} {r['point']} seed {r['seed']}: {r.get('error')}")
     if res.interrupted:
-        _err(f"{res.interrupted}: rerun the same command to finish the sweep")
+        _err(f"error: {res.interrupted}: rerun the same command to finish the sweep")
         return 1
     return 1 if failed else 0
 
@@ -512,10 +439,11 @@ def cmd_transparency(args) -> int:
 
 
 def cmd_cache(args) -> int:
-    """Where the caches are and what they hold; ``--clear`` empties the compiled-run cache
-    (every distinct diagram adds a library; the FMU cache is left alone)."""
+    """Where the caches are, what they hold, and why the runs refuse one (others could write
+    to it); ``--clear`` empties the compiled-run cache (every distinct diagram adds a library;
+    the FMU cache is left alone), but not a refused one (exit 1: the fix comes first)."""
     from cosim.compiled.c_runner import cache_dir
-    from fmus.build import default_cache_dir
+    from fmus.build import cache_problem, default_cache_dir, refusal
 
     runs = cache_dir()
     for label, d in (("FMUs", default_cache_dir()), ("compiled runs", runs)):
@@ -523,15 +451,19 @@ def cmd_cache(args) -> int:
         if d != runs:  # $TELEOP_COSIM_CACHE holds both: count each once
             files = [f for f in files if runs not in f.parents]
         size = sum(f.stat().st_size for f in files)
-        print(f"{label:<14} {d}  {len(files)} files, {size / 1e6:.1f} MB")
+        print(terminal_safe(f"{label:<14} {d}  {len(files)} files, {size / 1e6:.1f} MB"))
+        if problem := d.exists() and cache_problem(d):
+            print(terminal_safe(f"{'':<14} refused: {refusal(label[:-1], d, problem)}"))
     if args.clear:
-        d = runs
+        if runs.exists() and cache_problem(runs):
+            _err(f"error: {runs} is not cleared: it is refused (see above)")
+            return 1
         removed = 0
-        if d.is_dir():
-            for f in d.glob("run_*"):
+        if runs.is_dir():
+            for f in runs.glob("run_*"):
                 f.unlink(missing_ok=True)
                 removed += 1
-        print(f"cleared {removed} files from {d}")
+        print(terminal_safe(f"cleared {removed} files from {runs}"))
     return 0
 
 

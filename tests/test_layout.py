@@ -25,7 +25,15 @@ ROOMS: list[tuple[str, tuple[str, ...]]] = [
     ("analysis", ("cosim.analysis",)),
     (
         "API and CLI",
-        ("cosim.api", "cosim.cli", "cosim.testing", "cosim.sweep", "cosim.ssp", "cosim.__main__"),
+        (
+            "cosim.api",
+            "cosim.cli",
+            "cosim.describe",
+            "cosim.testing",
+            "cosim.sweep",
+            "cosim.ssp",
+            "cosim.__main__",
+        ),
     ),
 ]
 
