@@ -178,8 +178,14 @@ class CRunner:
             0, 0, *[_signed(int(ns.get(n, 0))) for n in tr.longs]
         )
         cap = self.rows
-        R = (ctypes.c_double * (cap * tr.ncol))()
-        nrows = ctypes.c_long(0)
+        shared = getattr(master, "shared_rows", None)  # a supervised run's (engine.supervise)
+        if shared is not None and len(shared) >= 8 * (1 + cap * tr.ncol):
+            # the count first, then the rows: a supervisor reads what a crash left there
+            nrows = ctypes.c_long.from_buffer(shared, 0)
+            R = (ctypes.c_double * (cap * tr.ncol)).from_buffer(shared, 8)
+        else:
+            R = (ctypes.c_double * (cap * tr.ncol))()
+            nrows = ctypes.c_long(0)
         E = (ctypes.c_double * E_SIZE)()
         EI = (ctypes.c_long * 4)()
         ki = tr.longs.index("k") + 2 if "k" in tr.longs else None
@@ -226,6 +232,8 @@ class CRunner:
 
         kind, n = EI[0], EI[1]
         t = master.t0 + self.k * master.h
+        if kind == fmu_code.ERR_TERMINATED:  # an FMU's request to end the run: no failure
+            fmu_code.raise_terminated(self.tr.fmus, self._X, E)
         if kind == fmu_code.ERR_FMU:
             fmu_code.raise_error(self.tr.fmus, self._X, E)
         if kind == ERR_OP:  # an operation that raises in Python: repeat it there

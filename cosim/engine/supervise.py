@@ -36,11 +36,14 @@ import contextlib
 import ctypes
 import faulthandler
 import math
+import mmap
 import os
 import pickle
 import select
+import shutil
 import signal
 import struct
+import tempfile
 import threading
 import time
 from array import array
@@ -109,19 +112,35 @@ def run_supervised(
         note = f"python, not c: {run.c_note}"
     hb = Heartbeat(master.c.names)
     master.flush_values = _FLUSH_ROWS * (1 + len(master.c.rec_get))
+    # the C engine's row buffer in memory both processes see: the rows of the chunk a crash
+    # cuts short are read from it (cosim.compiled.c_runner writes its count after each row)
+    crunner = getattr(run, "c", None)
+    shared = None
+    if crunner is not None:
+        ncol = 1 + len(master.c.rec_get)
+        shared = mmap.mmap(-1, 8 * (1 + crunner.rows * ncol))  # anonymous: MAP_SHARED
+        master.shared_rows = shared
+    tmp = tempfile.mkdtemp(prefix="teleop-cosim-run-")  # the child's unpacked FMUs
     r, w = os.pipe()
     wall0 = time.perf_counter()
     pid = os.fork()
     if pid == 0:  # pragma: no cover - the child (its coverage dies with os._exit)
         os.close(r)
+        tempfile.tempdir = tmp  # a killed child's folders are removed with this one
+        os.environ["TMPDIR"] = tmp
         _child(master, hb, w, progress is not None, progress_every)
     os.close(w)
+    master.shared_rows = None
     watch = _Watch(master, hb, pid, r, timeout, on_rows, progress)
     try:
         watch.loop()
     finally:
         os.close(r)
         watch.reap()
+        if shared is not None:
+            watch.recover_rows(shared)
+            shared.close()
+        shutil.rmtree(tmp, ignore_errors=True)
     rr = watch.result(engine, note, time.perf_counter() - wall0)
     master.engine_used, master.engine_note = rr.engine, rr.engine_note
     return rr
@@ -296,6 +315,27 @@ class _Watch:
                 self.status = status
                 return
             self._kill(self.killed or "signal")
+
+    def recover_rows(self, shared: mmap.mmap) -> None:
+        """After a child that died without its result: the rows its C chunk had written to
+        the shared buffer but not handed over (those later than the last row received)."""
+        if self.done is not None and self.killed is None:
+            return
+        n = min(struct.unpack_from("<q", shared, 0)[0], (len(shared) // 8 - 1) // self.ncol)
+        if n <= 0:
+            return
+        rows = array("d", bytes(shared[8 : 8 + 8 * n * self.ncol]))
+        whole = len(self.data) // self.ncol * self.ncol
+        last = self.data[whole - self.ncol] if whole else -math.inf
+        first = next((i for i in range(n) if rows[i * self.ncol] > last), n)
+        fresh = rows[first * self.ncol :]
+        if not fresh:
+            return
+        self.data = self.data[:whole]
+        self.data.extend(fresh)
+        if self.on_rows is not None and self.failure is None:
+            with contextlib.suppress(CosimError):  # signals.csv full: the rows stay in memory
+                self.on_rows(fresh.tolist())
 
     # -- the outcome ----------------------------------------------------------------------
     def result(self, engine: str, note: str, wall: float) -> RunResult:

@@ -15,6 +15,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -106,11 +107,36 @@ def test_a_segfault_in_dostep_fails_the_run_with_the_rows_before_it(fmu, tmp_pat
     rows = whole_rows(out / "signals.csv")
     # the interpreter hands over rows in blocks of 32, C in chunks of 666 steps (2000 values)
     assert run["rows"] == len(rows) - 1 >= 600
-    assert float(rows[-1][0]) < 1.5
+    assert float(rows[-1][0]) <= 1.5  # C: up to the point the crashing step starts from
     metrics = json.loads((out / "metrics.json").read_text())
     x = np.array([float(r[1]) for r in rows[1:]])
     assert metrics["peak_x"] == pytest.approx(np.max(np.abs(x)))
     assert len(res.time) == run["rows"]
+
+
+@pytest.mark.parametrize("crash_at", [0.5, 1.5])
+def test_in_c_every_row_before_the_crash_is_kept(fmu, tmp_path, crash_at):
+    """The C chunk a crash cuts short is read from the row buffer the supervisor shares with
+    the child: signals.csv ends at the last point before the crashing doStep (at 0.5 s no
+    chunk of 666 rows was complete, so nothing had been handed over)."""
+    out = tmp_path / "o"
+    res = api.run(load(fmu, tmp_path, crash_at=crash_at, engine="compiled"), out_dir=out,
+                  plots=False)  # fmt: skip
+    rows = whole_rows(out / "signals.csv")[1:]
+    n = round(crash_at / H)  # points 0 .. n-1 recorded, the crash in the step from point n
+    assert res.run["engine"] == "c" and len(rows) in (n, n + 1)
+    times = np.array([float(r[0]) for r in rows])
+    assert np.allclose(np.diff(times), H) and times[0] == 0.0
+    assert res.run["rows"] == len(rows) == len(res.time)
+
+
+def test_a_crashed_run_leaves_no_unpacked_fmu_behind(fmu, tmp_path, monkeypatch):
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp))
+    res = api.run(load(fmu, tmp_path, crash_at=0.1, engine="compiled"), out_dir=tmp_path / "o",
+                  plots=False)  # fmt: skip
+    assert res.status == "failed" and list(tmp.iterdir()) == []
 
 
 def test_the_python_api_without_a_folder_returns_the_crash(fmu, tmp_path):
@@ -166,7 +192,7 @@ def test_a_hang_past_fmu_timeout_fails_the_run(fmu, tmp_path, engine):
     )
     assert run["steps"] == 1250
     rows = whole_rows(out / "signals.csv")
-    assert run["rows"] == len(rows) - 1 >= 600 and float(rows[-1][0]) < 1.25
+    assert run["rows"] == len(rows) - 1 >= 600 and float(rows[-1][0]) <= 1.25
     assert (out / "metrics.json").is_file()
     assert took < 30  # the watchdog's 1 s plus the run (generous: a loaded machine)
 
