@@ -53,8 +53,10 @@ from cosim import api
 from cosim.errors import CosimError, RunInterrupted
 from cosim.results.rundir import LOCK_NAME, RunFolder, write_atomic
 from cosim.results.sweep_files import (
+    DONE,
     SweepError,
     end_with_newline,
+    open_rows_file,
     read_done,
     write_outputs,
 )
@@ -393,7 +395,7 @@ def execute(
                 f"the last sweep into {out} was killed before writing runs.csv and "
                 "summary.csv (they were out of date, or missing); they are written now"
             )
-        todo = [s for s in specs if done.get(s.key, {}).get("status") != "complete"]
+        todo = [s for s in specs if done.get(s.key, {}).get("status") not in DONE]
         outcome = Outcome([], skipped=len(specs) - len(todo), warnings=warnings)
         if todo:  # the summary is about to fall behind runs.jsonl: say so, remove it
             write_atomic(stale, _stale_note(out))
@@ -403,7 +405,7 @@ def execute(
             if end_with_newline(jsonl):
                 say(f"{jsonl} ended in a cut line: a newline was added before the new rows")
         t0 = time.monotonic()
-        with open(jsonl, "a", encoding="utf-8") as log:
+        with open_rows_file(jsonl) as log:
 
             def record(row: dict[str, Any]) -> None:
                 signum = row.pop("_signal", None)

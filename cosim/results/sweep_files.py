@@ -11,6 +11,7 @@ import itertools
 import json
 import math
 import os
+import stat
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
@@ -18,8 +19,13 @@ from typing import Any
 from cosim.errors import CosimError
 from cosim.results.rundir import write_atomic
 
-STATUSES = ("complete", "failed")
+STATUSES = ("complete", "terminated", "failed")
+#: a run done for resuming: it ran to its end (``terminated``: an FMU asked to end it there)
+DONE = ("complete", "terminated")
 MAX_LINE_WARNINGS = 10  # damaged lines of runs.jsonl named one by one, then counted
+MAX_LINE_BYTES = 1_000_000  # a longer line of runs.jsonl is no row of ours: skipped unread
+_JSON_NAMES = {dict: "object", list: "array", str: "string", int: "number", float: "number",
+               bool: "boolean", type(None): "null"}  # fmt: skip
 
 
 class SweepError(CosimError):
@@ -29,7 +35,7 @@ class SweepError(CosimError):
 def _row_problem(row: Any) -> str | None:
     """What is wrong with a parsed line of ``runs.jsonl`` as a row, or None."""
     if not isinstance(row, dict):
-        return f"a JSON {type(row).__name__}, not a row (an object)"
+        return f"a JSON {_JSON_NAMES.get(type(row), type(row).__name__)}, not a row (an object)"
     checks: list[tuple[str, Callable[[Any], bool], str]] = [
         ("key", lambda v: isinstance(v, str) and bool(v), "a non-empty string"),
         ("scenario", lambda v: isinstance(v, str), "a string"),
@@ -44,7 +50,11 @@ def _row_problem(row: Any) -> str | None:
             lambda v: v is None or (isinstance(v, int) and not isinstance(v, bool)),
             "an integer or null",
         ),
-        ("metrics", lambda v: isinstance(v, dict), "an object"),
+        (
+            "metrics",
+            lambda v: isinstance(v, dict) and all(_is_metric(m) for m in v.values()),
+            "an object of numbers (or null)",
+        ),
     ]
     for name, ok, expected in checks:
         if name not in row:
@@ -59,11 +69,43 @@ def _row_problem(row: Any) -> str | None:
     return None
 
 
+def _is_metric(v: Any) -> bool:
+    """A metric's value as a run writes it: a number (NaN and infinities included: a run's
+    metric may be one) or null; never a boolean or a string."""
+    return v is None or (isinstance(v, int | float) and not isinstance(v, bool))
+
+
+def check_rows_file(path: Path) -> None:
+    """Refuse a ``runs.jsonl`` that is not a regular file of its own: a symbolic link would
+    have the sweep append its rows wherever it points, a FIFO would hang it."""
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        return
+    except OSError as e:
+        raise SweepError(f"cannot read {path}: {e.strerror or e}") from None
+    if not stat.S_ISREG(st.st_mode):
+        what = "a symbolic link" if stat.S_ISLNK(st.st_mode) else "not a regular file"
+        raise SweepError(
+            f"{path} is {what}: a sweep reads and appends its rows only to a file of its "
+            "own; remove it, or choose another --out"
+        )
+
+
+def open_rows_file(path: Path):
+    """``runs.jsonl`` opened to append rows (created 0644; a symbolic link refused by the
+    kernel, not followed)."""
+    check_rows_file(path)
+    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_NOFOLLOW, 0o644)
+    return os.fdopen(fd, "a", encoding="utf-8")
+
+
 def read_done(path: Path, warnings: list[str] | None = None) -> dict[str, dict[str, Any]]:
     """The rows of ``runs.jsonl`` by key (the last one of a key wins). A damaged line (not
     UTF-8, not JSON, e.g. cut by a crash, or not a well-formed row) is skipped, and named in
     ``warnings`` (``file:line: what``): its run counts as not done."""
     done: dict[str, dict[str, Any]] = {}
+    check_rows_file(path)
     try:
         data = path.read_bytes()
     except FileNotFoundError:
@@ -76,6 +118,9 @@ def read_done(path: Path, warnings: list[str] | None = None) -> dict[str, dict[s
         if not raw.strip():
             continue
         last = n == len(lines)  # no newline after it
+        if len(raw) > MAX_LINE_BYTES:
+            bad.append(f"{path}:{n}: {len(raw):,} bytes, longer than any row ({MAX_LINE_BYTES:,})")
+            continue
         try:
             text = raw.decode("utf-8")
         except UnicodeDecodeError as e:
@@ -103,6 +148,7 @@ def read_done(path: Path, warnings: list[str] | None = None) -> dict[str, dict[s
 def end_with_newline(path: Path) -> bool:
     """Make ``path`` end with a newline (a line cut by a crash stays a line of its own, and
     the next row is not glued onto it); True when one was added."""
+    check_rows_file(path)
     try:
         with open(path, "rb") as f:
             f.seek(0, os.SEEK_END)

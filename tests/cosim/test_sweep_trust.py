@@ -99,7 +99,13 @@ def test_a_changed_base_file_makes_its_runs_new(tmp_path):
          b'"metrics": [1]}', r"runs.jsonl:2: 'metrics' is \[1\], expected an object"),
         (b'{"key": "x", "scenario": "a", "point": {}, "seed": 0, "metrics": {}}',
          r"runs.jsonl:2: no 'status'"),
-        (b"[1, 2]", r"runs.jsonl:2: a JSON list, not a row"),
+        (b"[1, 2]", r"runs.jsonl:2: a JSON array, not a row"),
+        (b"null", r"runs.jsonl:2: a JSON null, not a row"),
+        (b'{"key": "x", "scenario": "a", "point": {}, "seed": 0, "status": "complete", '
+         b'"metrics": {"rmse_q": true}}', r"'metrics' is .*expected an object of numbers"),
+        (b'{"key": "x", "scenario": "a", "point": {}, "seed": 0, "status": "complete", '
+         b'"metrics": {"rmse_q": "x"}}', r"'metrics' is .*expected an object of numbers"),
+        (b'{"key": "' + b"k" * 1_000_001 + b'"}', r"runs.jsonl:2: 1,000,0\d\d bytes, longer"),
     ],
 )  # fmt: skip
 def test_a_damaged_line_is_skipped_with_a_warning_naming_it(noisy, tmp_path, line, pattern):
@@ -130,6 +136,28 @@ def test_a_damaged_file_is_no_traceback_on_the_command_line(noisy, tmp_path, cap
     assert "runs.jsonl:1: not UTF-8" in err and "runs.jsonl:2: 'key' is 1, expected" in err
     assert "runs.jsonl:3: not a JSON row" in err
     assert len((out / "summary.csv").read_text().splitlines()) == 2  # header and rmse_q
+
+
+@pytest.mark.parametrize("kind", ["symlink", "fifo", "folder"])
+def test_a_runs_file_that_is_no_regular_file_is_refused(noisy, tmp_path, kind):
+    """A symbolic link would have the sweep append its rows to the file it points to, a FIFO
+    would hang it: both are refused before anything is read or written."""
+    out = tmp_path / "o"
+    out.mkdir()
+    victim = tmp_path / "victim.txt"
+    victim.write_text("keep me\n")
+    rows = out / "runs.jsonl"
+    if kind == "symlink":
+        rows.symlink_to(victim)
+    elif kind == "fifo":
+        os.mkfifo(rows)
+    else:
+        rows.mkdir()
+    proc = _cli(["sweep", str(noisy), "--seeds", "0:1", "--workers", "1", "--out", str(out)],
+                30, tmp_path)  # fmt: skip
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr
+    assert "runs.jsonl is" in proc.stderr and "remove it, or choose another --out" in proc.stderr
+    assert victim.read_text() == "keep me\n"
 
 
 # -- 7: sizes -----------------------------------------------------------------------------------
