@@ -17,7 +17,12 @@ are read), its port sizes (each element of a vector port is its own symbol) and 
 trace reads and the declaration leaves out is an error (a loop through it would close
 unnoticed, and the output pass could read the input before it is computed); an input declared
 and not read is conservative, allowed and reported as a note. A block whose ``output`` cannot
-be traced (it branches on a value, or ``traceable(p)`` is false) keeps its declaration.
+be traced (it branches on a value, calls ``math`` on an input, or ``traceable(p)`` is false)
+is probed instead (:func:`probed_dependencies`): its ``output`` is evaluated at the initial
+state with base inputs (each port's default, else 0) and with each input port moved to a few
+other values; an output that changes when an input its declaration leaves out moves depends on
+it, and that is an error too. A probe proves a dependency, never its absence (an input inside
+a dead band moves nothing), so an untraced block's wider declaration is not noted.
 
 This is build-time work (:func:`cosim.engine.diagram.build_diagram`); results are kept per
 block class, ports, sizes and parameters, so copies of one block are traced once.
@@ -221,13 +226,96 @@ def check_feedthrough(
     return findings
 
 
+#: the values each input port's elements are moved by in a probe (odd, of both signs and of
+#: several sizes, so that a dead band or a saturation rarely hides all of them)
+PROBE_STEPS = (0.731, -1.37, 3.3, -27.1)
+
+
+def probed_dependencies(
+    block: Block, p: Params, in_sizes: Sequence[int], x0: Sequence[float] | None, t0: float
+) -> list[set[int]] | None:
+    """Per output port, the input ports seen to change it when ``output`` is evaluated on
+    floats at ``t0`` and the state ``x0``: once with base inputs (each port's default, else
+    0), then with each input port's elements moved by each of :data:`PROBE_STEPS`. ``None``
+    where the block cannot be evaluated so (an exception: nothing is concluded)."""
+    x = list(x0) if x0 is not None else []
+    base = [
+        [float(pt.default) if isinstance(pt.default, int | float) else 0.0] * n
+        for pt, n in zip(block.inputs, in_sizes)
+    ]
+
+    def evaluate(u: list[list[float]]) -> list[list[float]] | None:
+        try:
+            out = block.output(t0, list(x), [list(v) for v in u], p)
+            return [[float(v) for v in port] for port in out]
+        except Exception:  # a block that cannot run on these numbers: no conclusion
+            return None
+
+    ref = evaluate(base)
+    if ref is None or len(ref) != len(block.outputs):
+        return None
+    seen: list[set[int]] = [set() for _ in block.outputs]
+    for i in range(len(block.inputs)):
+        for step in PROBE_STEPS:
+            u = [list(v) for v in base]
+            u[i] = [v + step for v in u[i]]
+            out = evaluate(u)
+            if out is None or len(out) != len(ref):
+                continue
+            for k, (a, b) in enumerate(zip(ref, out)):
+                if len(a) != len(b) or any(va != vb and va == va for va, vb in zip(a, b)):
+                    seen[k].add(i)
+    return seen
+
+
+def _probe_messages(
+    head: str, block: Block, p: Params, sizes: Sequence[int], x0: Any, t0: float
+) -> list[str]:
+    """Errors for an untraced block whose probe shows an output moving with an input its
+    declaration leaves out."""
+    seen = probed_dependencies(block, p, sizes, x0, t0)
+    names = [pt.name for pt in block.inputs]
+    errors = []
+    for port, inputs in zip(block.outputs, seen or ()):
+        declared = block.feedthrough_of(port)
+        missing = [names[i] for i in sorted(inputs) if names[i] not in declared]
+        if not missing:
+            continue
+        fixed = tuple(n for n in names if n in declared or n in missing)
+        cls = type(block)
+        errors.append(
+            f"{head}: output '{port.name}' changes when input"
+            f"{'' if len(missing) == 1 else 's'} {_quoted(missing)} change"
+            f"{'s' if len(missing) == 1 else ''} (its output evaluated at t={t0:g} with "
+            f"other inputs; the code does not trace), but its Port declares "
+            f"{_declared_text_of(port)}: an algebraic loop through "
+            f"{'it' if len(missing) == 1 else 'them'} would go unnoticed. Fix the declaration "
+            f"in {cls.__module__}.{cls.__qualname__} (or what its configure sets): "
+            f"Port('{port.name}', ..., feedthrough={fixed!r}), or feedthrough=ALL_INPUTS"
+        )
+    return errors
+
+
+def _declared_text_of(port: Any) -> str:
+    if port.feedthrough is ALL_INPUTS:
+        return "feedthrough=ALL_INPUTS"
+    return f"feedthrough={tuple(port.feedthrough)!r}"
+
+
 def feedthrough_messages(
-    head: str, block: Block, p: Params, in_sizes: Mapping[str, int]
+    head: str,
+    block: Block,
+    p: Params,
+    in_sizes: Mapping[str, int],
+    x0: Sequence[float] | None = None,
+    t0: float = 0.0,
 ) -> tuple[list[str], list[str]]:
     """``(errors, notes)`` of :func:`check_feedthrough` for a block with resolved parameters
     ``p`` and input sizes ``in_sizes`` (by port name), each message starting with ``head``
     (``block 'ctl' (type)``): an error per output whose declaration leaves out an input its
-    traced code reads (with the fix), a note per output declared wider than it reads."""
+    traced code reads (with the fix), a note per output declared wider than it reads. An
+    untraced block is probed at the initial state ``x0`` and time ``t0``
+    (:func:`probed_dependencies`)."""
     errors: list[str] = []
     notes: list[str] = []
     inputs = [pt.name for pt in block.inputs]
@@ -247,7 +335,10 @@ def feedthrough_messages(
     except (AttributeError, TypeError, ValueError):
         return [], []  # a state size the parameters do not give: its own problem
     sizes = [in_sizes[pt.name] for pt in block.inputs]
-    for f in check_feedthrough(block, p, sizes, n_x) or ():
+    findings = check_feedthrough(block, p, sizes, n_x)
+    if findings is None:  # the output does not trace: what evaluating it shows
+        return _probe_messages(head, block, p, sizes, x0, t0), notes
+    for f in findings:
         if f.missing:
             errors.append(_missing_message(head, block, p, f))
         elif f.extra:
@@ -282,7 +373,8 @@ def _missing_message(head: str, block: Block, p: Params, f: FeedthroughFinding) 
         f"{'' if len(f.missing) == 1 else 's'} {_quoted(f.missing)} (its traced code: {reads}), "
         f"but its Port declares {_declared_text(f)}, which leaves {it} out: an algebraic loop "
         f"through {it} would go unnoticed and the output could be computed before its input. "
-        f"Fix the declaration in {cls.__module__}.{cls.__qualname__}: "
+        f"Fix the declaration in {cls.__module__}.{cls.__qualname__} (or what its configure "
+        "sets): "
         f"Port('{f.output}', ..., feedthrough={fixed!r}), or feedthrough=ALL_INPUTS"
     )
 

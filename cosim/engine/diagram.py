@@ -143,11 +143,17 @@ def build_diagram(sc: Scenario) -> Diagram:
             continue  # its ports come from its parameters (an FMU file): nothing to check
         try:
             msgs = block.configure(name, p, sc.base_dir)
+            msgs = list(msgs)  # a list of messages (None from a user's configure: a bug)
         except ScenarioError as e:
             for pr in e.problems:
                 problems.append(
                     Problem(pr.kind, f"block '{name}' ({bs.type}): {pr.message}", bs.loc)
                 )
+            continue
+        except Exception as e:  # a bug in the block's own code, not in the scenario
+            where = f"{type(block).__module__}.{type(block).__qualname__}.configure"
+            problems.append(Problem("configure", f"block '{name}' ({bs.type}): {where} "
+                                    f"failed: {type(e).__name__}: {e}", bs.loc))  # fmt: skip
             continue
         for m in msgs:
             problems.append(Problem("configure", f"block '{name}' ({bs.type}): {m}", bs.loc))
@@ -194,7 +200,9 @@ def build_diagram(sc: Scenario) -> Diagram:
             x0 = None
         nodes[name] = Node(name, block, p, x0, in_sizes, out_sizes, bs.loc)
         if params_ok and not isinstance(block, ExternalStateBlock):  # FMUs: their description
-            errors, wider = feedthrough_messages(f"block '{name}' ({bs.type})", block, p, in_sizes)
+            head = f"block '{name}' ({bs.type})"
+            x_0 = x0 if isinstance(x0, list) else None
+            errors, wider = feedthrough_messages(head, block, p, in_sizes, x_0, sc.solver.start)
             problems += [Problem("feedthrough", m, bs.loc) for m in errors]
             notes += [printable(f"{bs.loc}: note: {m}") for m in wider]
 

@@ -5,6 +5,8 @@ a block whose output does not trace keeps its declaration."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -136,6 +138,31 @@ class Opaque(Liar):
 
     def traceable(self, p: Params) -> bool:
         return False
+
+
+def _soft(v: float) -> float:
+    return math.tanh(v)  # math on a traced value cannot trace: the block is probed
+
+
+@register("test_ft_math")
+class MathLiar(Liar):
+    """Reads ``u`` through ``math.tanh`` in a helper: not traced, declares no feedthrough."""
+
+    def output(self, t, x, u, p):
+        return ([p.g * _soft(u[0][0])],)
+
+
+@register("test_ft_math_honest")
+class MathHonest(MathLiar):
+    outputs = (Port("y", 1, feedthrough=("u",)),)
+
+
+@register("test_ft_far")
+class Far(Liar):
+    """Reads ``u`` only beyond 1e6 (no probe goes there): its lie cannot be seen."""
+
+    def output(self, t, x, u, p):
+        return ([u[0][0] if u[0][0] > 1e6 else 0.0],)
 
 
 @register("test_ft_mode")
@@ -294,10 +321,28 @@ def test_an_input_read_only_through_select_or_apply_is_a_dependency(block):
     assert f"({block}): output 'y' depends directly on input 'u'" in pr.message
 
 
-@pytest.mark.parametrize("block", ["test_ft_branching", "test_ft_opaque"])
-def test_a_block_that_does_not_trace_keeps_its_declaration(block):
-    dg = api.validate(scenario(chain(block)))
-    assert dg.notes == [] and not dg.loops
+@pytest.mark.parametrize("block", ["test_ft_branching", "test_ft_opaque", "test_ft_math"])
+def test_a_block_that_does_not_trace_is_probed_and_a_lie_refused(block):
+    """Not traced (a branch on the input, traceable false, math.tanh on the input): its output
+    evaluated with the input moved changes, so the declaration without 'u' is refused."""
+    (pr,) = feedthrough_problems(chain(block))
+    assert f"({block}): output 'y' changes when input 'u' changes" in pr.message
+    assert "the code does not trace" in pr.message and "feedthrough=('u',)" in pr.message
+
+
+def test_an_honest_untraced_block_passes_and_a_hidden_dependency_keeps_its_declaration():
+    """A probe proves a dependency, never its absence: a block that reads its input only far
+    outside the probed values keeps its (wrong) declaration, and an honest one is no note."""
+    for block in ("test_ft_math_honest", "test_ft_far"):
+        dg = api.validate(scenario(chain(block)))
+        assert dg.notes == [] and not dg.loops
+
+
+def test_the_probe_catches_a_lie_that_hides_a_real_loop():
+    """Issue 19's review: an untraced block (math.tanh in a helper) declaring no feedthrough
+    closed plant.qdd -> b.u -> plant.f unnoticed and ran to a wrong q(1)."""
+    (pr,) = feedthrough_problems(LOOP.replace("BLOCK", "test_ft_math"))
+    assert "block 'b' (test_ft_math): output 'y' changes when input 'u' changes" in pr.message
 
 
 def test_the_trace_is_of_the_instance_parameters():
@@ -358,3 +403,30 @@ solver: {step: 0.01, stop: 0.1}
     api.validate(scenario(text))
     api.validate(scenario(text))
     assert len(calls) == 2  # g 0.5 and g 3.0, each once
+
+
+@register("test_ft_bad_configure")
+class BadConfigure(Honest):
+    """A user's block whose configure has the wrong signature."""
+
+    def configure(self, name, p):  # the engine passes base_dir too
+        return []
+
+
+@register("test_ft_none_configure")
+class NoneConfigure(Honest):
+    def configure(self, name, p, base_dir):
+        return None  # must be a list of messages
+
+
+@pytest.mark.parametrize(
+    ("block", "words"),
+    [("test_ft_bad_configure", "TypeError"), ("test_ft_none_configure", "TypeError")],
+)
+def test_a_configure_with_a_bug_is_a_clear_error_not_a_traceback(block, words, capsys, tmp_path):
+    f = tmp_path / "bad.yaml"
+    f.write_text(chain(block))
+    assert main(["validate", str(f)]) == 1
+    err = capsys.readouterr().err
+    assert f"block 'b' ({block}): tests.cosim.test_feedthrough_check." in err
+    assert ".configure failed: " + words in err and "Traceback" not in err
