@@ -81,7 +81,13 @@ def validate(sc: Scenario) -> Diagram:
                 Problem(
                     "solver",
                     f"solver.{k} is required (s): the scenario gives none, nor does every FMU's "
-                    "DefaultExperiment (with one value)",
+                    f"DefaultExperiment (with one value): {_experiments(dg)}; set solver.{k} "
+                    "in the scenario"
+                    + (
+                        f" (the run starts at {taken['start']:g} s, the FMUs' startTime)"
+                        if taken.get("start")
+                        else ""
+                    ),
                     sc.solver.loc,
                 )
                 for k in missing
@@ -93,14 +99,28 @@ def validate(sc: Scenario) -> Diagram:
             sc2 = parse(raw, sc.path)
             dg = build_diagram(sc2)
         except ScenarioError as e:
-            note = ", ".join(f"solver.{k} = {v:g}" for k, v in taken.items())
+            note = ", ".join(f"solver.{k} = {v:g} s" for k, v in taken.items())
             why = Problem(
                 "solver",
-                f"{note}: taken from the FMUs' DefaultExperiment (the scenario gives none); "
-                "set them in the scenario's solver section",
+                f"{note}: taken from the FMUs' DefaultExperiment ({_experiments(dg)}), as the "
+                "scenario gives none"
+                + (
+                    f"; the FMUs start at {taken['start']:g} s: give solver.start (e.g. 0.0) "
+                    "or a solver.stop after it"
+                    if taken.get("start")
+                    and any("after solver.start" in p.message for p in e.problems)
+                    else ""
+                )
+                + f"; to run another span, set {', '.join(f'solver.{k}' for k in taken)} in "
+                "the scenario's solver section",
                 sc.solver.loc,
             )
-            raise ScenarioError([*e.problems, why]) from None
+            # what the taken values broke is the scenario's solver section, not a command line
+            here = [
+                Problem(p.kind, p.message, sc.solver.loc) if p.kind == "solver" else p
+                for p in e.problems
+            ]
+            raise ScenarioError([*here, why]) from None
         sc2.solver_from_fmus = taken
         sc = sc2
     problems = check_transparency(dg)
@@ -109,12 +129,33 @@ def validate(sc: Scenario) -> Diagram:
     return dg
 
 
+FMU_TYPES = ("fmu", "fmu_model_exchange")  # blocks whose FMU's DefaultExperiment counts
+
+
+def _experiments(dg: Diagram) -> str:
+    """Each FMU block's DefaultExperiment, for messages: ``p (a.fmu): startTime=1,
+    stopTime=3, no stepSize; q (b.fmu): none``."""
+    parts = []
+    for name, nd in dg.nodes.items():
+        if getattr(nd.block, "type_name", "") not in FMU_TYPES or nd.block.info is None:
+            continue
+        de = nd.block.info.md.defaultExperiment
+        given = [
+            f"{a}={getattr(de, a)}" if getattr(de, a, None) is not None else f"no {a}"
+            for a in ("startTime", "stopTime", "stepSize")
+        ]
+        what = ", ".join(given) if de is not None else "no DefaultExperiment"
+        parts.append(f"{name} ({nd.block.info.path.name}): {what}")
+    return "; ".join(parts[:6]) + ("; ..." if len(parts) > 6 else "")
+
+
 def _from_fmus(sc: Scenario, dg: Diagram) -> dict[str, float]:
-    """The solver keys the scenario leaves out that its FMUs' DefaultExperiment gives."""
+    """The solver keys the scenario leaves out that its FMUs' DefaultExperiment gives (the
+    FMUs of ``fmu`` and ``fmu_model_exchange`` blocks alike)."""
     from cosim.fmi.model import default_experiment
 
     infos = [
-        nd.block.info for nd in dg.nodes.values() if getattr(nd.block, "type_name", "") == "fmu"
+        nd.block.info for nd in dg.nodes.values() if getattr(nd.block, "type_name", "") in FMU_TYPES
     ]
     given = sc.solver.key_loc
     return {k: v for k, v in default_experiment(infos).items() if k not in given}
@@ -202,6 +243,8 @@ def run_info(sc: Scenario, rr: RunResult | None, **extra) -> dict:
         "versions": versions(),
         **({"solver_from_fmus": sc.solver_from_fmus} if sc.solver_from_fmus else {}),
     }
+    if rr and rr.terminated:  # status terminated: which FMU asked to end the run, when, why
+        info["terminated"] = rr.terminated
     if rr and rr.engine_note:
         info["engine_note"] = rr.engine_note
     if rr and rr.loop_stats:
@@ -325,7 +368,7 @@ def _run_in_folder(
 def _fail(res: Results, e: CosimError) -> None:
     """Mark a run failed by ``e`` after its simulation (a result file that could not be
     written): the first error is the run's, later ones are listed."""
-    if res.run.get("status") == "complete":
+    if res.run.get("status") in ("complete", "terminated"):
         res.run.update(status="failed", error=str(e), error_type=type(e).__name__)
         res.error = e
     else:

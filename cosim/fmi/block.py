@@ -55,14 +55,14 @@ from pathlib import Path
 from typing import Any
 
 from cosim.engine.block import ExternalStateBlock, Param, Params, Port
+from cosim.engine.culprits import RunTerminated
 from cosim.engine.heartbeat import TIME
 from cosim.engine.registry import register
 from cosim.errors import FMUError
 from cosim.fmi.derivatives import apply_output_derivatives
 from cosim.fmi.handle import FMUHandle, fmu_error
 from cosim.fmi.model import FMUInfo, apply_feedthrough, read_fmu
-from cosim.fmi.starts import check_start_values
-from cosim.fmi.types import start_floats
+from cosim.fmi.starts import check_start_values, input_ports
 
 
 @register("fmu")
@@ -107,6 +107,7 @@ class FMUBlock(ExternalStateBlock):
         self.info: FMUInfo | None = None
         self.inputs = ()
         self.outputs = ()
+        self._parameters: dict[str, Any] = {}  # parameters: (start values), by name
 
     def check_params(self, p: Params) -> list[str]:
         out = []
@@ -152,16 +153,13 @@ class FMUBlock(ExternalStateBlock):
         if bad:
             return bad
 
-        def default(vs):  # the FMU's start values serve as the default of an unwired input
-            starts = [start_floats(v, info.size(v)) for v in vs]
-            return None if any(s is None for s in starts) else tuple(x for s in starts for x in s)
+        # an unwired input holds its start value: the scenario's, else the model description's
+        self._parameters = dict(p.parameters or {})
+        self.inputs = input_ports(info, self._parameters)
 
         def names(vs):
             return ", ".join(info.label(v) for v in vs)
 
-        self.inputs = tuple(
-            Port(n, info.port_size(vs), names(vs), default=default(vs)) for n, vs in info.inputs
-        )
         outs = dict(info.outputs)
         self.outputs = tuple(
             Port(n, info.port_size(vs), names(vs), feedthrough=info.feedthrough[n])
@@ -180,8 +178,14 @@ class FMUBlock(ExternalStateBlock):
         return check_start_values(self.info, dict(p.parameters or {}), "parameters")
 
     def check_initial(self, given: dict[str, Any]) -> list[str]:
-        """Problems with ``initial:`` start values (by port or variable name)."""
-        return check_start_values(self.info, given, "initial") if self.info else []
+        """Problems with ``initial:`` start values (by port or variable name). Those of
+        inputs become the inputs' defaults too (over ``parameters:``, as the handle sets
+        them in that order), so an unwired input holds the value given for it."""
+        if not self.info:
+            return []
+        problems = check_start_values(self.info, given, "initial")
+        self.inputs = input_ports(self.info, {**self._parameters, **given})
+        return problems
 
     def initial_state(self, p: Params, given: dict[str, Any]) -> FMUHandle:
         try:
@@ -211,6 +215,8 @@ class FMUBlock(ExternalStateBlock):
         try:
             x.set_inputs(u)
             x.do_step(t, h)
+        except RunTerminated:  # the FMU asked to end the run: no failure
+            raise
         except Exception as e:
             raise fmu_error(x, f"doStep from t={t:.6g} s", e) from None
         return x

@@ -281,12 +281,29 @@ def _interface_problem(path: Path, md: Any) -> str | None:
             )
         )
     if clocks:
-        return (
-            f"{path}: the FMU has FMI 3 Clocks ({', '.join(clocks[:6])}"
-            f"{', ...' if len(clocks) > 6 else ''}); teleop-cosim does not run clocked FMUs "
-            "(Scheduled Execution or clocked co-simulation): export it without clocks"
-        )
+        return clocks_problem(path, md, clocks)
     return None
+
+
+def clocks_problem(path: Path, md: Any, clocks: list[str]) -> str:
+    """The refusal of an FMI 3 FMU with Clocks, as ``fmu`` or ``fmu_model_exchange``: neither
+    runs clocked FMUs; it names the clocks and the interfaces the FMU offers."""
+    kinds = [
+        k
+        for k, i in (
+            ("Co-Simulation", md.coSimulation),
+            ("Model Exchange", md.modelExchange),
+            ("Scheduled Execution", md.scheduledExecution),
+        )
+        if i is not None
+    ]
+    return (
+        f"{path}: the FMU has FMI 3 Clocks ({', '.join(clocks[:6])}"
+        f"{', ...' if len(clocks) > 6 else ''}); teleop-cosim does not run clocked FMUs "
+        "(Scheduled Execution, clocked co-simulation or clocked Model Exchange; type fmu and "
+        f"fmu_model_exchange alike), and it offers {' and '.join(kinds) or 'no interface'}: "
+        "export it without clocks"
+    )
 
 
 def _binary_problem(path: Path, md: Any, version: int, names: list[str]) -> str | None:

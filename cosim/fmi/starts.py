@@ -1,14 +1,18 @@
 """Start values of an FMU block (``parameters:`` and ``initial:``), by variable, port or
 base name, split over a port's variables and FMI 3 arrays and converted for the typed
 setters: checked at validation (:func:`check_start_values`) and the same rules again when
-the instance sets them (:func:`start_entries`)."""
+the instance sets them (:func:`start_entries`). A start value given for an input is also the
+value that input holds while no wire drives it (:func:`input_ports`), in every engine, as
+FMI has it and as other tools read the same start values (SSP export, ``fmpy``)."""
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
-from cosim.fmi.model import FMUInfo, dimension_parameters, variables_of
-from cosim.fmi.types import array_start, start_value
+from cosim.engine.block import Port
+from cosim.fmi.model import INDEXED_NAMES, FMUInfo, dimension_parameters, variables_of
+from cosim.fmi.types import array_start, start_floats, start_value
 
 
 def start_entries(info: FMUInfo, key: str, value: Any) -> tuple[list[tuple[Any, Any]], list[str]]:
@@ -47,16 +51,111 @@ def start_entries(info: FMUInfo, key: str, value: Any) -> tuple[list[tuple[Any, 
         if v.causality in ("independent", "calculatedParameter") or (
             v.causality == "output" and v.initial != "exact"
         ):
-            problems.append(f"'{v.name}' ({v.causality}) has no start value to set")
+            problems.append(
+                f"'{v.name}' ({v.causality}) has no start value to set" + _set_by(info, v)
+            )
             continue
         try:
             if v.name in info.shapes:
-                out.append((v, array_start(v, info.fmi_version, val, info.shapes[v.name])))
+                typed = array_start(v, info.fmi_version, val, info.shapes[v.name])
             else:
-                out.append((v, start_value(v, info.fmi_version, val)))
+                typed = start_value(v, info.fmi_version, val)
         except ValueError as e:
             problems.append(f"'{v.name}' {e} ({v.type}), got {val!r:.40}")
+            continue
+        if v.causality == "structuralParameter" and (bad := _out_of_range(v, typed)):
+            problems.append(bad)
+            continue
+        out.append((v, typed))
     return out, problems
+
+
+_INIT_WORDS = re.compile(r"0|start|init", re.IGNORECASE)
+_PARAMETERS = ("parameter", "structuralParameter")
+
+
+def _set_by(info: FMUInfo, v: Any) -> str:
+    """Where a variable with no start value of its own (an output the FMU calculates) gets its
+    initial value, as a hint: the parameters its ``<InitialUnknowns>`` entry depends on,
+    where the model description gives them, else the parameters whose name holds the
+    variable's (or its base's) name and ``0``, ``start`` or ``init`` (``q1_0``, ``q_start``)."""
+    for unk in getattr(info.md, "initialUnknowns", None) or []:
+        if unk.variable is v and unk.dependencies is not None:
+            deps = [d.name for d in unk.dependencies if d.causality in _PARAMETERS]
+            if deps:
+                return (
+                    f"; its initial value is calculated from {', '.join(deps[:8])} "
+                    "(<InitialUnknowns>): set that in 'parameters' instead"
+                )
+            break
+    base = next((m["base"] for pat in INDEXED_NAMES if (m := pat.match(v.name))), v.name)
+    keys = {v.name.lower(), re.sub(r"\W", "", v.name).lower(), base.lower()}
+    names = [
+        n
+        for n, w in info.variables.items()
+        if w.causality in _PARAMETERS
+        and any(k in n.lower() for k in keys)
+        and _INIT_WORDS.search(n.lower().replace(base.lower(), "", 1))
+    ]
+    if not names:
+        return ""
+    return (
+        f"; parameters that may set its initial value (by name): {', '.join(names[:8])}: "
+        "set one of those in 'parameters' instead"
+    )
+
+
+def input_ports(info: FMUInfo, starts: dict[str, Any]) -> tuple[Port, ...]:
+    """The FMU's input ports, each with the value it holds while no wire drives it (its
+    ``default``): per variable, the last of ``starts`` (the block's ``parameters:`` then
+    ``initial:``, by variable, port or base name) that sets it, else the model
+    description's start (an FMI 3 array's elements as many as its resolved size); a port
+    with a variable that has neither has no default (it must be wired). Values in the
+    variables' own units, as the diagram's floats (a Boolean 0.0/1.0, an Enumeration its
+    item's value). Start values that do not fit are left to :func:`check_start_values`."""
+    given: dict[str, list[float]] = {}
+    for key, value in starts.items():
+        for v, val in start_entries(info, str(key), value)[0]:
+            if v.causality == "input":
+                given[v.name] = [float(x) for x in (val if isinstance(val, list) else [val])]
+
+    def default(vs: list[Any]) -> tuple[float, ...] | None:
+        vals = [given[v.name] if v.name in given else start_floats(v, info.size(v)) for v in vs]
+        return None if any(s is None for s in vals) else tuple(x for s in vals for x in s)
+
+    return tuple(
+        Port(n, info.port_size(vs), ", ".join(info.label(v) for v in vs), default=default(vs))
+        for n, vs in info.inputs
+    )
+
+
+def _bound(v: Any, key: str) -> float | None:
+    """``v``'s ``min`` or ``max`` (its own, else its declared type's) as a float, or None."""
+    x = getattr(v, key, None)
+    if x is None:
+        x = getattr(getattr(v, "declaredType", None), key, None)
+    try:
+        return None if x is None else float(x)
+    except (TypeError, ValueError):
+        return None
+
+
+def _out_of_range(v: Any, typed: Any) -> str | None:
+    """Why the (converted) start value of structural parameter ``v`` is outside its
+    ``min``/``max`` (FMI 3; the FMU would refuse it in Configuration Mode), or None."""
+    lo, hi = _bound(v, "min"), _bound(v, "max")
+    if lo is None and hi is None:
+        return None
+    vals = typed if isinstance(typed, list) else [typed]
+    for i, x in enumerate(vals):
+        if isinstance(x, int | float) and not ((lo is None or x >= lo) and (hi is None or x <= hi)):
+            where = f"[{i}] " if isinstance(typed, list) else ""
+            return (
+                f"structural parameter '{v.name}' {where}must be in "
+                f"[{'-inf' if lo is None else f'{lo:g}'}, {'inf' if hi is None else f'{hi:g}'}]"
+                f" (its min/max), got {x!r}"
+            )
+    return None
 
 
 def check_start_values(info: FMUInfo, values: dict[str, Any], what: str) -> list[str]:

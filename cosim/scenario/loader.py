@@ -279,7 +279,8 @@ def _has_fmu(raw: YMap) -> bool:
     """Whether a block is an FMU (whose DefaultExperiment may give the solver's times)."""
     blocks = raw.get("blocks")
     return isinstance(blocks, dict) and any(
-        isinstance(b, dict) and b.get("type") == "fmu" for b in blocks.values()
+        isinstance(b, dict) and b.get("type") in ("fmu", "fmu_model_exchange")
+        for b in blocks.values()
     )
 
 
