@@ -71,6 +71,15 @@ def cmd_run(args) -> int:
             f"results: {out}"
         )
     )
+    stop = info.get("terminated") if info["status"] == "terminated" else None
+    if stop:  # an FMU asked to end the run: a clean end, exit 0
+        print(
+            terminal_safe(
+                f"terminated: block '{stop['block']}' asked to end the run at "
+                f"t={stop['time']:.6g} s: {stop['reason']}"
+            )
+        )
+        return 0
     if info["status"] != "complete":
         _err(f"error: {info['error']}")
         return 1

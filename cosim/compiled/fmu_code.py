@@ -43,6 +43,8 @@ from cosim.fmi.handle import _checked, fmu_error
 
 #: ``EI[0]`` of a failed FMI call (after c_translate's ERR_* kinds)
 ERR_FMU = 6
+#: ``EI[0]`` of an FMU's request to end the run (no failure: the master ends it cleanly)
+ERR_TERMINATED = 7
 SLOTS = 16  # pointers per FMU in FX (see C_HEADER; a Model Exchange block uses 13)
 _REAL = {2: "Real", 3: "Float64"}
 # E[2], which call failed: (FMI call, what the block was doing)
@@ -159,6 +161,8 @@ typedef int (*cf2_step_t)(void *, double, double, int);
 typedef int (*cf3_set_t)(void *, const uint32_t *, size_t, const double *, size_t);
 typedef int (*cf3_get_t)(void *, const uint32_t *, size_t, double *, size_t);
 typedef int (*cf3_step_t)(void *, double, double, bool, bool *, bool *, bool *, double *);
+typedef int (*cf2_bstatus_t)(void *, int, int *);
+typedef int (*cf2_rstatus_t)(void *, int, double *);
 
 /* The supervisor's heartbeat (cosim.engine.heartbeat, solver.isolation: process): FX slot
    [15] of every FMU points to its record (NULL: none), [14] is the block's code there; around
@@ -179,11 +183,20 @@ typedef int (*cf3_step_t)(void *, double, double, bool, bool *, bool *, bool *, 
 /* One FMU's FX slots: [0] instance, [1] fmi2SetReal / fmi3SetFloat64, [2] fmi2GetReal /
    fmi3GetFloat64, [3] fmi2DoStep / fmi3DoStep, [4] input and [5] output value references,
    [6] the last inputs set (n_in doubles) then the outputs read (n_out), [7] flags (two longs:
-   inputs set, outputs read since the last change). As cosim.fmi.handle.FMUHandle:
-   set_inputs, outputs, do_step. */
+   inputs set, outputs read since the last change), [11] fmi2GetBooleanStatus, [12]
+   fmi2GetRealStatus, [13] the handle's stop_buf (a request to end the run: made, its time,
+   messages logged, their count when the step began, which flag). As
+   cosim.fmi.handle.FMUHandle: set_inputs, outputs, do_step. */
 static int cf_fail(double *E, long *EI, long j, int what, int status, double t, double h) {
     E[1] = (double)j; E[2] = what; E[3] = status; E[4] = t; E[5] = h;
     EI[0] = ERR_FMU; EI[1] = 5;
+    return 1;
+}
+
+/* the FMU asked to end the run (status code ERR_TERMINATED, not an error) */
+static int cf_stop(double *E, long *EI, long j, double t, double h) {
+    E[1] = (double)j; E[2] = 4; E[3] = 0; E[4] = t; E[5] = h;
+    EI[0] = ERR_TERMINATED; EI[1] = 5;
     return 1;
 }
 
@@ -191,6 +204,7 @@ static int cf_set(void **F, int v3, int n, const double *u, double t, int what, 
                   double *E, long *EI) {
     double *last = (double *)F[6];
     long *fl = (long *)F[7];
+    if (((double *)F[13])[0] != 0.0) return 0; /* after a request to stop: getters only */
     if (fl[0]) { /* an unchanged input is not set again (the handle's u == _last_in) */
         int i = 0;
         while (i < n && u[i] == last[i]) i++;
@@ -230,7 +244,10 @@ static int cf_get(void **F, int v3, int n_in, int n, double *y, double t, long j
 
 static int cf_step(void **F, int v3, double t, double h, long j, double *E, long *EI) {
     long *fl = (long *)F[7];
+    double *st = (double *)F[13];
+    if (st[0] != 0.0) return cf_stop(E, EI, j, t, h); /* the request kept from the last step */
     fl[1] = 0;
+    st[3] = st[2];
     if (v3) {
         bool event = false, terminate = false, early = false;
         double last_t = 0.0;
@@ -238,16 +255,28 @@ static int cf_step(void **F, int v3, double t, double h, long j, double *E, long
         int s = ((cf3_step_t)F[3])(F[0], t, h, true, &event, &terminate, &early, &last_t);
         HB_OUT(F);
         if (s > 1) return cf_fail(E, EI, j, 3, s, t, h);
-        if (terminate) return cf_fail(E, EI, j, 4, s, t, h);
+        if (terminate) {
+            st[0] = 1.0; st[1] = (early && last_t < t + h) ? last_t : t + h; st[4] = 2.0;
+        }
     } else {
         HB_IN(F, HBC_STEP2, t);
         int s = ((cf2_step_t)F[3])(F[0], t, h, 1);
         HB_OUT(F);
+        if (s == 2) { /* fmi2Discard: a request to stop where fmi2Terminated says so */
+            int term = 0;
+            double last_t = 0.0;
+            if (((cf2_bstatus_t)F[11])(F[0], 3, &term) <= 1 && term) {
+                if (((cf2_rstatus_t)F[12])(F[0], 2, &last_t) > 1) last_t = t + h;
+                st[0] = 1.0; st[1] = last_t; st[4] = 1.0;
+                s = 0;
+            }
+        }
         if (s > 1) return cf_fail(E, EI, j, 3, s, t, h);
     }
+    if (st[0] != 0.0 && st[1] <= t) return cf_stop(E, EI, j, t, h); /* it did not get past t */
     return 0;
 }
-""".replace("ERR_FMU", str(ERR_FMU))
+""".replace("ERR_FMU", str(ERR_FMU)).replace("ERR_TERMINATED", str(ERR_TERMINATED))
     + fmu_types_code.C_TYPED
 )
 for _name, _fname in (
@@ -265,6 +294,22 @@ for _name, _fname in (
     ("HBC_DER3", "fmi3GetOutputDerivatives"),
 ):
     C_HEADER = C_HEADER.replace(_name, f"{heartbeat.function_code(_fname)}.0")
+
+
+def bind_stop(FX: Any, a: int, x: Any) -> None:
+    """FX slots ``a + 11`` to ``a + 13``: fmi2GetBooleanStatus and fmi2GetRealStatus (FMI 2)
+    and the handle's ``stop_buf``, where the C code keeps a request to end the run."""
+    if x.info.fmi_version == 2:
+        fns = x.fmu._functions
+        FX[a + 11] = _address(fns["fmi2GetBooleanStatus"])
+        FX[a + 12] = _address(fns["fmi2GetRealStatus"])
+    FX[a + 13] = ctypes.addressof(x.stop_buf)
+
+
+def raise_terminated(fmus: list[FMUCall], X: list, E: Any) -> None:
+    """Raise the :class:`~cosim.engine.culprits.RunTerminated` of the FMU whose request to
+    end the run stopped the C code (``E[1]``: its index), as the Python backend does."""
+    raise X[fmus[int(E[1])].b].terminated()
 
 
 def bind_heartbeat(FX: Any, a: int, b: int) -> None:
@@ -347,6 +392,7 @@ def bind(fmus: list[FMUCall], X: list, t0: float) -> tuple[Any, list]:
         if x.pending:
             x.initialize(t0)
         bind_heartbeat(FX, SLOTS * g.index, g.b)
+        bind_stop(FX, SLOTS * g.index, x)
         if g.typed:
             keep += fmu_types_code.bind_typed(g, x, FX, SLOTS * g.index)
             continue
@@ -392,10 +438,8 @@ def raise_error(fmus: list[FMUCall], X: list, E: Any) -> None:
     if hasattr(g, "raise_error"):  # a Model Exchange block
         g.raise_error(X, E)
     x = X[g.b]
-    what, status, t, h = int(E[2]), int(E[3]), E[4], E[5]
-    if what == TERMINATE:
-        inner = FMUError(f"FMU '{x.name}' asked to terminate at t={t + h:.6g} s")
-    elif g.typed and what != DO_STEP:
+    what, status, t = int(E[2]), int(E[3]), E[4]
+    if g.typed and what != DO_STEP:
         inner = fmu_types_code.inner_error(g, x, E)
     else:
         if what in (SET_OUT, SET_STEP):
@@ -410,5 +454,5 @@ def raise_error(fmus: list[FMUCall], X: list, E: Any) -> None:
             inner = e
         else:  # pragma: no cover - the C code stops only on a failing status
             inner = FMUError(f"{fname} returned status {status}")
-    phase = "doStep from" if what in (SET_STEP, DO_STEP, TERMINATE) else "reading outputs at"
+    phase = "doStep from" if what in (SET_STEP, DO_STEP) else "reading outputs at"
     raise fmu_error(x, f"{phase} t={t:.6g} s", inner) from None

@@ -161,6 +161,7 @@ static int ct_set(void **F, int v3, int n, const double *u, double t, int what, 
     double *last = (double *)F[6];
     long *fl = (long *)F[7];
     const long *cnt = (const long *)F[4];
+    if (((double *)F[13])[0] != 0.0) return 0; /* after a request to stop: getters only */
     if (fl[0]) {
         int i = 0;
         while (i < n && u[i] == last[i]) i++;

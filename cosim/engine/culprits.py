@@ -11,6 +11,30 @@ from cosim.engine.block import ExternalStateBlock
 from cosim.errors import CosimError, NonFiniteError
 
 
+class RunTerminated(CosimError):
+    """Block ``block`` (an FMU) asked to end the run at ``t`` (s), for ``reason`` (its log
+    message, else the FMI flag): not a failure. The master ends the run cleanly with status
+    ``terminated`` (the FMU's last point recorded, as ``fmpy.simulate_fmu`` records it)."""
+
+    def __init__(self, block: str, t: float, reason: str):
+        self.block, self.t, self.reason = block, t, reason
+        super().__init__(f"block '{block}' (FMU) asked to end the run at t={t:.6g} s: {reason}")
+
+    def record(self) -> dict:
+        """``run.json``'s ``terminated``: block, time (s) and reason."""
+        return {"block": self.block, "time": self.t, "reason": self.reason}
+
+    @staticmethod
+    def pending(X: list, external: list[int]) -> RunTerminated | None:
+        """The request to end the run that an FMU block (of ``external``, states ``X``:
+        their handles) made at the run's last step, which no later step acted on."""
+        for b in external:
+            req = getattr(X[b], "terminated", lambda: None)()
+            if req is not None:
+                return req
+        return None
+
+
 def own_error(c, name: str, t: float) -> CosimError | None:
     """The error a source block raises itself at ``t`` (an ExpressionError naming its
     expression), where generated code raised a bare arithmetic error for it."""
@@ -41,9 +65,31 @@ def find_culprit(c, op: str, t: float, X: list, h: float) -> str:
     return "<unknown>"
 
 
-def raise_nonfinite(c, t: float, X: list, Y: Any = None) -> None:
+def _tainted(c, wires: list, b: int, port: Any, Y: list) -> bool:
+    """Whether output ``port`` of block ``b`` depends directly (its feedthrough) on an input
+    that a non-finite value reaches over a wire (not delayed) from another output."""
+    names = {p.name for p in c.blocks[b].inputs}
+    deps = names if port.feedthrough is None else set(port.feedthrough) & names
+    order = [p.name for p in c.blocks[b].inputs]
+    name = c.names[b]
+    src_of = {n: i for i, n in enumerate(c.names)}
+    for w in wires:
+        if w.dst != name or w.delayed or order[w.dst_port] not in deps:
+            continue
+        vals = Y[src_of[w.src]][w.src_port]
+        picked = vals if w.src_idx is None else [vals[i] for i in w.src_idx]
+        if not all(map(math.isfinite, picked)):
+            return True
+    return False
+
+
+def raise_nonfinite(c, t: float, X: list, Y: Any = None, wires: list | None = None) -> None:
     """Raise :class:`~cosim.errors.NonFiniteError` for the first non-finite state, then
-    output (``Y``, default the diagram's), in block order."""
+    output (``Y``, default the diagram's), in block order. With the diagram's ``wires``, the
+    output blamed is one that produced the value: a non-finite output that depends directly
+    on no non-finite input (a block it reached through a wire only passed it on), of the
+    block that steps first in the sweep (a state-only output that the step made non-finite
+    from a non-finite input comes later in the sweep than the block that produced it)."""
     Y = c.Y if Y is None else Y
     for b, name in enumerate(c.names):
         blk = c.blocks[b]
@@ -53,9 +99,16 @@ def raise_nonfinite(c, t: float, X: list, Y: Any = None) -> None:
                     v = X[b][start + j]
                     if not math.isfinite(v):
                         raise NonFiniteError(name, f"state {s.name}[{j}]", t, v)
-    for b, name in enumerate(c.names):
-        for o, port in enumerate(c.blocks[b].outputs):
-            for j, v in enumerate(Y[b][o]):
-                if not math.isfinite(v):
-                    raise NonFiniteError(name, f"output {port.name}[{j}]", t, v)
+    bad = [
+        (b, name, o, port, j, v)
+        for b, name in enumerate(c.names)
+        for o, port in enumerate(c.blocks[b].outputs)
+        for j, v in enumerate(Y[b][o])
+        if not math.isfinite(v)
+    ]
+    if wires is not None:  # the producer first: untainted, then earliest in the step's sweep
+        sweep = {b: i for i, (b, *_) in enumerate(c.gs_order)}
+        bad.sort(key=lambda e: (_tainted(c, wires, e[0], e[3], Y), sweep.get(e[0], len(sweep))))
+    for _, name, _, port, j, v in bad[:1]:
+        raise NonFiniteError(name, f"output {port.name}[{j}]", t, v)
     # the sum overflowed but every value is finite: nothing to stop for

@@ -43,7 +43,7 @@ from typing import Any
 
 from cosim.engine import coupling as _coupling
 from cosim.engine.block import ExternalStateBlock
-from cosim.engine.culprits import find_culprit, own_error, raise_nonfinite
+from cosim.engine.culprits import RunTerminated, find_culprit, own_error, raise_nonfinite
 from cosim.engine.diagram import Diagram
 from cosim.engine.interrupts import InterruptGuard, describe_interrupt
 from cosim.engine.linalg import broyden_update, solve_inverse
@@ -91,6 +91,7 @@ class RunResult:
     engine: str = "interpreted"  # compiled | interpreted: which engine ran
     engine_note: str = ""  # why a compiled run was interpreted
     coupling: str = "cosimulation"  # monolithic | cosimulation (cosim.engine.coupling)
+    terminated: dict | None = None  # status terminated: the FMU's {block, time, reason}
 
     @property
     def rows(self) -> int:
@@ -383,7 +384,7 @@ class Master:
         sink_time = 0.0
         op = "setup"
         started = [False] * len(blocks)
-        self.error = None
+        self.error, self.terminated = None, None  # the failure, or an FMU's request to end
         self._cur = None  # the block a monolithic step is at (for an error's culprit)
 
         def flush() -> None:
@@ -496,11 +497,14 @@ class Master:
                 if delayed:
                     self._apply_delayed(captured)
                 k += 1
-        except CosimError as e:
+        except CosimError as e:  # RunTerminated: an FMU asked to end the run, no failure
             if run is not None:
                 k = run.locate(e.__traceback__)[1].get("k", k)
-            status, err, err_type = "failed", str(e), type(e).__name__
-            self.error = e
+            if isinstance(e, RunTerminated):
+                status, self.terminated = "terminated", e.record()
+            else:
+                status, err, err_type = "failed", str(e), type(e).__name__
+                self.error = e
         except KeyboardInterrupt as e:
             if run is not None:
                 loc = run.locate(e.__traceback__)[1]
@@ -558,6 +562,9 @@ class Master:
                     flush()
             finally:
                 guard.close()
+            req = RunTerminated.pending(X, external) if status == "complete" else None
+            if req is not None:  # a request at the last step: the run ended there anyway
+                status, self.terminated = "terminated", req.record()
             for b, blk in enumerate(blocks):
                 if started[b]:
                     try:
@@ -587,6 +594,7 @@ class Master:
             self.engine_used,
             self.engine_note,
             self.coupling,
+            self.terminated,
         )
         return result
 
@@ -638,4 +646,4 @@ class Master:
         return find_culprit(self.c, op, t, X, self.h)
 
     def _raise_nonfinite(self, t: float, X: list, Y: Any = None) -> None:
-        raise_nonfinite(self.c, t, X, Y)
+        raise_nonfinite(self.c, t, X, Y, self.dg.wires)  # blames the producer

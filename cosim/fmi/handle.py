@@ -21,6 +21,7 @@ from typing import Any
 
 from cosim.engine import heartbeat
 from cosim.engine.block import Params
+from cosim.engine.culprits import RunTerminated
 from cosim.errors import FMUError
 from cosim.fmi.model import FMUInfo
 from cosim.fmi.starts import start_entries
@@ -89,13 +90,16 @@ def _remove_extracted() -> None:
 _STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 
 
-def _checked(fname: str, cfunc, block: str | None = None):
+def _checked(fname: str, cfunc, block: str | None = None, discard: bool = False):
     """The one place the hot path's FMI calls go through: call, check the status (OK and
-    Warning pass), raise :class:`FMUError` naming the function and the status.
+    Warning pass), raise :class:`FMUError` naming the function and the status; returns the
+    status. ``discard``: fmi2Discard passes too (fmi2DoStep's, which may be a request to
+    stop: :meth:`FMUHandle.do_step` asks ``fmi2GetBooleanStatus``).
 
     Under a supervisor (:data:`cosim.engine.heartbeat.ACTIVE`, ``solver.isolation:
     process``) a call of ``block``'s also says in the heartbeat that the block is inside
     ``fname`` until it returns, so a crash or a hang there is named."""
+    passes = 2 if discard else 1
     hb = heartbeat.ACTIVE
     if hb is not None and block is not None:
         view, b, f = hb.view, hb.block_code(block), float(heartbeat.function_code(fname))
@@ -107,20 +111,29 @@ def _checked(fname: str, cfunc, block: str | None = None):
             view[FUNC] = f
             status = cfunc(*args)
             view[FUNC] = 0.0
-            if status > 1:
+            if status > passes:
                 label = _STATUS[status] if 0 <= status < len(_STATUS) else "illegal status"
                 raise FMUError(f"{fname} returned status {status} ({label})")
+            return status
 
         return watched
 
     def call(*args):
         status = cfunc(*args)
-        if status > 1:
+        if status > passes:
             label = _STATUS[status] if 0 <= status < len(_STATUS) else "illegal status"
             raise FMUError(f"{fname} returned status {status} ({label})")
+        return status
 
     return call
 
+
+#: the FMI flag behind a request to end the run, by the code in ``FMUHandle.stop_buf[4]``
+STOP_FLAGS = (
+    "",
+    "fmi2DoStep returned fmi2Discard with fmi2Terminated",
+    "fmi3DoStep set terminateSimulation",
+)
 
 _CTYPES = {
     "Float64": ctypes.c_double,
@@ -377,6 +390,11 @@ class FMUHandle:
             k += m
         self._last_in: list | None = None
         self._cached: tuple | None = None
+        # a request to end the run (read by the C engine too, FX slot 13): [0] made, [1] its
+        # time (s), [2] messages the FMU logged, [3] their count when the step began, [4]
+        # which flag (STOP_FLAGS)
+        st = self.stop_buf = (ctypes.c_double * 5)()
+        st[2] = self.n_logged
         if v3:
             flags = [ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()]
             last_t = ctypes.c_double()
@@ -385,13 +403,26 @@ class FMUHandle:
 
             def do_step3(t: float, h: float) -> None:
                 do3(comp, t, h, True, refs[0], refs[1], refs[2], ctypes.byref(last_t))
-                if flags[1].value:
-                    raise FMUError(f"FMU '{name}' asked to terminate at t={t + h:.6g} s")
+                if flags[1].value:  # terminateSimulation: at lastSuccessfulTime if earlier
+                    early = flags[2].value and last_t.value < t + h
+                    st[0], st[1], st[4] = 1.0, last_t.value if early else t + h, 2.0
 
             self._do_step = do_step3
         else:
-            do2 = _checked("fmi2DoStep", fns["fmi2DoStep"], name)
-            self._do_step = lambda t, h: do2(comp, t, h, 1)
+            do2 = _checked("fmi2DoStep", fns["fmi2DoStep"], name, discard=True)
+            get_b, get_r = fns["fmi2GetBooleanStatus"], fns["fmi2GetRealStatus"]
+            flag, last = ctypes.c_int(), ctypes.c_double()
+
+            def do_step2(t: float, h: float) -> None:
+                if do2(comp, t, h, 1) != 2:
+                    return
+                # fmi2Discard: a request to stop where fmi2Terminated says so (fmpy's rule)
+                if get_b(comp, 3, ctypes.byref(flag)) > 1 or not flag.value:
+                    raise FMUError("fmi2DoStep returned status 2 (Discard)")
+                bad = get_r(comp, 2, ctypes.byref(last)) > 1  # fmi2LastSuccessfulTime
+                st[0], st[1], st[4] = 1.0, t + h if bad else last.value, 1.0
+
+            self._do_step = do_step2
 
     def initialize(self, t0: float) -> None:
         """Enter and leave Initialization Mode at the start time ``t0``, the time of the first
@@ -453,6 +484,26 @@ class FMUHandle:
         lab = labels[status] if 0 <= status < len(labels) else str(status)
         self.log.append(f"[{lab}] {s(category)}: {s(message)}")
         del self.log[:-50]
+        said = self.__dict__.setdefault("_said", [])  # the messages themselves, for reasons
+        said.append(s(message))
+        del said[:-10]
+        self.n_logged += 1
+        if self.stop_buf is not None:
+            self.stop_buf[2] = self.n_logged
+
+    def stop_reason(self, since: int, flag: str) -> str:
+        """Why the FMU asked to stop: the messages it logged since its ``since``-th (its
+        words), else ``flag`` (the FMI flag that says so)."""
+        said = self.__dict__.get("_said", [])
+        k = min(self.n_logged - since, len(said), 3)
+        return "; ".join(said[-k:]) if k > 0 else flag
+
+    def terminated(self) -> RunTerminated | None:
+        """The request to end the run this FMU made, or None."""
+        st = self.stop_buf
+        if st is None or not st[0]:
+            return None
+        return RunTerminated(self.name, st[1], self.stop_reason(int(st[3]), STOP_FLAGS[int(st[4])]))
 
     def _start_values(self, p: Params, initial: dict[str, Any]) -> list[tuple[int, Any, str]]:
         """(value reference, value converted for the typed setter, FMI type) of every start
@@ -476,6 +527,8 @@ class FMUHandle:
 
     # -- hot path -----------------------------------------------------------------------------
     _nan_in = False  # the inputs last set hold a NaN
+    n_logged = 0  # messages the FMU logged so far
+    stop_buf: Any = None  # the request to end the run (see _buffers)
 
     def set_inputs(self, u) -> None:
         # the master hands over the same tuples while a value is unchanged: list equality
@@ -483,6 +536,9 @@ class FMUHandle:
         # "Unchanged" is C's ==, under which a NaN never equals itself (the compiled
         # engine's rule): inputs holding a NaN are set again at every call
         if u == self._last_in and not self._nan_in:
+            return
+        st = self.stop_buf
+        if st is not None and st[0]:  # after a request to stop, FMI allows the getters only
             return
         flat = [v for port in u for v in port]
         for g in self._in_typed:
@@ -506,8 +562,18 @@ class FMUHandle:
         return self._cached
 
     def do_step(self, t: float, h: float) -> None:
+        """Step from ``t`` over ``h`` (s). A request to end the run (fmi2Discard with
+        fmi2Terminated, fmi3DoStep's terminateSimulation) is kept and raised as
+        :class:`RunTerminated` at the next step, so the point it reached is recorded first,
+        or at once where the FMU did not get past ``t``."""
+        st = self.stop_buf
+        if st[0]:
+            raise self.terminated()
         self._cached = None
+        st[3] = st[2]
         self._do_step(t, h)
+        if st[0] and st[1] <= t:
+            raise self.terminated()
 
     def close(self) -> None:
         f = self.fmu

@@ -174,7 +174,7 @@ def stop3(tmp_path_factory) -> Path:
 
 @pytest.mark.parametrize("warn", [0, 1])
 @pytest.mark.parametrize("t_stop", [0.3, 10.0])
-def test_terminate_simulation_is_an_error_and_a_warning_passes(stop3, warn, t_stop):
+def test_terminate_simulation_ends_the_run_and_a_warning_passes(stop3, warn, t_stop):
     text = f"""\
 blocks:
   u: {{type: expression, params: {{expr: "1 + t"}}}}
@@ -187,18 +187,17 @@ record: [f.x]
     assert_same_runs(runs)
     r = runs["compiled"][1]
     rows = np.frombuffer(r.data).reshape(-1, 2)
-    k = np.arange(len(rows))
+    k = np.minimum(np.arange(len(rows)), 30 if t_stop < 1.0 else len(rows))
     # x(t_k) = sum_{j=1..k} h u(t_j): Gauss-Seidel holds the source's u(t + h) over the step
+    # (the step that asks to stop does not advance x: its row at 0.31 holds x(0.3))
     assert np.allclose(rows[:, 1], 0.01 * k + 0.0001 * k * (k + 1) / 2, rtol=0, atol=1e-12)
     if t_stop > 1.0:
         assert r.status == "complete" and len(rows) == 101
         return
-    assert r.status == "failed" and r.steps == 30 and len(rows) == 31
-    assert r.error.startswith(
-        "FMU block 'f': doStep from t=0.3 s failed: FMU 'f' asked to terminate at t=0.31 s"
-    )
-    assert "stop3: t_stop reached" in r.error
-    assert ("[WARNING] logStatusWarning: stop3: a warning step" in r.error) == bool(warn)
+    # the run ends cleanly at fmpy's last point, t + h of the step that asked (issue 20)
+    assert r.status == "terminated" and r.error is None and r.steps == 31 and len(rows) == 32
+    assert r.terminated["block"] == "f" and r.terminated["time"] == pytest.approx(0.31)
+    assert r.terminated["reason"] == "stop3: t_stop reached, terminating"
 
 
 def test_an_fmu_failing_its_initialization_fails_as_in_python():
