@@ -98,8 +98,9 @@ def cmd_validate(args) -> int:
             + ")"
         )
     )
-    # an FMU's native code from outside the scenario's folder; a feedthrough wider than read
-    for note in [*dg.scenario.notes, *dg.notes]:
+    for note in dg.scenario.notes:  # an FMU's native code from outside the scenario's folder
+        print(terminal_safe(f"  note: {note}"))
+    for note in dg.notes:  # file:line: note: a declared feedthrough wider than the code reads
         print(terminal_safe(f"  {note}"))
     return 0
 
@@ -370,11 +371,16 @@ def cmd_sweep(args) -> int:
     finally:
         if bar is not None:
             sys.stderr.write("\n")
-    failed = [r for r in res.rows if r["status"] != "complete"]
+    failed = [r for r in res.rows if r["status"] == "failed"]
+    ended = sum(r["status"] == "terminated" for r in res.rows)  # an FMU asked to stop
+    missing = len(specs) - len(res.rows)  # not run: the sweep was interrupted
     print(
         terminal_safe(
             f"{len(specs)} runs: {res.ran} run now, {res.skipped} already complete, "
-            f"{len(failed)} failed; {out / 'runs.csv'}, {out / 'summary.csv'}"
+            f"{len(failed)} failed"
+            + (f", {ended} terminated by an FMU" if ended else "")
+            + (f", {missing} not run yet" if missing else "")
+            + f"; {out / 'runs.csv'}, {out / 'summary.csv'}"
         )
     )
     for r in failed[:5]:

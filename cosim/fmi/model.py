@@ -218,8 +218,10 @@ def _open(path: Path) -> tuple[Any, int, list[str]]:
     """(model description, FMI major version, archive names) of ``path``, or FMUError."""
     from fmpy import read_model_description
 
-    if not path.is_file():
+    if not path.exists():
         raise FMUError(f"FMU file not found: {path}")
+    if not path.is_file():  # a folder, a FIFO (reading it would hang), a device
+        raise FMUError(f"{path} is not a regular file, so not an FMU (a .fmu zip archive)")
     if not zipfile.is_zipfile(path):
         raise FMUError(f"{path} is not an FMU (not a zip archive)")
     check_archive(path)  # what running it would unpack: refused here, before any run

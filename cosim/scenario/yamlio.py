@@ -456,6 +456,26 @@ def _forbidden_character(text: str, filename: str) -> Problem | None:
     )
 
 
+_INDEXED_SIGNAL = re.compile(r"[A-Za-z_]\w*\.\w+\[\d")  # a.q[0]: in a [...] list, a nested list
+
+
+def _flow_hint(e: yaml.MarkedYAMLError, text: str) -> str:
+    """What a user most likely got wrong in an inline ``{...}`` or ``[...]``: an indexed
+    signal left unquoted inside a list, else a bracket left open or a comma missing."""
+    msg = f"{e.context} {e.problem}"
+    if "flow" not in msg:
+        return ""
+    mark = e.problem_mark or e.context_mark
+    lines = text.splitlines()
+    here = lines[mark.line] if mark is not None and mark.line < len(lines) else ""
+    if "flow sequence" in msg and _INDEXED_SIGNAL.search(here):
+        return " (a signal with [i] inside a [...] list must be quoted: ['a.q[0]', 'b.q[0]'])"
+    opened = e.context_mark.line + 1 if e.context_mark is not None else None
+    what = "{...}" if "mapping" in msg else "[...]"
+    where = f" opened on line {opened}" if opened else ""
+    return f" (is the {what}{where} closed, and are its entries separated by commas?)"
+
+
 def load_yaml_text(text: str, filename: str = "<scenario>") -> Any:
     """Parse YAML ``text`` (the schema of the module docstring); raise :class:`ScenarioError`
     with file and line on any problem, never another exception."""
@@ -494,9 +514,7 @@ def load_yaml_text(text: str, filename: str = "<scenario>") -> Any:
     except yaml.MarkedYAMLError as e:
         mark = e.problem_mark or e.context_mark
         line = mark.line + 1 if mark is not None else 0
-        msg = " ".join(str(s) for s in (e.context, e.problem) if s)
-        if "flow" in msg:
-            msg += " (a signal with [i] inside a [...] list must be quoted: ['a.q[0]', 'b.q[0]'])"
+        msg = " ".join(str(s) for s in (e.context, e.problem) if s) + _flow_hint(e, text)
         raise ScenarioError(
             [Problem("yaml", f"invalid YAML: {msg}", Location(filename, line))]
         ) from None

@@ -172,3 +172,23 @@ def test_structural_parameter_range_is_checked_at_validation(tmp_path, typ, valu
         rf"in \[0, 2\] \(its min/max\), got {value}",
         msg,
     ), msg
+
+
+def test_an_fmu_path_that_is_a_fifo_is_refused_at_once_naming_what_it_is(tmp_path):
+    """Reading a FIFO would hang; a folder or a FIFO is 'not a regular file', not 'not found'."""
+    import os
+    import subprocess
+    import sys
+
+    fifo = tmp_path / "plant.fmu"
+    os.mkfifo(fifo)
+    scen = tmp_path / "s.yaml"
+    scen.write_text(
+        "blocks:\n  p: {type: fmu, params: {path: plant.fmu}}\nsolver: {step: 0.1, stop: 1}\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-m", "cosim", "validate", str(scen)],
+        capture_output=True, text=True, timeout=30,
+    )  # fmt: skip
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr
+    assert "plant.fmu is not a regular file, so not an FMU" in proc.stderr

@@ -336,3 +336,30 @@ def test_a_model_exchange_fmu_is_noted_too(tmp_path):
     )
     (note,) = api.load(f).notes
     assert note.startswith("block 'p' loads native code from /nonexistent/p.fmu, outside")
+
+
+@pytest.mark.parametrize(
+    ("text", "line", "hint"),
+    [
+        (  # a '}' missing: no hint about quoting signals (there is no [i] on the line)
+            "blocks:\n  a: {type: constant, params: {value: 1.0}\n  b: {type: gain}\n",
+            3,
+            "(is the {...} opened on line 2 closed, and are its entries separated by commas?)",
+        ),
+        (
+            "blocks: {}\nconnections: [a.y[0] -> b.u]\n",
+            2,
+            "(a signal with [i] inside a [...] list must be quoted: ['a.q[0]', 'b.q[0]'])",
+        ),
+        (
+            "blocks: {}\nconnections: [a.y -> b.u\nsolver: {step: 1}\n",
+            3,
+            "(is the [...] opened on line 2 closed, and are its entries separated by commas?)",
+        ),
+    ],
+)
+def test_an_inline_bracket_error_gets_the_hint_that_fits(text, line, hint):
+    with pytest.raises(ScenarioError) as ei:
+        load_yaml_text(text, "f.yaml")
+    (pr,) = ei.value.problems
+    assert pr.where.line == line and pr.message.endswith(hint), pr.message
