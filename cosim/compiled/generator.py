@@ -631,6 +631,10 @@ def generate(master) -> CompiledRun:
     """The run function for ``master``: the program this process keeps for the diagram's
     structure with the run's numbers bound in, or a new one (:mod:`cosim.compiled.reuse`);
     raises :class:`NotCompilable` if it needs the interpreter."""
+    ev = master.mono and sorted({*master.mono.crossing, *master.mono.timed})
+    if ev:  # the interpreter splits a monolithic step at their events (cosim.engine.events)
+        names = ", ".join(f"'{master.c.names[b]}'" for b in ev)
+        raise NotCompilable(f"the events of {names} are located inside monolithic steps")
     key = structure_key(master)
     run = lookup(key, master)
     if run is not None:

@@ -20,11 +20,13 @@ since the last read; every status checked (OK and Warning pass). ``after_step``:
 ``fmi2GetEventIndicators`` / ``fmi3GetEventIndicators`` and tests the enterEventMode flag,
 the indicators' sign change against their values after the last step and ``nextEventTime``
 reached. ``step`` (``coupling: cosimulation``): RK4 with ``substeps`` in C, the operations
-of :func:`cosim.engine.block.rk4` in its order, where no time event falls inside the step.
+of :func:`cosim.engine.block.rk4` in its order, where no event can fall inside the step (no
+event indicators, no time event before its end); else the block's Python step, which
+locates them (:func:`cosim.fmi.me_events.block_step`).
 
 What is rare stays Python, called back from C (a ctypes callback, the same mechanism as the
-FMU's logger): the event iteration of an event C found, and a cosimulation step that a time
-event splits. The callback copies C's view of the instance (the time, states and inputs last
+FMU's logger): the event iteration of an event C found, and a cosimulation step that an event
+may split. The callback copies C's view of the instance (the time, states and inputs last
 set, the cached outputs, the indicators, ``nextEventTime``: buffers :func:`bind` made) into
 the Python ``_Instance``, runs its ``event`` / the block's ``step``, and copies the result
 back; so both sides share one instance state and the run goes on in C. A failing FMI call
@@ -62,6 +64,8 @@ def c_capable(blk: Any) -> bool:
     if type(blk) is not ModelExchangeBlock or getattr(blk, "info", None) is None:
         return False
     info = blk.info
+    if not blk.state_vars:  # no continuous states: the generated Python calls the block
+        return False
     real = _REAL.get(info.fmi_version)
     if getattr(info, "derivatives", None):  # output derivatives: their own FMI call
         return False
@@ -490,14 +494,15 @@ static int cm_after(void **F, int v3, int nx, int ni, int no, int nz, const doub
     return cm_python(F, nx, ni, no, nz, enter ? 1 : (crossed ? 2 : 3), t, 0.0, j, xr, E, EI);
 }
 
-/* the block's step: cosim.engine.block.rk4 where no time event is inside, else Python */
+/* the block's step: cosim.engine.block.rk4 where no event can be inside (no indicators, no
+   time event before the end), else Python's (cosim.fmi.me_events.block_step) */
 static int cm_step(void **F, int v3, int nx, int ni, int no, int nz, const double *x,
                    const double *u, double t, double h, long n, long j, double *xr, double *E,
                    long *EI) {
     double *D = (double *)F[11];
     long *L = (long *)F[12];
     double end = t + h;
-    if (L[3] && !cm_reached(D[1], end)) {
+    if (nz > 0 || (L[3] && !cm_reached(D[1], end))) { /* events located in Python */
         double *xio = D + 2 + nx + ni + no + nz;
         memcpy(xio, x, (size_t)nx * sizeof(double));
         memcpy(xio + nx, u, (size_t)ni * sizeof(double));

@@ -351,6 +351,33 @@ class Block:
     def terminate(self, x: Any) -> None:
         """Called once after the run, also when it failed (free resources)."""
 
+    # -- events (optional; cosim.engine.events locates them inside a step) -------------------
+    #: whether ``next_event_time`` may name a time event (a Model Exchange FMU's)
+    time_events: ClassVar[bool] = False
+
+    def zero_crossing_count(self, p: Params) -> int:
+        """How many event indicators :meth:`zero_crossings` returns (0: none, the default)."""
+        return 0
+
+    def zero_crossings(
+        self, t: float, x: list[float], u: Sequence[Sequence[float]], p: Params
+    ) -> list[float]:
+        """The event indicators at ``t`` (s): a state event where one changes sign (``> 0``
+        on one side only). A continuous block joined to ``coupling: monolithic`` has its
+        events located inside the step to about 1e-12 s, and :meth:`on_event` called there."""
+        return []
+
+    def next_event_time(self, p: Params) -> float | None:
+        """The time (s) of the next time event (None: none); read before each step."""
+        return None
+
+    def on_event(
+        self, t: float, x: list[float], u: Sequence[Sequence[float]], p: Params, kind: str
+    ) -> list[float]:
+        """The state after an event at ``t`` (s), ``kind`` ``"state"`` or ``"time"`` (the
+        default: unchanged, for an indicator that only marks a switch of the derivative)."""
+        return x
+
 
 class SourceBlock(Block):
     """No inputs; outputs are functions of time (and parameters)."""

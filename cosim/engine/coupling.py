@@ -29,8 +29,14 @@
 
 A Model Exchange FMU (``fmu_model_exchange``) is a continuous block whose state the engine
 owns: it joins the monolithic RK4 as a native plant does (``auto`` counts it as native), and
-steps alone by RK4 under ``cosimulation``; its events come after the step
-(``after_step``, called by the master for both couplings).
+steps alone by RK4 under ``cosimulation``. Events (:mod:`cosim.engine.events`): under
+``monolithic`` the step of the whole ODE is split at a joined block's time events
+(``next_event_time``) and state events (``zero_crossings`` changing sign, located by
+re-integrating the joined blocks from the step's start, the stages' output passes included,
+to about 1e-12 s): every joined block is integrated to the event, the event handled
+(``on_event``), then the rest of the step; under ``cosimulation`` the block splits its own
+step. Step events come after the step (``after_step``, called by the master for both
+couplings).
 
 Both engines call :func:`rk4_monolithic`, the interpreter with floats and the code generator
 with symbols, so the generated code performs the interpreter's operations in its order.
@@ -39,9 +45,10 @@ with symbols, so the generated code performs the interpreter's operations in its
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
+from cosim.engine import events as _events
 from cosim.engine.block import ContinuousBlock, ExternalStateBlock
 
 
@@ -62,6 +69,8 @@ class MonolithicPlan:
     held: set[int]  # FMUs: outputs held over the stages (not evaluated in them)
     stage_schedule: list[Any]  # the output pass at a stage: the schedule without ``held``
     substeps: int  # RK4 substeps per communication step
+    crossing: list[int] = field(default_factory=list)  # joined blocks with event indicators
+    timed: list[int] = field(default_factory=list)  # joined blocks that may have time events
 
 
 def plan(
@@ -74,7 +83,9 @@ def plan(
     held = {b for b in sampled if isinstance(blocks[b], ExternalStateBlock)}
     stage_schedule = [it for it in schedule if not (it.__class__ is int and it in held)]
     substeps = max((int(getattr(params[b], "substeps", 1)) for b in joined), default=1)
-    return MonolithicPlan(joined, sampled, held, stage_schedule, substeps)
+    crossing = [b for b in joined if blocks[b].zero_crossing_count(params[b]) > 0]
+    timed = [b for b in joined if blocks[b].time_events]
+    return MonolithicPlan(joined, sampled, held, stage_schedule, substeps, crossing, timed)
 
 
 def held_in_loop(dg) -> list[str]:
@@ -129,11 +140,71 @@ def step(
             out.append(f(ti, X[b], U[b], params[b]))
         return out
 
-    xs = rk4_monolithic(t, h, mono.substeps, [X[b] for b in joined], stage)
+    x0 = [X[b] for b in joined]
+    if mono.crossing or mono.timed:
+        xs = _located(c, h, t, X, mono, x0, stage, at)
+    else:
+        xs = rk4_monolithic(t, h, mono.substeps, x0, stage)
     for b, xb in zip(joined, xs):
         X[b] = xb
     for b in mono.sampled:
         X[b] = after[b]
+
+
+def _located(c, h: float, t: float, X: list, mono: MonolithicPlan, x0: list, stage, at) -> list:
+    """The joined blocks' states at ``t + h`` (s), the step split at their events
+    (:func:`cosim.engine.events.located_step`; the plain step where none is inside)."""
+    blocks, params, U = c.blocks, c.params, c.U
+    joined = mono.joined
+    pos = {b: j for j, b in enumerate(joined)}
+    slots: list[tuple[int, int]] = []  # per indicator: (block, its index in the block)
+    for b in mono.crossing:
+        slots += [(b, i) for i in range(blocks[b].zero_crossing_count(params[b]))]
+
+    def indicators(ti: float, xs: list) -> list[float]:
+        z: list[float] = []
+        for b in mono.crossing:
+            at(b, ti)
+            z.extend(blocks[b].zero_crossings(ti, xs[pos[b]], U[b], params[b]))
+        return z
+
+    def next_time() -> float | None:
+        ts = [te for b in mono.timed if (te := blocks[b].next_event_time(params[b])) is not None]
+        return min(ts, default=None)
+
+    def advance(ts: float, xs: list, hs: float) -> list:
+        n = _events.substeps_for(hs, h, mono.substeps)
+        return rk4_monolithic(ts, hs, n, xs, lambda ti, xv, first: stage(ti, xv, False))
+
+    def handle(te: float, xs: list, kind: str, which: list[int]) -> list:
+        xs = list(xs)
+        for b, xb in zip(joined, xs):  # the event's instant: every joined block there
+            X[b] = xb
+        if kind == "state":
+            due = {slots[i][0] for i in which}
+        else:
+            due = {
+                b
+                for b in mono.timed
+                if (tb := blocks[b].next_event_time(params[b])) is not None
+                and _events.reached(te, tb)
+            }
+        for b in joined:
+            if b in due:
+                at(b, te)
+                xs[pos[b]] = blocks[b].on_event(te, xs[pos[b]], U[b], params[b], kind)
+        return xs
+
+    z0 = indicators(t, x0)
+    te = next_time()
+    first = None
+    if te is None or _events.reached(te, t + h):  # no time event inside: the plain step first
+        xe = rk4_monolithic(t, h, mono.substeps, x0, stage)
+        ze = indicators(t + h, xe)
+        if not _events.crossed(z0, ze):
+            return xe
+        first = (xe, ze)
+    return _events.located_step(t, h, x0, z0, advance, indicators, next_time, handle, first=first)
 
 
 def rk4_monolithic(t: Any, h: float, n: int, x: list, stage: Stage) -> list:

@@ -27,18 +27,13 @@ automatic ports of the derivative variables named ``der(...)`` that are no input
 with its feedthrough from ``<Derivatives>``; a name another port has already is not made
 again (those derivatives are in the whole vector only).
 
-Events, after every accepted communication step (the engine's ``after_step`` hook, at the
-next communication point ``t_{k+1}``): ``fmi2CompletedIntegratorStep`` /
-``fmi3CompletedIntegratorStep`` (its enterEventMode flag: step events), the event
-indicators (``fmi2GetEventIndicators`` / ``fmi3GetEventIndicators``) against their values
-after the last step (a sign change: a state event, handled at the end of the step in which
-it occurs, so located to ``h``), and ``nextEventTime`` reached (time events). Each runs the
-event iteration (``EnterEventMode``, ``fmi2NewDiscreteStates`` / ``fmi3UpdateDiscreteStates``
-until no new discrete states are needed, ``EnterContinuousTimeMode``) and reads the states
-again where ``valuesOfContinuousStatesChanged``. Under ``cosimulation`` the block's own
-step splits its RK4 substeps at ``nextEventTime``, so a time event is handled at its time; under
-``monolithic`` (one RK4 step of the whole diagram) it is handled at the end of the step that
-contains it, up to one step late.
+Events (:mod:`cosim.fmi.me_events`): state events (an event indicator changing sign) are
+located inside the step to about 1e-12 s and time events (``nextEventTime``) handled at
+their time, under ``monolithic`` by the engine for the whole diagram (the block's
+``zero_crossings``, ``next_event_time``, ``on_event``), under ``cosimulation`` by the
+block's own step; step events (``CompletedIntegratorStep``) after every accepted step (the
+engine's ``after_step`` hook). A FMU without continuous states (a counter of time events, a
+pure feedthrough) is a block of zero states: its outputs and events all the same.
 
 Initialization: at ``solver.start``, as the ``fmu`` block's handle does
 (:meth:`~cosim.fmi.handle.FMUHandle.initialize`), FMI 3 structural parameters are set in
@@ -57,7 +52,6 @@ from __future__ import annotations
 
 import ctypes
 import dataclasses
-import math
 import re
 import zipfile
 from pathlib import Path
@@ -72,26 +66,26 @@ from cosim.engine.block import (
     ParamValueError,
     Port,
     State,
-    rk4,
 )
 from cosim.engine.registry import register
 from cosim.errors import FMUError
 from cosim.fmi.block import FMUBlock, build_builtin
 from cosim.fmi.handle import FMUHandle, _checked, _extract, _typed, fmu_error, split_structural
+from cosim.fmi.me_events import InstanceEvents, block_step
 from cosim.fmi.model import (
     INDEXED_NAMES,
     FMUInfo,
     apply_feedthrough,
+    clocks_problem,
     platform_folders,
     read_fmu,
     variables_of,
 )
-from cosim.fmi.starts import check_start_values
-from cosim.fmi.types import start_float, start_floats
+from cosim.fmi.starts import check_start_values, input_ports
+from cosim.fmi.types import start_float
 
 #: the options of ``type: fmu`` that apply here, with its declarations and checks
 SHARED = ("path", "plant", "fmi_version", "parameters", "ports", "feedthrough")
-MAX_EVENT_ITERATIONS = 100  # NewDiscreteStates calls of one event before it is an error
 _DER_NAME = re.compile(r"^der\((?P<inner>.+)\)$")  # a state derivative named der(x)
 
 
@@ -106,6 +100,7 @@ class ModelExchangeBlock(ContinuousBlock):
     also the port ``der_q``. The block's state is the FMU's continuous states.
     """
 
+    time_events = True  # nextEventTime, read before every step (None for a built-in plant)
     params = (
         *(s for s in FMUBlock.params if s.name in SHARED),
         Param("der_port", "der", "name of the output port of the state derivatives", "str"),
@@ -149,7 +144,7 @@ class ModelExchangeBlock(ContinuousBlock):
                 parameters=dict(p.parameters or {}),
                 interface="model exchange",
             )
-            me_problem = _model_exchange_problem(path, info)
+            me_problem = _model_exchange_problem(path, info, dict(p.parameters or {}))
         except FMUError as e:
             return [str(e)]
         if me_problem:
@@ -218,9 +213,10 @@ class ModelExchangeBlock(ContinuousBlock):
         if bad:
             return bad
         self.info = info
+        self.time_events = not p.plant  # the built-in plants define no time events
         self._n_plain = len(info.outputs)
         self._der_ports = [idx for _, _, idx in der_ports]
-        self.inputs = _in_ports(info)
+        self.inputs = input_ports(info, dict(p.parameters or {}))  # unwired: their starts
         self.outputs = tuple(
             Port(n, info.port_size(vs), _labels(info, vs), feedthrough=full.feedthrough[n])
             for n, vs in full.outputs
@@ -258,6 +254,8 @@ class ModelExchangeBlock(ContinuousBlock):
         self._initial = {k: v for k, v in given.items() if k != "x"}
         if "x" in given:  # the state vector itself: the start values of the state variables
             self._initial.update({v.name: xi for v, xi in zip(self.state_vars, x)})
+        # an unwired input holds the start value given for it (initial: over parameters:)
+        self.inputs = input_ports(self.info, {**(p.parameters or {}), **self._initial})
         return x
 
     # -- the run -----------------------------------------------------------------------------------
@@ -298,35 +296,26 @@ class ModelExchangeBlock(ContinuousBlock):
         return (*outs, *(tuple(d[i] for i in idx) for idx in self._der_ports))
 
     def step(self, t, h, x, u, p) -> list[float]:
-        """RK4 from ``t`` to ``t + h`` (s) with ``p.substeps`` substeps and ``u`` held; the
-        substep holding ``nextEventTime`` is split there and the event handled at its time."""
+        """RK4 from ``t`` to ``t + h`` (s) with ``p.substeps`` substeps and ``u`` held, split
+        at the time and state events inside (:func:`cosim.fmi.me_events.block_step`)."""
+        return block_step(self, self._live(), t, h, x, u, p)
+
+    # -- events inside a monolithic step (cosim.engine.events, through cosim.engine.coupling)
+    def zero_crossing_count(self, p: Params) -> int:
+        return event_indicator_count(self.info) if self.info is not None else 0
+
+    def zero_crossings(self, t, x, u, p) -> list[float]:
         inst = self._live()
-        end = t + h
-        te = inst.next_event
-        if te is None or _reached(te, end):  # no time event before the end: plain RK4
-            return rk4(self.derivative, t, h, x, u, p, p.substeps)
-        n = p.substeps
-        dt = h / n
-        ti, i, events = t, 0, 0
-        while ti < end:
-            nxt = end if i + 1 >= n else t + (i + 1) * dt  # the end of substep i
-            te = inst.next_event
-            if te is not None and te < nxt and not _reached(te, end):
-                if te > ti:
-                    x = rk4(self.derivative, ti, te - ti, x, u, p, 1)
-                    ti = te
-                events += 1
-                if events > MAX_EVENT_ITERATIONS:
-                    raise fmu_error(
-                        inst,
-                        f"step from t={t:.6g} s",
-                        FMUError(f"time events without end at t={ti:.6g} s"),
-                    )
-                x = inst.event(ti, x, u, f"the time event at t={ti:.6g} s")
-                continue
-            x = rk4(self.derivative, ti, nxt - ti, x, u, p, 1)
-            ti, i = nxt, i + 1
-        return x
+        try:
+            return inst.indicators(t, x, u)
+        except Exception as e:  # an FMI status, or fmpy's exception for one
+            raise fmu_error(inst, f"event indicators at t={t:.6g} s", e) from None
+
+    def next_event_time(self, p: Params) -> float | None:
+        return self._live().next_event
+
+    def on_event(self, t, x, u, p, kind: str) -> list[float]:
+        return self._live().event(t, x, u, f"the {kind} event at t={t:.6g} s")
 
     def after_step(self, t, x, u, p) -> list[float]:
         """The end of an accepted step at ``t`` (s): step, state and time events, and their
@@ -380,9 +369,8 @@ def event_indicator_count(info: FMUInfo) -> int:
     return int(info.md.numberOfEventIndicators or 0)
 
 
-def _reached(t: float, te: float) -> bool:
-    """Whether time ``t`` (s) has reached the event time ``te`` (up to rounding of ``t``)."""
-    return t >= te - 1e-12 * max(1.0, abs(te))
+def _nothing() -> None:
+    """A call skipped (``fmi2SetContinuousStates`` of a model without states)."""
 
 
 def _labels(info: FMUInfo, vs: list[Any]) -> str:
@@ -390,33 +378,51 @@ def _labels(info: FMUInfo, vs: list[Any]) -> str:
     return ", ".join(info.label(v) for v in vs)
 
 
-def _in_ports(info: FMUInfo) -> tuple[Port, ...]:
-    """The input ports, as the ``fmu`` block makes them (start values as defaults; an FMI 3
-    array's elements as many as its resolved size)."""
+def _model_exchange_problem(
+    path: Path, info: FMUInfo, parameters: dict[str, Any] | None = None
+) -> str | None:
+    """Why the FMU cannot run as a Model Exchange block (with what to do), or None.
 
-    def default(vs):
-        starts = [start_floats(v, info.size(v)) for v in vs]
-        return None if any(s is None for s in starts) else tuple(x for s in starts for x in s)
-
-    return tuple(
-        Port(n, info.port_size(vs), _labels(info, vs), default=default(vs)) for n, vs in info.inputs
-    )
-
-
-def _model_exchange_problem(path: Path, info: FMUInfo) -> str | None:
-    """Why the FMU cannot run as a Model Exchange block (with what to do), or None."""
+    FMI 3.0 Model Exchange is ODE only; an FMU of the FMI-LS-DAE layered standard
+    (``extra/org.fmi-standard.fmi-ls-dae/fmi-ls-manifest.xml``) is one too unless its
+    structural parameter ``enableDAEModeParameter`` is true (``parameters``, else its start):
+    then its derivatives are residuals that the importer must solve, which this block does
+    not (it would integrate them as derivatives, silently wrong)."""
     md = info.md
+    with zipfile.ZipFile(path) as z:
+        manifest = "extra/org.fmi-standard.fmi-ls-dae/fmi-ls-manifest.xml"
+        text = z.read(manifest) if manifest in z.namelist() else None
+    if text is not None:
+        import xml.etree.ElementTree as ET
+
+        try:
+            attrs = {
+                k.split("}")[-1]: v for e in ET.fromstring(text).iter() for k, v in e.attrib.items()
+            }
+        except ET.ParseError:
+            attrs = {}
+        ref = attrs.get("enableDAEModeParameter")
+        var = next((v for v in md.modelVariables if ref in (v.name, str(v.valueReference))), None)
+        given = dict(parameters or {})
+        on = None if var is None else given.get(var.name, var.start)
+        if var is None or str(on).lower() in ("true", "1", "1.0"):
+            why = (
+                f"its DAE mode is on (structural parameter '{var.name}' = {on})"
+                if var is not None
+                else "its manifest names no DAE-mode parameter that the FMU has"
+            )
+            return (
+                f"{path}: the FMU is an FMI-LS-DAE Model Exchange FMU and {why}: its "
+                "algebraic equations are residuals for the importer to solve, which "
+                "fmu_model_exchange does not (it integrates ODEs); run it in ODE mode"
+                + (f" ('{var.name}: false' in parameters:)" if var is not None else "")
+            )
+    clocks = [v.name for v in md.modelVariables if v.type == "Clock"]
+    if clocks:  # before the interfaces: type fmu refuses a clocked FMU as well
+        return clocks_problem(path, md, clocks)
     if md.modelExchange is None:
         return (
             f"{path}: the FMU offers no Model Exchange interface (co-simulation only): use type fmu"
-        )
-    clocks = [v.name for v in md.modelVariables if v.type == "Clock"]
-    if clocks:
-        return f"{path}: the FMU has FMI 3 Clocks ({', '.join(clocks[:6])}); they are not supported"
-    if not md.derivatives:
-        return (
-            f"{path}: the FMU has no continuous states (no <Derivatives>); "
-            "fmu_model_exchange integrates states: use type fmu for a co-simulation export"
         )
     arrays = [d.variable.name for d in md.derivatives if getattr(d.variable, "dimensions", None)]
     if arrays:
@@ -439,7 +445,7 @@ def _model_exchange_problem(path: Path, info: FMUInfo) -> str | None:
     return None
 
 
-class _Instance(FMUHandle):
+class _Instance(InstanceEvents, FMUHandle):
     """A running Model Exchange instance: the ``fmu`` block's handle (typed input and output
     buffers, start values, log, close) with the Model Exchange calls and the event state
     (the event indicators after the last step, ``nextEventTime``)."""
@@ -510,13 +516,14 @@ class _Instance(FMUHandle):
         get_dx = _checked(der_name, fns[der_name], name)
         get_x = _checked(f"{pre}GetContinuousStates", fns[f"{pre}GetContinuousStates"], name)
         get_z = _checked(f"{pre}GetEventIndicators", fns[f"{pre}GetEventIndicators"], name)
-        xb, dxb = (ctypes.c_double * nx)(), (ctypes.c_double * nx)()
+        xb, dxb = (ctypes.c_double * max(nx, 1))(), (ctypes.c_double * max(nx, 1))()
         zb = (ctypes.c_double * max(nz, 1))()
         self._xb = xb
         self._set_time = lambda t: set_time(comp, t)
-        self._set_x = lambda: set_x(comp, xb, nx)
-        self._get_dx = lambda: (get_dx(comp, dxb, nx), dxb[:nx])[1]
-        self._get_x = lambda: (get_x(comp, xb, nx), xb[:nx])[1]
+        # no continuous states (a discrete or event-only model): no state calls at all
+        self._set_x = (lambda: set_x(comp, xb, nx)) if nx else _nothing
+        self._get_dx = (lambda: (get_dx(comp, dxb, nx), dxb[:nx])[1]) if nx else list
+        self._get_x = (lambda: (get_x(comp, xb, nx), xb[:nx])[1]) if nx else list
         self._get_z = (lambda: (get_z(comp, zb, nz), zb[:nz])[1]) if nz else list
         self._at: tuple | None = None  # (t, x) last set on the FMU
         self.z: list[float] = []
@@ -549,64 +556,3 @@ class _Instance(FMUHandle):
 
     def derivatives(self) -> list[float]:
         return self._get_dx()
-
-    def after_step(self, t: float, x: list[float], u) -> list[float]:
-        """``CompletedIntegratorStep`` at ``t`` (s), then the event iteration where a step,
-        state or time event is due."""
-        try:
-            self.point(t, x, u)
-            enter, stop = self.fmu.completedIntegratorStep(True)
-            if stop:
-                raise FMUError(f"FMU '{self.name}' asked to terminate at t={t:.6g} s")
-            z = self._get_z()
-            crossed = [i for i, (a, b) in enumerate(zip(self.z, z)) if (a > 0.0) != (b > 0.0)]
-            timed = self.next_event is not None and _reached(t, self.next_event)
-        except Exception as e:  # an FMI status, or fmpy's exception for one
-            raise fmu_error(self, f"completing the step at t={t:.6g} s", e) from None
-        if not (enter or crossed or timed):
-            self.z = z
-            return x
-        what = "a step event" if enter else ("a state event" if crossed else "a time event")
-        return self.event(t, x, u, f"{what} at t={t:.6g} s", point=False)
-
-    def event(self, t: float, x: list[float], u, what: str, point: bool = True) -> list[float]:
-        """The event iteration at ``t`` (s) with states ``x`` and inputs ``u``; returns the
-        states after it."""
-        try:
-            if point:
-                self.point(t, x, u)
-            self.fmu.enterEventMode()
-            return self._event_iteration(t, x)
-        except Exception as e:  # an FMI status, or fmpy's exception for one
-            raise fmu_error(self, what, e) from None
-
-    def _event_iteration(self, t: float, x: list[float] | None = None) -> list[float]:
-        """In Event Mode: new discrete states until converged, Continuous-Time Mode, the
-        states read again where they changed (always after initialization)."""
-        f = self.fmu
-        changed = x is None
-        for _ in range(MAX_EVENT_ITERATIONS):
-            if self.v3:
-                more, stop, _, values, timed, te = f.updateDiscreteStates()
-            else:
-                more, stop, _, values, timed, te = f.newDiscreteStates()
-            if stop:
-                raise FMUError(f"FMU '{self.name}' asked to terminate at t={t:.6g} s")
-            changed = changed or bool(values)
-            if not more:
-                break
-        else:
-            raise FMUError(
-                f"the event iteration at t={t:.6g} s did not converge in "
-                f"{MAX_EVENT_ITERATIONS} iterations"
-            )
-        f.enterContinuousTimeMode()
-        self.next_event = float(te) if timed else None
-        if self.next_event is not None and not math.isfinite(self.next_event):
-            self.next_event = None
-        self._at = None
-        self._cached = None
-        if changed:
-            x = self._get_x()
-        self.z = self._get_z()
-        return list(x)

@@ -48,9 +48,10 @@ def run_engines(text: str, base_dir: Path | str = ".") -> dict:
     return out
 
 
-def assert_same_runs(runs) -> None:
+def assert_same_runs(runs, c: bool = True) -> None:
     """Every engine: the interpreter's status, error, steps and samples (every float's
-    bits); the compiled engine ran in C."""
+    bits); the compiled engine ran in C (``c``), else (a monolithic diagram whose state
+    events the interpreter locates inside the step) interpreted, saying why."""
     ri = runs["interpreted"][1]
     a = np.frombuffer(ri.data).view(np.int64)
     for engine in ("python", "compiled"):
@@ -59,6 +60,9 @@ def assert_same_runs(runs) -> None:
         b = np.frombuffer(r.data).view(np.int64)
         assert a.shape == b.shape and np.array_equal(a, b), engine
     mc = runs["compiled"][0]
+    if not c:
+        assert mc.engine_used == "interpreted" and "inside monolithic steps" in mc.engine_note
+        return
     assert mc.engine_used == "c", mc.engine_note
 
 
@@ -95,19 +99,19 @@ def test_ball_state_and_time_events_in_c_bit_identical(ball_dir, coupling, callb
     step [0.54, 0.56]) in C: the interpreter's bits; before the first bounce the exact
     flight (RK4 is exact on a quadratic), the gravity switched where the coupling says."""
     runs = run_engines(BALL.format(params="", h=0.02, stop=1.6, coupling=coupling), ball_dir)
-    assert_same_runs(runs)
+    assert_same_runs(runs, c=coupling == "cosimulation")
     rows = rows_of(runs["compiled"][1])
     cols = runs["compiled"][1].columns
     t, y, g = rows[:, 0], rows[:, cols.index("ball.h[0]")], rows[:, cols.index("ball.g_now[0]")]
     assert rows[-1, cols.index("ball.bounces[0]")] == 2.0
-    t_sw = T_SWITCH if coupling == "cosimulation" else 0.56  # split, or at the step's end
+    t_sw = T_SWITCH  # the step split at the time event, in both couplings
     before = rows[:, cols.index("ball.bounces[0]")] == 0.0
     want = [flight(0.0, 1.0, 0.0, t_sw, ti)[0] for ti in t[before]]
     np.testing.assert_allclose(y[before], want, rtol=0, atol=1e-12)
     assert g[np.isclose(t, 0.54)][0] == G1 and g[np.isclose(t, 0.56)][0] == G2
-    # only the bounces and the time event went back to Python: under cosimulation inside
-    # the step it splits (4), under monolithic found at the step's end (3)
-    assert callbacks == [2, 4 if coupling == "cosimulation" else 3, 2]
+    # cosimulation: C hands every step of a FMU with event indicators to Python, which
+    # locates the events (4); monolithic ran interpreted (no C, no callbacks)
+    assert callbacks == ([4] * 80 if coupling == "cosimulation" else [])
 
 
 @pytest.mark.parametrize("coupling", ["monolithic", "cosimulation"])
@@ -116,12 +120,15 @@ def test_step_event_of_completed_integrator_step_in_c(ball_dir, coupling, callba
     (in Python) after the first step ending at or after step_event_at = 0.3 s."""
     params = ", parameters: {step_event_at: 0.3}"
     runs = run_engines(BALL.format(params=params, h=0.01, stop=0.4, coupling=coupling), ball_dir)
-    assert_same_runs(runs)
+    assert_same_runs(runs, c=coupling == "cosimulation")
     r = runs["compiled"][1]
     rows = rows_of(r)
     n = rows[:, r.columns.index("ball.step_events[0]")]
     assert n[-1] == 1.0 and rows[np.argmax(n > 0), 0] == rows[rows[:, 0] >= 0.3][0, 0]
-    assert callbacks == [1]
+    if coupling == "cosimulation":  # the steps (4) and the step event's iteration (1)
+        assert sorted(set(callbacks)) == [1, 4] and callbacks.count(1) == 1
+    else:
+        assert callbacks == []
 
 
 FLAGSHIP = """
@@ -234,10 +241,12 @@ def test_an_error_in_the_python_event_iteration_is_raised_as_it_was(ball_dir, mo
         return orig(self, t, x, u, what, point)
 
     monkeypatch.setattr(_Instance, "event", failing)
-    runs = run_engines(BALL.format(params="", h=0.01, stop=1.0, coupling="monolithic"), ball_dir)
+    text = BALL.format(params="", h=0.01, stop=1.0, coupling="cosimulation")
+    runs = run_engines(text, ball_dir)
     assert_same_runs(runs)
     r = runs["compiled"][1]
-    assert r.status == "failed" and "a state event at t=0.46 s failed on purpose" in r.error
+    # the bounce at 0.4515 s, located inside the step [0.45, 0.46]
+    assert r.status == "failed" and "state event at t=0.451524 s failed on purpose" in r.error
     assert len(rows_of(r)) == 46
 
 
@@ -279,7 +288,7 @@ def test_c_makes_the_same_fmi_calls_with_the_same_skips(counting_dir, coupling):
     the C run's log is the interpreter's, so C made as many of each call (it skipped the
     unchanged time, states and inputs, and reused the outputs, where Python does)."""
     runs = run_engines(COUNTED.format(coupling=coupling), counting_dir)
-    assert_same_runs(runs)
+    assert_same_runs(runs, c=coupling == "cosimulation")
     r = runs["compiled"][1]
     assert r.status == "failed" and "fmi2GetDerivatives returned status 3" in r.error
     line = next(ln for ln in r.error.splitlines() if "calls: " in ln)
@@ -315,7 +324,7 @@ def test_fmi3_ball_events_in_c_bit_identical(ball3_dir, coupling, callbacks):
     """The FMI 3.0 ball: fmi3CompletedIntegratorStep and fmi3GetEventIndicators in C, the
     events' fmi3UpdateDiscreteStates iteration in Python; the interpreter's bits."""
     runs = run_engines(BALL.format(params="", h=0.02, stop=1.6, coupling=coupling), ball3_dir)
-    assert_same_runs(runs)
+    assert_same_runs(runs, c=coupling == "cosimulation")
     r = runs["compiled"][1]
     assert rows_of(r)[-1, r.columns.index("ball.bounces[0]")] == 2.0
-    assert callbacks == [2, 4 if coupling == "cosimulation" else 3, 2]
+    assert callbacks == ([4] * 80 if coupling == "cosimulation" else [])

@@ -119,11 +119,10 @@ def exact_ball(ts: np.ndarray, stop: float) -> tuple[np.ndarray, list[float]]:
 
 
 def test_ball_bounce_times_and_trajectory_converge_with_h(ball_dir):
-    """State events are handled at the end of their step: the first bounce comes up to one
-    step late, the second (after a late first one: more speed, a longer flight) within a few
-    steps, and away from the bounces the height's error is O(h): below 20 h (m/s times s),
-    shrinking with h (not monotonically: where a bounce falls on the grid matters)."""
-    errs = []
+    """State events are located inside their step (cosim.engine.events): at every step the
+    bounces are the analytic ones and h(t) is the exact flight to 1e-10 m (RK4 is exact on
+    the quadratic flight, the bounce times found to 1e-12 s); the bounce shows at the first
+    row after it."""
     for h in (0.016, 0.0032, 0.00064):  # 0.55 (the time event) is no communication point
         res = ball(ball_dir, h, 1.6, "cosimulation")
         exact, bounces = exact_ball(res.time, 1.6)
@@ -131,13 +130,10 @@ def test_ball_bounce_times_and_trajectory_converge_with_h(ball_dir):
         n = res["ball.bounces[0]"]
         seen = [res.time[i] for i in range(1, len(n)) if n[i] > n[i - 1]]
         assert len(seen) == 2
-        assert 0.0 <= seen[0] - bounces[0] <= h * (1 + 1e-9)
-        assert abs(seen[1] - bounces[1]) <= 6 * h
-        far = np.all([np.abs(res.time - tb) > 6 * h for tb in bounces], axis=0)
-        err = np.max(np.abs(res["ball.h[0]"] - exact)[far])
-        assert err < 20 * h, (h, err)
-        errs.append(err)
-    assert errs[2] < errs[0] / 10, errs
+        for s, tb in zip(seen, bounces):
+            assert 0.0 <= s - tb <= h * (1 + 1e-9)
+        err = np.max(np.abs(res["ball.h[0]"] - exact))
+        assert err < 1e-10, (h, err)
 
 
 def test_time_event_at_its_time_under_cosimulation(ball_dir):
@@ -156,17 +152,17 @@ def test_time_event_at_its_time_under_cosimulation(ball_dir):
     assert g[np.isclose(t, 0.54)][0] == G1 and g[np.isclose(t, 0.56)][0] == G2
 
 
-def test_time_event_under_monolithic_comes_at_the_end_of_its_step(ball_dir):
-    """Monolithic: the switch is handled at the end of the step that holds 0.55 s (0.56 s),
-    the stated lag: the flight is the exact one with the switch at 0.56."""
+def test_time_event_under_monolithic_at_its_time(ball_dir):
+    """Monolithic: the step of the diagram is split at 0.55 s too (cosim.engine.coupling):
+    the flight is the exact one with the switch at 0.55, not at the step's end 0.56."""
     h = 0.02
     res = ball(ball_dir, h, 1.2, "monolithic")
     t, y, v = res.time, res["ball.h[0]"], res["ball.v[0]"]
     kb = int(np.argmax(res["ball.bounces[0]"] > 0))
     after = (t > t[kb]) & (res["ball.bounces[0]"] == 1.0)
-    want = [flight(t[kb], y[kb], v[kb], 0.56, ti) for ti in t[after]]
+    want = [flight(t[kb], y[kb], v[kb], T_SWITCH, ti) for ti in t[after]]
     np.testing.assert_allclose(y[after], [w[0] for w in want], rtol=0, atol=1e-12)
-    wrong = [flight(t[kb], y[kb], v[kb], T_SWITCH, ti)[0] for ti in t[after]]
+    wrong = [flight(t[kb], y[kb], v[kb], 0.56, ti)[0] for ti in t[after]]
     assert np.max(np.abs(y[after] - wrong)) > 1e-4
 
 
@@ -195,7 +191,9 @@ def test_ball_against_fmpy_cvode(ball_dir):
 def test_ball_engines_bit_identical(ball_dir, coupling):
     runs = [ball(ball_dir, 0.01, 1.6, coupling, engine=e) for e in ("interpreted", "python")]
     runs.append(ball(ball_dir, 0.01, 1.6, coupling, engine="compiled"))
-    assert runs[2].run["engine"] == "c"  # its FMI calls in C (cosim.compiled.me_code)
+    # its FMI calls in C (cosim.compiled.me_code); monolithic: events located by the
+    # interpreter inside the diagram's step
+    assert runs[2].run["engine"] == ("c" if coupling == "cosimulation" else "interpreted")
     assert runs[0].run["engine"] == "interpreted"
     for r in runs[1:]:
         assert np.array_equal(r.data, runs[0].data)

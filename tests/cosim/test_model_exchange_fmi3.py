@@ -95,25 +95,20 @@ def test_ball3_fmu_is_valid(balls):
 
 
 def test_ball3_state_events_at_the_analytic_bounce_times(balls):
-    """fmi3GetEventIndicators' sign change after a step runs fmi3EnterEventMode and
-    fmi3UpdateDiscreteStates, whose valuesOfContinuousStatesChanged makes the block read the
-    reset states: the first bounce comes up to one step after the analytic one, the second
-    within a few steps, and away from the bounces h is within 20 h of the exact flight,
-    shrinking with h."""
-    errs = []
+    """fmi3GetEventIndicators' sign change inside a step is located there (to 1e-12 s),
+    fmi3EnterEventMode and fmi3UpdateDiscreteStates run, and valuesOfContinuousStatesChanged
+    makes the block read the reset states: h(t) is the exact flight to 1e-10 m at every h,
+    each bounce seen at the first row after it."""
     for h in (0.016, 0.0032, 0.00064):
         res = ball(balls, h, 1.6, "cosimulation")
         exact, bounces = exact_ball(res.time, 1.6)
         seen = bounce_rows(res)
         assert len(bounces) == len(seen) == 2
-        assert 0.0 <= seen[0] - bounces[0] <= h * (1 + 1e-9)
-        assert abs(seen[1] - bounces[1]) <= 6 * h
+        for s, tb in zip(seen, bounces):
+            assert 0.0 <= s - tb <= h * (1 + 1e-9)
         assert np.all(res["ball.v[0]"][res.time == seen[0]] > 0)  # the reset was read
-        far = np.all([np.abs(res.time - tb) > 6 * h for tb in bounces], axis=0)
-        err = np.max(np.abs(res["ball.h[0]"] - exact)[far])
-        assert err < 20 * h, (h, err)
-        errs.append(err)
-    assert errs[2] < errs[0] / 10, errs
+        err = np.max(np.abs(res["ball.h[0]"] - exact))
+        assert err < 1e-10, (h, err)
 
 
 def test_ball3_time_event_at_its_time_under_cosimulation(balls):
@@ -131,17 +126,16 @@ def test_ball3_time_event_at_its_time_under_cosimulation(balls):
     assert g[np.isclose(t, 0.54)][0] == G1 and g[np.isclose(t, 0.56)][0] == G2
 
 
-def test_ball3_time_event_under_monolithic_one_step_late_at_most(balls):
-    """Monolithic: the time event is handled at the end of the step that holds it
-    (0.56 s for h = 0.02), the flight is the exact one with the switch there and not the
-    one with the switch at 0.55 s."""
+def test_ball3_time_event_under_monolithic_at_its_time(balls):
+    """Monolithic: the diagram's step is split at the time event (0.55 s, inside the step
+    [0.54, 0.56]): the flight is the exact one with the switch at 0.55 s, not at 0.56 s."""
     res = ball(balls, 0.02, 1.2, "monolithic")
     t, y, v = res.time, res["ball.h[0]"], res["ball.v[0]"]
     kb = int(np.argmax(res["ball.bounces[0]"] > 0))
     after = (t > t[kb]) & (res["ball.bounces[0]"] == 1.0)
-    want = [flight(t[kb], y[kb], v[kb], 0.56, ti)[0] for ti in t[after]]
+    want = [flight(t[kb], y[kb], v[kb], T_SWITCH, ti)[0] for ti in t[after]]
     np.testing.assert_allclose(y[after], want, rtol=0, atol=1e-12)
-    wrong = [flight(t[kb], y[kb], v[kb], T_SWITCH, ti)[0] for ti in t[after]]
+    wrong = [flight(t[kb], y[kb], v[kb], 0.56, ti)[0] for ti in t[after]]
     assert np.max(np.abs(y[after] - wrong)) > 1e-4
     g = res["ball.g_now[0]"]
     assert g[np.isclose(t, 0.54)][0] == G1 and g[np.isclose(t, 0.56)][0] == G2
