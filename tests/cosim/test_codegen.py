@@ -46,9 +46,21 @@ def run_both(sc, engines=("interpreted", "compiled")):
     return out
 
 
-@pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
-def test_every_shipped_scenario_compiles_to_the_interpreters_bits(path):
-    short = "paper" in path.parts or "delay" in path.parts  # long runs: their first 1.5 s
+#: one scenario of each kind, their first 1.5 s, in the quick suite; every shipped scenario,
+#: long ones whole, under the ``slow`` marker (CI runs both: .ci/run)
+QUICK = ("demo/msd_pd.yaml", "architectures/peb.yaml", "delay/dfr_20ms.yaml", "paper/proposed.yaml")
+
+
+def _scenario_params() -> list:
+    quick = [pytest.param(ROOT / "scenarios" / q, True, id=f"quick-{Path(q).stem}") for q in QUICK]
+    every = [pytest.param(p, False, id=p.stem, marks=pytest.mark.slow) for p in SCENARIOS]
+    return quick + every
+
+
+@pytest.mark.parametrize(("path", "quick"), _scenario_params())
+def test_every_shipped_scenario_compiles_to_the_interpreters_bits(path, quick):
+    # long runs (and the quick suite's): their first 1.5 s
+    short = quick or "paper" in path.parts or "delay" in path.parts
     sc = api.load(path, ["solver.stop=1.5"] if short else None)
     runs = run_both(sc, ("interpreted", "python", "compiled"))
     _, ri = runs["interpreted"]
