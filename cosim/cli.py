@@ -100,7 +100,11 @@ def cmd_validate(args) -> int:
     )
     for note in dg.scenario.notes:  # an FMU's native code from outside the scenario's folder
         print(terminal_safe(f"  note: {note}"))
-    for note in dg.notes:  # file:line: note: a declared feedthrough wider than the code reads
+    from cosim.engine.assumed import assumption_notes
+
+    # file:line: note: a declared feedthrough wider than the code reads; an FMU's outputs
+    # without declared dependencies, with what a probe at the first communication point shows
+    for note in [*dg.notes, *assumption_notes(dg)]:
         print(terminal_safe(f"  {note}"))
     return 0
 

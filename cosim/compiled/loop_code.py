@@ -101,8 +101,13 @@ def emit_loop(gen, li: int, loop, t: Sym) -> None:
     L(f"{pre}nev += 1")
     L(f"if {pre}col >= 0:")
     P.indent = base + 2
+    # engine.linalg.fd_column: where G did not move at all, the column of -I exactly
+    L(f"if {' and '.join(f'{g[i]} == {pre}gb{i}' for i in range(n))}:")
+    unit = ", ".join(f"-1.0 if {pre}col == {i} else 0.0" for i in range(n))
+    L(f"{pre}cols.append(({unit},))", base + 3)
+    L("else:")
     col = ", ".join(f"({R[i]} - {pre}rb{i}) / {pre}dzj" for i in range(n))
-    L(f"{pre}cols.append(({col},))")
+    L(f"{pre}cols.append(({col},))", base + 3)
     L(f"{pre}col += 1")
     L(f"if {pre}col < {n}:")
     zb = [f"{pre}zb{i}" for i in range(n)]
@@ -144,6 +149,7 @@ def emit_loop(gen, li: int, loop, t: Sym) -> None:
         L(f"{tup(zb)} = {tup(Z)}")
         L(f"{', '.join(f'{pre}rb{i}' for i in range(n))}, = {rs},")
         L(f"{pre}normb = {pre}norm")
+        L(f"{tup([f'{pre}gb{i}' for i in range(n)])} = {tup(g)}")
         L(f"{pre}cols = []")
         L(f"{pre}col = 0")
         L(f"{pre}dzj = 1e-07 * max(1.0, abs({Z[0]}))")
@@ -172,7 +178,12 @@ def emit_loop(gen, li: int, loop, t: Sym) -> None:
     for i in range(n):
         L(f"{pre}pd{i} = -({dot(J[i], R)})")
     L(f"{pre}prev = True")
-    L(f"{tup(Z)} = {tup([f'{Z[i]} + {pre}pd{i}' for i in range(n)])}")
+    # engine.linalg.newton_point: with Ji exactly -I, G(z) itself
+    minus_i = [f"{J[i][k]} == {-1.0 if i == k else 0.0!r}" for i in range(n) for k in range(n)]
+    L(f"if {' and '.join(minus_i)}:")
+    L(f"{tup(Z)} = {tup(g)}", base + 2)
+    L("else:")
+    L(f"{tup(Z)} = {tup([f'{Z[i]} + {pre}pd{i}' for i in range(n)])}", base + 2)
     L(f"if {pre}it >= {maxit}:")
     L(f"_loop_fail({li}, t, {pre}norm)", base + 2)
     P.indent = base

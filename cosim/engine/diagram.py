@@ -17,6 +17,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from cosim.engine.assumed import loop_hint, settle
 from cosim.engine.block import Block, ExternalStateBlock, Params, ParamValueError, Port
 from cosim.engine.coupling import held_in_loop
 from cosim.engine.dependencies import feedthrough_messages
@@ -213,7 +214,7 @@ def build_diagram(sc: Scenario) -> Diagram:
     if problems:
         raise ScenarioError(problems)
     dg = Diagram(sc, nodes, wires, notes=notes)
-    loops = find_loops(dg)
+    loops = settle(dg, find_loops)  # an FMU's assumed dependencies: probed
     dg.loops = loops
     if loops and sc.solver.loops.mode == "error":
         raise AlgebraicLoopError([_loop_problem(dg, loop) for loop in loops])
@@ -632,6 +633,6 @@ def _loop_problem(dg: Diagram, loop) -> Problem:
     msg = (
         "algebraic loop: " + "; ".join(steps) + ". Break it by marking one of these "
         "connections 'delayed: true' (one communication step late), or let the master solve "
-        "it at each step with solver: {loops: {mode: iterate}}"
+        "it at each step with solver: {loops: {mode: iterate}}" + loop_hint(dg, loop)
     )
     return Problem("algebraic-loop", msg, loc)

@@ -40,3 +40,26 @@ def broyden_update(Ji: list[list[float]], dz: list[float], dr: list[float]) -> l
         return Ji
     u = [(a - b) / den for a, b in zip(dz, Jdr)]
     return [[Ji[i][j] + u[i] * dzJ[j] for j in range(n)] for i in range(n)]
+
+
+def fd_column(gp: list[float], zp: list[float], g: list[float], r: list[float], dz: float,
+              j: int) -> list[float]:  # fmt: skip
+    """Column ``j`` of the finite-difference Jacobian of the loop residual ``G(z) - z``:
+    ``((G(zp) - zp) - r) / dz`` for the step ``dz`` in unknown ``j``, where ``r`` is the
+    residual at the base point and ``g`` its ``G``. Where ``G`` did not move at all (bit for
+    bit: the loop's outputs do not depend on that unknown, as a co-simulation FMU's outputs
+    at a communication point do not on its inputs), the column is exactly ``-e_j``."""
+    if gp == g:
+        return [-1.0 if i == j else 0.0 for i in range(len(g))]
+    return [((a - zi) - b) / dz for a, zi, b in zip(gp, zp, r)]
+
+
+def newton_point(Ji: list[list[float]], z: list[float], dz: list[float], g: list[float]) -> list:
+    """The next iterate ``z + dz`` of the Newton step ``dz = -Ji r``; where ``Ji`` is exactly
+    ``-I`` (``G`` does not move with ``z``: a loop that is not there) the step lands on ``G(z)``
+    and ``G(z)`` itself is taken, bit for bit, not ``z + (G(z) - z)`` rounded: iterating a
+    false loop then gives the values of the run without it."""
+    n = len(z)
+    if all(Ji[i][k] == (-1.0 if i == k else 0.0) for i in range(n) for k in range(n)):
+        return list(g)
+    return [zi + d for zi, d in zip(z, dz)]

@@ -46,7 +46,7 @@ from cosim.engine.block import ExternalStateBlock
 from cosim.engine.culprits import RunTerminated, find_culprit, own_error, raise_nonfinite
 from cosim.engine.diagram import Diagram
 from cosim.engine.interrupts import InterruptGuard, describe_interrupt
-from cosim.engine.linalg import broyden_update, solve_inverse
+from cosim.engine.linalg import broyden_update, fd_column, newton_point, solve_inverse
 from cosim.engine.schedule import Loop, compile_diagram
 from cosim.engine.symbolic import dot
 from cosim.errors import (
@@ -219,7 +219,7 @@ class Master:
                 continue
             if loop.jac_inv is None or norm > 0.5 * last_norm:
                 # not contracting fast enough: a fresh finite-difference Jacobian
-                loop.jac_inv = self._jacobian_inverse(loop, z, r, t, X)
+                loop.jac_inv = self._jacobian_inverse(loop, z, r, t, X, g)
                 loop.jacobians += 1
                 prev = None
                 if loop.jac_inv is None:
@@ -239,7 +239,7 @@ class Master:
             Ji = loop.jac_inv
             dz = [-dot(row, r) for row in Ji]
             prev = (z, r, dz)
-            z = [zi + d for zi, d in zip(z, dz)]
+            z = newton_point(Ji, z, dz, g)
         raise LoopConvergenceError(
             t,
             loop.names,
@@ -249,16 +249,14 @@ class Master:
             "with a delayed connection.",
         )
 
-    def _jacobian_inverse(self, loop, z, r, t, X):
+    def _jacobian_inverse(self, loop, z, r, t, X, g):
         n = len(z)
         cols = []
         for j in range(n):
             dz = 1e-7 * max(1.0, abs(z[j]))
             zp = z[:]
             zp[j] += dz
-            gp = self._loop_G(loop, zp, t, X)
-            rp = [gi - zi for gi, zi in zip(gp, zp)]
-            cols.append([(a - b) / dz for a, b in zip(rp, r)])
+            cols.append(fd_column(self._loop_G(loop, zp, t, X), zp, g, r, dz, j))
         J = [[cols[j][i] for j in range(n)] for i in range(n)]
         return solve_inverse(J)
 

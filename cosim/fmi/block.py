@@ -101,6 +101,14 @@ class FMUBlock(ExternalStateBlock):
             "derivative, unit of the output per s) or {port: [output, order]} (mapping)",
             "any",
         ),
+        Param(
+            "probe_feedthrough",
+            False,
+            "take the output dependencies the model description leaves out from a probe at "
+            "the first communication point (an output that changes with an input set before "
+            "any step depends on it); feedthrough: still wins",
+            "bool",
+        ),
     )
 
     def __init__(self) -> None:
@@ -108,6 +116,9 @@ class FMUBlock(ExternalStateBlock):
         self.inputs = ()
         self.outputs = ()
         self._parameters: dict[str, Any] = {}  # parameters: (start values), by name
+        #: output ports whose dependencies the FMU leaves out and feedthrough: does not give:
+        #: taken as every input (cosim.engine.assumed probes them where that makes a loop)
+        self.assumed: tuple[str, ...] = ()
 
     def check_params(self, p: Params) -> list[str]:
         out = []
@@ -152,10 +163,20 @@ class FMUBlock(ExternalStateBlock):
         bad += apply_feedthrough(info, dict(p.feedthrough or {}))
         if bad:
             return bad
+        self.assumed = tuple(n for n, ft in info.feedthrough.items() if ft is None)
+        self.name = name
 
         # an unwired input holds its start value: the scenario's, else the model description's
         self._parameters = dict(p.parameters or {})
         self.inputs = input_ports(info, self._parameters)
+
+        self._make_outputs()
+        self.can_get_set_state = self.info.can_get_set_state
+        return check_start_values(self.info, dict(p.parameters or {}), "parameters")
+
+    def _make_outputs(self) -> None:
+        """The output ports, with their feedthrough from ``info.feedthrough``."""
+        info = self.info
 
         def names(vs):
             return ", ".join(info.label(v) for v in vs)
@@ -173,9 +194,28 @@ class FMUBlock(ExternalStateBlock):
             )
             for n, src, k in info.derivatives
         )
-        self.can_get_set_state = self.info.can_get_set_state
-        self.name = name
-        return check_start_values(self.info, dict(p.parameters or {}), "parameters")
+
+    def probe(self, p: Params, given: dict[str, Any], t0: float) -> dict[str, tuple[str, ...]]:
+        """The inputs each output port changes with at the first communication point ``t0``,
+        from a short-lived instance (:func:`cosim.fmi.probe.probe_dependencies`); raises
+        :class:`~cosim.errors.FMUError` where the FMU cannot be probed."""
+        from cosim.fmi.probe import probe_dependencies
+
+        try:
+            return probe_dependencies(self.info, self.name, p, dict(given or {}), t0, self.inputs)
+        except FMUError:
+            raise
+        except Exception as e:  # an instantiation that fmpy refuses, a crash of the FMU
+            raise FMUError(f"{type(e).__name__}: {e}") from None
+
+    def declare(self, deps: dict[str, tuple[str, ...]]) -> None:
+        """Take ``deps`` (output port -> input ports) as the dependencies of the outputs
+        that had none declared (``probe_feedthrough: true``)."""
+        for n in self.assumed:
+            if n in deps:
+                self.info.feedthrough[n] = tuple(deps[n])
+        self.assumed = tuple(n for n in self.assumed if n not in deps)
+        self._make_outputs()
 
     def check_initial(self, given: dict[str, Any]) -> list[str]:
         """Problems with ``initial:`` start values (by port or variable name). Those of
