@@ -43,6 +43,7 @@ from typing import Any
 
 from cosim.compiled.fmu_code import _REAL, ERR_FMU, SLOTS, FMUCall, _address
 from cosim.compiled.fmu_code import C_HEADER as C_HEADER_FMU
+from cosim.engine.culprits import RunTerminated
 from cosim.engine.symbolic import Sym
 from cosim.errors import FMUError
 from cosim.fmi.handle import _checked, fmu_error
@@ -139,7 +140,8 @@ class MECall(FMUCall):
             outs = [f"mr_[{i}]" for i in range(nx)]
         elif method == "step":
             n = int(self.params.substeps)
-            sz = f"{self.n_fmu}, {self.nz}"
+            alone = int(self.block.steps_alone(self.params))  # integrator cvode: Python's
+            sz = f"{self.n_fmu}, {self.nz}, {alone}"
             call = f"cm_step({head}, {sz}, mx_, mu_, {t}, {args[1]}, {n}L, {j}, mr_, E, EI)"
             outs = [f"mr_[{i}]" for i in range(nx)]
         else:
@@ -194,7 +196,7 @@ class MECall(FMUCall):
             vrs.append(gr.vr)
         n_d = self._layout()[4] + self.nx + self.n_in
         D = (ctypes.c_double * max(1, n_d))()
-        L = (ctypes.c_long * 4)()
+        L = (ctypes.c_long * 5)()
         self.buffers = (D, L)
         self.from_python()
         a = SLOTS * self.index
@@ -251,6 +253,7 @@ class MECall(FMUCall):
         D[z : z + self.nz] = zs
         L[3] = int(inst.next_event is not None)
         D[1] = inst.next_event if inst.next_event is not None else 0.0
+        L[4] = int(inst.terminated() is not None)  # a request to end the run, kept
 
     def called_back(self, kind: int, t: float, h: float) -> int:
         """The callback: the event iteration of event ``kind`` at ``t`` (s), or (``STEP``)
@@ -268,7 +271,7 @@ class MECall(FMUCall):
                 x = list(inst._at[1])
                 u = inst._last_in
                 what = f"{EVENTS[kind]} at t={t:.6g} s"
-                xn = inst.event(t, x, u, what, point=False)
+                xn = inst.event(t, x, u, what, point=False, at_point=True)  # after_step's
             self.from_python()
             D[xio : xio + self.nx] = [float(v) for v in xn]
             return 0
@@ -292,9 +295,13 @@ class MECall(FMUCall):
         inst = self.block._live()
         what, status, t, phase = int(E[2]), int(E[3]), E[4], int(E[5])
         v = 3 if self.v3 else 2
-        if what == TERMINATE:
-            inner: Exception = FMUError(f"FMU '{inst.name}' asked to terminate at t={t:.6g} s")
-        elif what == COMPLETED:  # fmpy's own call: its exception
+        if what == TERMINATE:  # the kept request, or CompletedIntegratorStep's (as Python's)
+            req = inst.terminated()
+            if req is None:
+                flag = f"fmi{v}CompletedIntegratorStep set terminateSimulation"
+                req = RunTerminated(inst.name, t, inst.stop_reason(inst._mark, flag))
+            raise req
+        if what == COMPLETED:  # fmpy's own call: its exception
             from fmpy.fmi1 import FMICallException
 
             inner = FMICallException(function=f"fmi{v}CompletedIntegratorStep", status=status)
@@ -376,8 +383,10 @@ C_HEADER = r"""
    references, [11] D: time last set, nextEventTime, the states last set (nx), the inputs
    last set (n_in), the cached outputs (n_out), the indicators after the last step (nz), the
    states to and from a callback (nx) and its inputs (n_in); [12] L: states set, inputs set,
-   outputs read since the last change, nextEventTime defined. As cosim.fmi.model_exchange's
-   _Instance: point, derivatives, outputs, after_step; the block's step. */
+   outputs read since the last change, nextEventTime defined, a request to end the run kept
+   (the point it was made at is read, nothing is set, the next step raises it). As
+   cosim.fmi.model_exchange's _Instance: point, derivatives, outputs, after_step; the
+   block's step. */
 typedef int (*cm_time_t)(void *, double);
 typedef int (*cm_vec_t)(void *, double *, size_t);
 typedef int (*cm2_cis_t)(void *, int, int *, int *);
@@ -396,6 +405,7 @@ static int cm_point(void **F, int v3, int nx, int ni, const double *x, const dou
     long *L = (long *)F[12];
     int same = L[0] && D[0] == t;
     for (int i = 0; same && i < nx; i++) same = ax[i] == x[i];
+    if (!same && L[4]) return cm_fail(E, EI, j, 7, 0, t, phase); /* asked to end the run */
     if (!same) {
         int s = ((cm_time_t)F[1])(F[0], t);
         if (s > 1) return cm_fail(E, EI, j, 0, s, t, phase);
@@ -406,6 +416,7 @@ static int cm_point(void **F, int v3, int nx, int ni, const double *x, const dou
         L[0] = 1;
         L[2] = 0;
     }
+    if (L[4]) return 0; /* after a request to end the run: the getters only */
     if (L[1]) { /* an unchanged input is not set again (the handle's u == _last_in) */
         int i = 0;
         while (i < ni && u[i] == last[i]) i++;
@@ -424,6 +435,7 @@ static int cm_point(void **F, int v3, int nx, int ni, const double *x, const dou
 
 static int cm_deriv(void **F, int v3, int nx, int ni, const double *x, const double *u,
                     double t, long j, int phase, double *dx, double *E, long *EI) {
+    if (((long *)F[12])[4]) return cm_fail(E, EI, j, 7, 0, t, phase); /* the kept request */
     if (cm_point(F, v3, nx, ni, x, u, t, j, phase, E, EI)) return 1;
     int s = ((cm_vec_t)F[4])(F[0], dx, (size_t)nx);
     if (s > 1) return cm_fail(E, EI, j, 3, s, t, phase);
@@ -463,6 +475,7 @@ static int cm_python(void **F, int nx, int ni, int no, int nz, int kind, double 
 
 static int cm_after(void **F, int v3, int nx, int ni, int no, int nz, const double *x,
                     const double *u, double t, long j, double *xr, double *E, long *EI) {
+    if (((long *)F[12])[4]) return cm_fail(E, EI, j, 7, 0, t, 2); /* the kept request */
     if (cm_point(F, v3, nx, ni, x, u, t, j, 2, E, EI)) return 1;
     double *D = (double *)F[11], *z = D + 2 + nx + ni + no;
     long *L = (long *)F[12];
@@ -495,14 +508,16 @@ static int cm_after(void **F, int v3, int nx, int ni, int no, int nz, const doub
 }
 
 /* the block's step: cosim.engine.block.rk4 where no event can be inside (no indicators, no
-   time event before the end), else Python's (cosim.fmi.me_events.block_step) */
-static int cm_step(void **F, int v3, int nx, int ni, int no, int nz, const double *x,
-                   const double *u, double t, double h, long n, long j, double *xr, double *E,
-                   long *EI) {
+   time event before the end), else Python's (cosim.fmi.me_events.block_step; alone: the
+   block integrates itself, integrator cvode) */
+static int cm_step(void **F, int v3, int nx, int ni, int no, int nz, int alone,
+                   const double *x, const double *u, double t, double h, long n, long j,
+                   double *xr, double *E, long *EI) {
     double *D = (double *)F[11];
     long *L = (long *)F[12];
     double end = t + h;
-    if (nz > 0 || (L[3] && !cm_reached(D[1], end))) { /* events located in Python */
+    if (L[4]) return cm_fail(E, EI, j, 7, 0, t, 0); /* the kept request to end the run */
+    if (alone || nz > 0 || (L[3] && !cm_reached(D[1], end))) { /* events located in Python */
         double *xio = D + 2 + nx + ni + no + nz;
         memcpy(xio, x, (size_t)nx * sizeof(double));
         memcpy(xio + nx, u, (size_t)ni * sizeof(double));

@@ -29,7 +29,9 @@
 
 A Model Exchange FMU (``fmu_model_exchange``) is a continuous block whose state the engine
 owns: it joins the monolithic RK4 as a native plant does (``auto`` counts it as native), and
-steps alone by RK4 under ``cosimulation``. Events (:mod:`cosim.engine.events`): under
+steps alone by RK4 under ``cosimulation``. With ``integrator: cvode`` it integrates itself
+(CVode, :mod:`cosim.fmi.me_cvode`) in both couplings: under ``monolithic`` it is sampled
+and held as an FMU (:func:`steps_alone`). Events (:mod:`cosim.engine.events`): under
 ``monolithic`` the step of the whole ODE is split at a joined block's time events
 (``next_event_time``) and state events (``zero_crossings`` changing sign, located by
 re-integrating the joined blocks from the step's start, the stages' output passes included,
@@ -78,9 +80,10 @@ def plan(
 ) -> MonolithicPlan:
     """The monolithic plan of a compiled diagram (``stepping``: the blocks with a state, in
     the interpreter's order; ``schedule``: the output pass)."""
-    joined = [b for b in stepping if isinstance(blocks[b], ContinuousBlock)]
+    alone = {b for b in stepping if steps_alone(blocks[b], params[b])}
+    joined = [b for b in stepping if isinstance(blocks[b], ContinuousBlock) and b not in alone]
     sampled = [b for b in stepping if b not in joined]  # discrete blocks, FMUs
-    held = {b for b in sampled if isinstance(blocks[b], ExternalStateBlock)}
+    held = {b for b in sampled if isinstance(blocks[b], ExternalStateBlock) or b in alone}
     stage_schedule = [it for it in schedule if not (it.__class__ is int and it in held)]
     substeps = max((int(getattr(params[b], "substeps", 1)) for b in joined), default=1)
     crossing = [b for b in joined if blocks[b].zero_crossing_count(params[b]) > 0]
@@ -88,13 +91,25 @@ def plan(
     return MonolithicPlan(joined, sampled, held, stage_schedule, substeps, crossing, timed)
 
 
+def steps_alone(block: Any, p: Any) -> bool:
+    """Whether a continuous ``block`` with parameters ``p`` integrates itself over a
+    communication step (a Model Exchange FMU with ``integrator: cvode``): under
+    ``monolithic`` it is sampled and held as an FMU is, not joined to the RK4."""
+    alone = getattr(block, "steps_alone", None)
+    return bool(alone(p)) if alone is not None else False
+
+
 def held_in_loop(dg) -> list[str]:
     """Names of the FMUs inside algebraic loops of diagram ``dg`` (monolithic cannot hold
-    them)."""
+    them), the Model Exchange FMUs that step alone included."""
     out = []
     for loop in dg.loops:
         for name, _ in loop:
-            if isinstance(dg.nodes[name].block, ExternalStateBlock) and name not in out:
+            node = dg.nodes[name]
+            held = isinstance(node.block, ExternalStateBlock) or steps_alone(
+                node.block, node.params
+            )
+            if held and name not in out:
                 out.append(name)
     return out
 

@@ -25,11 +25,11 @@ class RunTerminated(CosimError):
         return {"block": self.block, "time": self.t, "reason": self.reason}
 
     @staticmethod
-    def pending(X: list, external: list[int]) -> RunTerminated | None:
-        """The request to end the run that an FMU block (of ``external``, states ``X``:
-        their handles) made at the run's last step, which no later step acted on."""
-        for b in external:
-            req = getattr(X[b], "terminated", lambda: None)()
+    def pending(holders: list) -> RunTerminated | None:
+        """The request to end the run made at the run's last step, which no later step acted
+        on, by one of ``holders`` (FMU handles, Model Exchange blocks: their ``terminated()``)."""
+        for h in holders:
+            req = getattr(h, "terminated", lambda: None)()
             if req is not None:
                 return req
         return None

@@ -560,7 +560,8 @@ class Master:
                     flush()
             finally:
                 guard.close()
-            req = RunTerminated.pending(X, external) if status == "complete" else None
+            ends = [X[b] for b in external] + [blocks[b] for b in after]  # handles, ME blocks
+            req = RunTerminated.pending(ends) if status == "complete" else None
             if req is not None:  # a request at the last step: the run ended there anyway
                 status, self.terminated = "terminated", req.record()
             for b, blk in enumerate(blocks):

@@ -117,6 +117,8 @@ class SolverSpec:
     isolation: str = "auto"
     #: s, or None: the longest an FMU call may take under isolation before the run fails
     fmu_timeout: float | None = None
+    #: 1, or None: the relative tolerance FMUs are told at initialization (toleranceDefined)
+    tolerance: float | None = None
 
     def where(self, key: str) -> Location:
         """Location of ``solver.<key>``, or of the solver section where not given."""
@@ -130,7 +132,8 @@ class MetricSpec:
     signals: list[SignalRef]
     loc: Location
     band: tuple[float, float] | None = None  # fraction_outside: [lo, hi] (signal's units)
-    window: tuple[float, float] | None = None  # s: the recorded rows with t0 <= t <= t1
+    window: tuple[float, float] | None = None  # s: t0 <= t <= t1 (t1 inf: to the end)
+    weight: str = "time"  # rmse, mean, fraction_outside: over time, or "samples" (sum / N)
 
 
 @dataclass

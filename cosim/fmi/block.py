@@ -109,6 +109,14 @@ class FMUBlock(ExternalStateBlock):
             "any step depends on it); feedthrough: still wins",
             "bool",
         ),
+        Param(
+            "tolerance",
+            None,
+            "relative tolerance (1) the FMU's own solver is told at initialization "
+            "(fmi2SetupExperiment / fmi3EnterInitializationMode, toleranceDefined); null: "
+            "solver.tolerance, and none where that is null too",
+            "any",
+        ),
     )
 
     def __init__(self) -> None:
@@ -129,6 +137,11 @@ class FMUBlock(ExternalStateBlock):
             )
         if p.fmi_version not in (2, 3):
             out.append(f"parameter 'fmi_version': expected 2 or 3, got {p.fmi_version}")
+        tol = getattr(p, "tolerance", None)  # (the Model Exchange block shares this check)
+        if tol is not None and not (
+            isinstance(tol, int | float) and not isinstance(tol, bool) and 0 < tol < 1
+        ):
+            out.append(f"parameter 'tolerance': expected a number in (0, 1) or null, got {tol!r}")
         if p.parameters is not None and not isinstance(p.parameters, dict):
             out.append("parameter 'parameters': expected a mapping of variable name -> value")
         if p.ports is not None and not (
@@ -229,7 +242,9 @@ class FMUBlock(ExternalStateBlock):
 
     def initial_state(self, p: Params, given: dict[str, Any]) -> FMUHandle:
         try:
-            return FMUHandle(self.info, self.name, p, dict(given or {}))
+            handle = FMUHandle(self.info, self.name, p, dict(given or {}))
+            handle.tolerance = p.tolerance  # told at initialization (FMUHandle.initialize)
+            return handle
         except FMUError:
             raise
         except Exception as e:

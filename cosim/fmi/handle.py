@@ -440,13 +440,16 @@ class FMUHandle:
                 for vr, val, typ in self._config:
                     self._set_start(vr, val, typ)
                 f.exitConfigurationMode()
+            # the tolerance the FMU's own solver and iterations use: toleranceDefined where
+            # given (solver.tolerance, a block's tolerance, a cvode block's rtol), else not
+            tol = getattr(self, "tolerance", None)
             if not v3:
-                f.setupExperiment(startTime=t0)
+                f.setupExperiment(tolerance=tol, startTime=t0)
             before, during = self._by_state(self._starts)
             for vr, val, typ in before:  # in the Instantiated state
                 self._set_start(vr, val, typ)
             if v3:
-                f.enterInitializationMode(startTime=t0)
+                f.enterInitializationMode(tolerance=tol, startTime=t0)
             else:
                 f.enterInitializationMode()
             for vr, val, typ in during:

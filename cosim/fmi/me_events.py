@@ -18,20 +18,55 @@ Each runs the event iteration (``EnterEventMode``, ``fmi2NewDiscreteStates`` /
 
 from __future__ import annotations
 
+import ctypes
 import math
 from typing import Any
 
 from cosim.engine import events
 from cosim.engine.block import Params, rk4
+from cosim.engine.culprits import RunTerminated
 from cosim.errors import FMUError
 from cosim.fmi.handle import fmu_error
 
 MAX_EVENT_ITERATIONS = 100  # NewDiscreteStates calls of one event before it is an error
 
 
+class _Stop(Exception):
+    """The FMU set terminateSimulation in its event iteration (``since``: the count of its log
+    messages when the iteration began, for the reason)."""
+
+    def __init__(self, message: str, since: int):
+        super().__init__(message)
+        self.since = since
+
+
 class InstanceEvents:
     """The event calls of a Model Exchange instance (mixed into its ``_Instance``, which
-    provides ``fmu``, ``point``, ``_get_z``, ``_get_x``, ``z``, ``next_event``)."""
+    provides ``fmu``, ``point``, ``outputs``, ``_get_z``, ``_get_x``, ``z``, ``next_event``
+    and the handle's log counters).
+
+    A request to end the run (``terminateSimulation``) is not a failure
+    (:class:`~cosim.engine.culprits.RunTerminated`), and the run's last row is where
+    ``fmpy.simulate_fmu`` records its last point: from ``CompletedIntegratorStep``, the
+    point before (fmpy stops before it samples the step's end), raised at once; from the
+    event iteration of an event at a communication point (:meth:`after_step`), that point
+    with the outputs read before the event iteration (fmpy samples them there, then stops):
+    the request is kept (:meth:`terminated`), the row is recorded, and the next call that
+    would move the FMU on raises it (:meth:`running`); from an event inside a step (state
+    or time event located there), at once: its time is no point of the run's grid, so the
+    last row is the step's start."""
+
+    _stop = None  # the request to end the run kept for the next call (RunTerminated)
+    _mark = 0  # the FMU's log count after the last event iteration (for a reason)
+
+    def terminated(self) -> RunTerminated | None:
+        """The request to end the run this FMU made and the run has not acted on yet."""
+        return self._stop
+
+    def running(self) -> None:
+        """Raise the kept request to end the run, if any (before the FMU is moved on)."""
+        if self._stop is not None:
+            raise self._stop
 
     def indicators(self, t: float, x: list[float], u) -> list[float]:
         """The event indicators at ``t`` (s) with states ``x`` and inputs ``u``."""
@@ -41,45 +76,75 @@ class InstanceEvents:
     def after_step(self, t: float, x: list[float], u) -> list[float]:
         """``CompletedIntegratorStep`` at ``t`` (s), then the event iteration where a step,
         state or time event is due."""
+        self.running()
         try:
             self.point(t, x, u)
             enter, stop = self.fmu.completedIntegratorStep(True)
-            if stop:
-                raise FMUError(f"FMU '{self.name}' asked to terminate at t={t:.6g} s")
-            z = self._get_z()
-            crossed = events.crossed(self.z, z)
-            timed = self.next_event is not None and events.reached(t, self.next_event)
+            if not stop:
+                z = self._get_z()
+                crossed = events.crossed(self.z, z)
+                timed = self.next_event is not None and events.reached(t, self.next_event)
         except Exception as e:  # an FMI status, or fmpy's exception for one
             raise fmu_error(self, f"completing the step at t={t:.6g} s", e) from None
+        if stop:  # fmpy stops before it samples this point: the run ends at the step's start
+            v = 3 if self.v3 else 2
+            flag = f"fmi{v}CompletedIntegratorStep set terminateSimulation"
+            raise RunTerminated(self.name, t, self.stop_reason(self._mark, flag))
         if not (enter or crossed or timed):
             self.z = z
             return x
         what = "a step event" if enter else ("a state event" if crossed else "a time event")
-        return self.event(t, x, u, f"{what} at t={t:.6g} s", point=False)
+        return self.event(t, x, u, f"{what} at t={t:.6g} s", point=False, at_point=True)
 
-    def event(self, t: float, x: list[float], u, what: str, point: bool = True) -> list[float]:
+    def event(
+        self, t: float, x: list[float], u, what: str, point: bool = True, at_point: bool = False
+    ) -> list[float]:
         """The event iteration at ``t`` (s) with states ``x`` and inputs ``u``; returns the
-        states after it."""
+        states after it. ``at_point``: ``t`` is a communication point (a request to end the
+        run is kept, the outputs before the event iteration held for its row)."""
+        self.running()
         try:
             if point:
                 self.point(t, x, u)
+            before = self.outputs() if at_point else None
             self.fmu.enterEventMode()
             return self._event_iteration(t, x)
+        except _Stop as s:
+            v = 3 if self.v3 else 2
+            fn = "fmi3UpdateDiscreteStates" if v == 3 else "fmi2NewDiscreteStates"
+            req = RunTerminated(
+                self.name, t, self.stop_reason(s.since, f"{fn} set terminateSimulation")
+            )
+            if not at_point:
+                raise req from None
+            self._hold(t, x, u, before, req)
+            return list(x)
         except Exception as e:  # an FMI status, or fmpy's exception for one
             raise fmu_error(self, what, e) from None
+
+    def _hold(self, t: float, x: list[float], u, before: tuple, req: RunTerminated) -> None:
+        """Keep ``req`` and the point of ``t`` (s): the output pass there reads the outputs
+        of before the event iteration and sets nothing (FMI allows the getters only)."""
+        self._stop = req
+        st = self.stop_buf = (ctypes.c_double * 5)()  # the handle's inputs are set no more
+        st[0], st[1] = 1.0, t
+        self._at = (t, list(x))
+        self._last_in = u
+        self._cached = before
 
     def _event_iteration(self, t: float, x: list[float] | None = None) -> list[float]:
         """In Event Mode: new discrete states until converged, Continuous-Time Mode, the
         states read again where they changed (always after initialization)."""
         f = self.fmu
         changed = x is None
+        since = self.n_logged
         for _ in range(MAX_EVENT_ITERATIONS):
             if self.v3:
                 more, stop, _, values, timed, te = f.updateDiscreteStates()
             else:
                 more, stop, _, values, timed, te = f.newDiscreteStates()
             if stop:
-                raise FMUError(f"FMU '{self.name}' asked to terminate at t={t:.6g} s")
+                raise _Stop(f"FMU '{self.name}' asked to terminate at t={t:.6g} s", since)
             changed = changed or bool(values)
             if not more:
                 break
@@ -89,6 +154,7 @@ class InstanceEvents:
                 f"{MAX_EVENT_ITERATIONS} iterations"
             )
         f.enterContinuousTimeMode()
+        self._mark = self.n_logged
         self.next_event = float(te) if timed else None
         if self.next_event is not None and not math.isfinite(self.next_event):
             self.next_event = None

@@ -13,8 +13,10 @@ FMU's continuous states (plain floats, in the order of ``<Derivatives>`` /
 
 So it joins ``solver.coupling: monolithic`` (one RK4 of the whole native ODE, the block's
 inputs following the stages) as a native plant does, and under ``cosimulation`` it is
-stepped alone by RK4 with ``substeps`` and its inputs held. It is never traced: the compiled
-engine calls its methods (the diagram runs as generated Python).
+stepped alone by RK4 with ``substeps`` and its inputs held. With ``integrator: cvode`` it
+integrates itself by CVode (``rtol``, ``atol``; :mod:`cosim.fmi.me_cvode`) over each
+communication step with its inputs held, under both couplings (not joined to the RK4). It is
+never traced: the compiled engine calls its methods (the diagram runs as generated Python).
 
 Ports: inputs and outputs as the ``fmu`` block makes them (:func:`cosim.fmi.model.read_fmu`:
 ``q[1]``/``q_1`` grouping, ``ports:`` map, ``feedthrough:`` override), plus the state
@@ -67,10 +69,12 @@ from cosim.engine.block import (
     Port,
     State,
 )
+from cosim.engine.culprits import RunTerminated
 from cosim.engine.registry import register
 from cosim.errors import FMUError
 from cosim.fmi.block import FMUBlock, build_builtin
 from cosim.fmi.handle import FMUHandle, _checked, _extract, _typed, fmu_error, split_structural
+from cosim.fmi.me_cvode import CVodeFailure, CVodeStepper, tolerance_problems
 from cosim.fmi.me_events import InstanceEvents, block_step
 from cosim.fmi.model import (
     INDEXED_NAMES,
@@ -105,6 +109,16 @@ class ModelExchangeBlock(ContinuousBlock):
         *(s for s in FMUBlock.params if s.name in SHARED),
         Param("der_port", "der", "name of the output port of the state derivatives", "str"),
         SUBSTEPS,
+        Param(
+            "integrator",
+            "rk4",
+            "rk4: the engine's RK4 (joins the monolithic step); cvode: SUNDIALS CVode "
+            "(variable-step BDF, for stiff models) over each communication step, inputs held",
+            "choice",
+            choices=("rk4", "cvode"),
+        ),
+        Param("rtol", 1e-8, "integrator cvode: relative tolerance (1)"),
+        Param("atol", 1e-12, "integrator cvode: absolute tolerance (the states' units)"),
     )
 
     def __init__(self) -> None:
@@ -128,7 +142,7 @@ class ModelExchangeBlock(ContinuousBlock):
                 f"parameter 'der_port': expected a port name (letters, digits, _), "
                 f"got {p.der_port!r:.40}"
             )
-        return out
+        return out + tolerance_problems(p.rtol, p.atol)
 
     def configure(self, name: str, p: Params, base_dir: str) -> list[str]:
         self.name = name
@@ -279,6 +293,7 @@ class ModelExchangeBlock(ContinuousBlock):
 
     def derivative(self, t, x, u, p) -> list[float]:
         inst = self._live()
+        inst.running()
         try:
             inst.point(t, x, u)
             return inst.derivatives()
@@ -296,9 +311,28 @@ class ModelExchangeBlock(ContinuousBlock):
         return (*outs, *(tuple(d[i] for i in idx) for idx in self._der_ports))
 
     def step(self, t, h, x, u, p) -> list[float]:
-        """RK4 from ``t`` to ``t + h`` (s) with ``p.substeps`` substeps and ``u`` held, split
-        at the time and state events inside (:func:`cosim.fmi.me_events.block_step`)."""
-        return block_step(self, self._live(), t, h, x, u, p)
+        """From ``t`` to ``t + h`` (s) with ``u`` held: RK4 with ``p.substeps`` substeps split
+        at the time and state events inside (:func:`cosim.fmi.me_events.block_step`), or
+        (``integrator: cvode``) CVode (:class:`cosim.fmi.me_cvode.CVodeStepper`)."""
+        inst = self._live()
+        inst.running()
+        if p.integrator != "cvode" or not self.state_vars:  # no states: nothing to integrate
+            return block_step(self, inst, t, h, x, u, p)
+        try:
+            if inst.cvode is None:
+                inst.cvode = CVodeStepper(inst, len(self.state_vars), inst.nz, p.rtol, p.atol)
+            return inst.cvode.step(t, h, list(x), u)
+        except CVodeFailure as e:
+            raise fmu_error(inst, f"step from t={t:.6g} s", e) from None
+        except (FMUError, RunTerminated):
+            raise
+        except Exception as e:  # an FMI status, or fmpy's exception for one
+            raise fmu_error(inst, f"step from t={t:.6g} s", e) from None
+
+    def steps_alone(self, p: Params) -> bool:
+        """Whether the block integrates itself over a communication step (``integrator:
+        cvode``): it does not join the monolithic RK4 (:func:`cosim.engine.coupling.plan`)."""
+        return p.integrator == "cvode"
 
     # -- events inside a monolithic step (cosim.engine.events, through cosim.engine.coupling)
     def zero_crossing_count(self, p: Params) -> int:
@@ -306,6 +340,7 @@ class ModelExchangeBlock(ContinuousBlock):
 
     def zero_crossings(self, t, x, u, p) -> list[float]:
         inst = self._live()
+        inst.running()
         try:
             return inst.indicators(t, x, u)
         except Exception as e:  # an FMI status, or fmpy's exception for one
@@ -321,6 +356,11 @@ class ModelExchangeBlock(ContinuousBlock):
         """The end of an accepted step at ``t`` (s): step, state and time events, and their
         event iteration; returns the states (new ones where the event changed them)."""
         return self._live().after_step(t, x, u)
+
+    def terminated(self) -> RunTerminated | None:
+        """The FMU's request to end the run, made at the last communication point and not
+        acted on yet (the master's check after the last step), or None."""
+        return None if self.inst is None else self.inst.terminated()
 
     def terminate(self, x: Any) -> None:
         if self.inst is not None:
@@ -384,33 +424,18 @@ def _model_exchange_problem(
     """Why the FMU cannot run as a Model Exchange block (with what to do), or None.
 
     FMI 3.0 Model Exchange is ODE only; an FMU of the FMI-LS-DAE layered standard
-    (``extra/org.fmi-standard.fmi-ls-dae/fmi-ls-manifest.xml``) is one too unless its
-    structural parameter ``enableDAEModeParameter`` is true (``parameters``, else its start):
-    then its derivatives are residuals that the importer must solve, which this block does
-    not (it would integrate them as derivatives, silently wrong)."""
+    (``extra/org.fmi-standard.fmi-ls-dae/fmi-ls-manifest.xml``) is one too unless the
+    structural parameter its manifest names (``<EnableDAEParameter valueReference=...>``,
+    :func:`_dae_mode`) is true (``parameters``, else its start): then it has algebraic
+    variables and residuals that the importer must solve, which this block does not (it
+    would integrate its derivatives as an ODE, silently wrong)."""
     md = info.md
     with zipfile.ZipFile(path) as z:
         manifest = "extra/org.fmi-standard.fmi-ls-dae/fmi-ls-manifest.xml"
         text = z.read(manifest) if manifest in z.namelist() else None
     if text is not None:
-        import xml.etree.ElementTree as ET
-
-        try:
-            attrs = {
-                k.split("}")[-1]: v for e in ET.fromstring(text).iter() for k, v in e.attrib.items()
-            }
-        except ET.ParseError:
-            attrs = {}
-        ref = attrs.get("enableDAEModeParameter")
-        var = next((v for v in md.modelVariables if ref in (v.name, str(v.valueReference))), None)
-        given = dict(parameters or {})
-        on = None if var is None else given.get(var.name, var.start)
-        if var is None or str(on).lower() in ("true", "1", "1.0"):
-            why = (
-                f"its DAE mode is on (structural parameter '{var.name}' = {on})"
-                if var is not None
-                else "its manifest names no DAE-mode parameter that the FMU has"
-            )
+        why, var = _dae_mode(text, md, dict(parameters or {}))
+        if why is not None:
             return (
                 f"{path}: the FMU is an FMI-LS-DAE Model Exchange FMU and {why}: its "
                 "algebraic equations are residuals for the importer to solve, which "
@@ -443,6 +468,47 @@ def _model_exchange_problem(
             f"({', '.join(folders)}): export it for this platform"
         )
     return None
+
+
+def _dae_mode(text: bytes, md: Any, given: dict[str, Any]) -> tuple[str | None, Any]:
+    """Whether an FMI-LS-DAE manifest puts the FMU in DAE mode: ``(why, variable)``,
+    ``why`` None in ODE mode. The manifest (FMI-LS-DAE 1.0.0-alpha, schema
+    ``fmi3LayeredStandardDaeManifest.xsd``) is ``<fmiDAEManifest>`` whose
+    ``<EnableDAEParameter valueReference="..."/>`` names the Boolean structural parameter
+    that switches DAE mode on (its start, default false, is ODE mode); its value is the
+    scenario's ``parameters:`` entry, else its start."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as e:
+        return f"its manifest is no XML ({e})", None
+    enable = next(
+        (e for e in root.iter() if e.tag.split("}")[-1] in ("EnableDAEParameter", "EnableDAE")),
+        None,
+    )
+    attrs = {} if enable is None else enable.attrib  # valueReference, namespaced or not
+    ref = next((v for k, v in attrs.items() if k.split("}")[-1] == "valueReference"), None)
+    if ref is None:
+        return "its manifest names no <EnableDAEParameter valueReference=...>", None
+    var = next(
+        (
+            v
+            for v in md.modelVariables
+            if str(v.valueReference) == ref.strip() and v.causality == "structuralParameter"
+        ),
+        None,
+    )
+    if var is None:
+        return (
+            f"its manifest's EnableDAEParameter (value reference {ref}) is no structural "
+            "parameter of the FMU",
+            None,
+        )
+    on = given.get(var.name, var.start)
+    if str(on).strip().lower() in ("true", "1", "1.0"):
+        return f"its DAE mode is on (structural parameter '{var.name}' = {on})", var
+    return None, var
 
 
 class _Instance(InstanceEvents, FMUHandle):
@@ -528,6 +594,9 @@ class _Instance(InstanceEvents, FMUHandle):
         self._at: tuple | None = None  # (t, x) last set on the FMU
         self.z: list[float] = []
         self.next_event: float | None = None
+        self.cvode: CVodeStepper | None = None  # integrator: cvode, made at the first step
+        # the tolerance the FMU is told at initialization (FMUHandle.initialize): cvode's
+        self.tolerance = p.rtol if p.integrator == "cvode" else None
 
     def initialize(self, t0: float) -> list[float]:
         """The co-simulation handle's initialization at ``t0`` (s): FMI 3 structural
@@ -547,6 +616,7 @@ class _Instance(InstanceEvents, FMUHandle):
         if self.beat is not None:  # supervised: the time of the calls that follow
             self.beat[heartbeat.TIME] = t
         if self._at is None or self._at[0] != t or self._at[1] != x:
+            self.running()  # after a request to end the run: the getters of its point only
             self._set_time(t)
             self._xb[: self.nx] = x
             self._set_x()
@@ -556,3 +626,10 @@ class _Instance(InstanceEvents, FMUHandle):
 
     def derivatives(self) -> list[float]:
         return self._get_dx()
+
+    def close(self) -> None:
+        """Free CVode (``integrator: cvode``), then the instance (:meth:`FMUHandle.close`)."""
+        cv, self.cvode = getattr(self, "cvode", None), None
+        if cv is not None:
+            cv.close()
+        FMUHandle.close(self)

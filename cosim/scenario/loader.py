@@ -84,6 +84,7 @@ SOLVER_KEYS = (
     "max_output_bytes",
     "isolation",
     "fmu_timeout",
+    "tolerance",
 )
 LOOP_KEYS = ("mode", "method", "tolerance", "max_iterations", "relaxation")
 
@@ -189,6 +190,10 @@ def parse(raw: YMap, path: Path | None = None) -> Scenario:
         path, raw, desc, blocks, connections, solver, record, metrics, plots, transparency
     )
     sc.notes = fmu_notes(sc)
+    if solver.tolerance is not None:  # the default of every co-simulation FMU's tolerance
+        for bs in blocks.values():
+            if bs.type == "fmu" and isinstance(bs.params, dict):
+                bs.params.setdefault("tolerance", solver.tolerance)
     if problems:
         # report the blocks' and wiring's problems too, all at once
         from cosim.engine.diagram import build_diagram
@@ -333,6 +338,13 @@ SOLVER_SETTINGS = (
         Param("fmu_timeout", None, kind="any"),
         "a positive number of seconds an FMU call may take, or null for no limit",
         lambda v: v is None or (is_number(v) and 0 < v < math.inf),
+        lambda v: None if v is None else float(v),
+    ),
+    Setting(
+        Param("tolerance", None, kind="any"),
+        "a relative tolerance in (0, 1) the FMUs' own solvers are told at initialization "
+        "(fmi2SetupExperiment / fmi3EnterInitializationMode), or null for none",
+        lambda v: v is None or (is_number(v) and 0 < v < 1),
         lambda v: None if v is None else float(v),
     ),
 )
