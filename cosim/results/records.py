@@ -14,8 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from cosim.engine.spec import MetricSpec, PlotSpec, SignalRef
+from cosim.engine.spec import PlotSpec, SignalRef
 from cosim.errors import CosimError
+from cosim.results.metrics import compute_metrics, fraction_outside  # noqa: F401 (re-export)
 from cosim.results.rundir import CsvWriter, write_atomic
 
 
@@ -94,81 +95,10 @@ class CsvSink:
         self.writer.close()
 
 
-def fraction_outside(t: np.ndarray, x: np.ndarray, lo: float, hi: float) -> np.ndarray:
-    """Per column of ``x`` (rows, n): the fraction of the run's time, ``t[0]`` to ``t[-1]``,
-    during which the signal lies strictly outside ``[lo, hi]`` (``x < lo`` or ``x > hi``).
-
-    Time-weighted on the recorded grid by the trapezoid rule applied to the indicator
-    "outside": sample ``i`` weighs half of each interval beside it, ``(t[i+1] - t[i-1]) / 2``,
-    the first and the last sample half of their one interval, so the weights sum to the
-    run's duration and a grid refined or thinned (``record_every``) or uneven weighs each
-    sample by the time it stands for. A crossing of the band is placed to within half a
-    recorded interval. With one row (or no elapsed time) the fraction of the samples.
-    A NaN sample makes the value NaN (null in ``metrics.json``), as it does for ``rmse``;
-    an infinite one is outside."""
-    t = np.asarray(t, dtype=float)
-    x = np.asarray(x, dtype=float).reshape(len(t), -1)
-    dt = np.diff(t)
-    if len(t) < 2 or not np.sum(dt) > 0:
-        w = np.ones(len(t))
-    else:
-        w = np.zeros(len(t))
-        w[:-1] += dt / 2
-        w[1:] += dt / 2
-    total = np.sum(w)
-    outside = (x < lo) | (x > hi)
-    # column by column, each summed as w itself is: all outside gives exactly 1
-    frac = np.array([np.sum(np.where(outside[:, j], w, 0.0)) / total for j in range(x.shape[1])])
-    frac[np.isnan(x).any(axis=0)] = np.nan
-    return frac
-
-
-def compute_metrics(specs: list[MetricSpec], res: Results) -> dict[str, float]:
-    """Per element (``name`` for one element, else ``name[i]``), over the recorded samples:
-    ``rmse`` of the difference of two signals, ``max_abs`` of one signal or of a difference,
-    ``min``, ``max``, ``final`` (the last value) of one signal, and ``fraction_outside`` (the
-    time-weighted fraction of the run a signal spends strictly outside a band,
-    :func:`fraction_outside`). A metric with a ``window`` [t0, t1] (s) is over the rows with
-    t0 <= t <= t1 only (none recorded there: no value)."""
-    out: dict[str, float] = {}
-    for m in specs:
-        try:
-            a = res.signal(m.signals[0])
-            b = res.signal(m.signals[1]) if len(m.signals) == 2 else None
-        except KeyError:
-            continue
-        time = res.time
-        if m.window is not None:
-            keep = (time >= m.window[0]) & (time <= m.window[1])
-            a, time = a[keep], time[keep]
-            b = b[keep] if b is not None else None
-        if len(a) == 0:
-            continue
-        with np.errstate(over="ignore", invalid="ignore"):  # huge signals give inf (null)
-            d = a - b if b is not None else a
-            if m.kind == "rmse":
-                vals = np.sqrt(np.mean(d * d, axis=0))
-            elif m.kind == "max_abs":
-                vals = np.max(np.abs(d), axis=0)
-            elif m.kind == "min":
-                vals = np.min(d, axis=0)
-            elif m.kind == "max":
-                vals = np.max(d, axis=0)
-            elif m.kind == "fraction_outside":
-                lo, hi = m.band
-                vals = fraction_outside(time, d, lo, hi)
-            else:  # final: the last recorded value
-                vals = d[-1]
-        if len(vals) == 1:
-            out[m.name] = float(vals[0])
-        else:
-            for i, v in enumerate(vals):
-                out[f"{m.name}[{i}]"] = float(v)
-    return out
-
-
 #: metric kinds where a lower value is better (``cosim report`` ranks runs by these)
 LOWER_IS_BETTER = ("rmse", "max_abs")
+#: a metric's options beside its kind (``{rmse: [a, b], window: [1, 20], weight: time}``)
+OPTIONS = ("window", "weight")
 
 
 def metric_kinds(d: Path) -> dict[str, str]:
@@ -185,10 +115,34 @@ def metric_kinds(d: Path) -> dict[str, str]:
         return {}
     out = {}
     for k, v in node.items():
-        kinds = [key for key in v if key != "window"] if isinstance(v, dict) else []
+        kinds = [key for key in v if key not in OPTIONS] if isinstance(v, dict) else []
         if kinds:
             out[str(k)] = str(kinds[0])
     return out
+
+
+def metric_windows(d: Path) -> dict[str, str]:
+    """Metric name -> its window as text (``rmse_tau1 -> "[1, end] s"``) for the metrics of a
+    run with a ``window``, from its ``scenario.resolved.yaml`` (empty where unreadable)."""
+    from cosim.scenario.yamlio import load_yaml_file
+
+    try:
+        raw = load_yaml_file(d / "scenario.resolved.yaml")
+    except (CosimError, OSError):
+        return {}
+    node = raw.get("metrics") if isinstance(raw, dict) else None
+    out = {}
+    for k, v in (node or {}).items() if isinstance(node, dict) else ():
+        w = v.get("window") if isinstance(v, dict) else None
+        if isinstance(w, list) and len(w) == 2:
+            ends = ["end" if x is None else f"{x:g}" for x in w if x is None or is_num(x)]
+            if len(ends) == 2:
+                out[str(k)] = f"[{ends[0]}, {ends[1]}] s"
+    return out
+
+
+def is_num(x: Any) -> bool:
+    return isinstance(x, int | float) and not isinstance(x, bool)
 
 
 def lower_is_better(name: str, kinds: dict[str, str]) -> bool:

@@ -31,7 +31,7 @@ from cosim.results.paper_figures import (
     run_notes,
     scenario_name,
 )
-from cosim.results.records import lower_is_better, metric_kinds
+from cosim.results.records import lower_is_better, metric_kinds, metric_windows
 from cosim.results.rundir import OutputWriteError, write_atomic
 
 # Table 3 of the paper ("MSE", evidently RMSE: eqs 36-37), with measurement noise
@@ -144,8 +144,25 @@ def report(dirs: list[Path], *, paper: bool = True, markdown: bool = False) -> s
             kinds = [metric_kinds(d) if i in used else {} for i, d in enumerate(dirs)]
             lines += ["", *comparison(found, cols, kinds, runs, markdown=markdown)]
             lines += run_notes(found, labels)
+    lines += window_notes(dirs, [c for c, _ in cols])
     lines += notes
     return "\n".join(lines)
+
+
+def window_notes(dirs: list[Path], labels: list[str]) -> list[str]:
+    """One line per window used by the runs' metrics: which metrics are over which part of
+    the run, in which runs (a metric without a window is over the whole run)."""
+    by: dict[tuple[str, str], list[str]] = {}
+    for d, label in zip(dirs, labels):
+        for name, w in metric_windows(d).items():
+            by.setdefault((w, label), []).append(name)
+    grouped: dict[tuple[str, tuple[str, ...]], list[str]] = {}
+    for (w, label), names in by.items():
+        grouped.setdefault((w, tuple(names)), []).append(label)
+    return [
+        f"over {w} only (the rest over the whole run): {', '.join(names)} in {', '.join(runs)}"
+        for (w, names), runs in grouped.items()
+    ]
 
 
 # --- which scheme wins: the paper's runs, proposed vs conventional --------------------------

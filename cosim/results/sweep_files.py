@@ -178,6 +178,34 @@ def _stats(values: Sequence[float]) -> dict[str, float]:
     return {"n": n, "mean": mean, "std": std, "ci95_low": mean - half, "ci95_high": mean + half}
 
 
+def fmt_interval(stats: dict[str, Any], digits: int = 4) -> str:
+    """A summary row's mean and 95 % interval as a table prints them, ``0.07425 [0.07424,
+    0.07427]``: the mean alone where the interval says nothing, with ``(n=1)`` where it is
+    undefined (one run) and alone where its ends print as the mean does (zero width at the
+    digits shown, such as identical values over the seeds)."""
+
+    def num(v: float) -> str:
+        return f"{v:.{digits}g}" if math.isfinite(v) else "nan"
+
+    mean, lo, hi, n = stats["mean"], stats["ci95_low"], stats["ci95_high"], stats["n"]
+    if n < 2 or not (math.isfinite(lo) and math.isfinite(hi)):
+        return f"{num(mean)} (n={n})"
+    if num(lo) == num(hi):
+        return num(mean)
+    return f"{num(mean)} [{num(lo)}, {num(hi)}]"
+
+
+def summary_lines(summary: list[dict[str, Any]], digits: int = 4) -> list[str]:
+    """The summary as text, one line per scenario, point and metric: ``scenario {point}
+    metric: mean [95 % interval]`` (:func:`fmt_interval`)."""
+    out = []
+    for s in summary:
+        point = json.loads(s["point"]) if isinstance(s["point"], str) else s["point"]
+        where = f" {json.dumps(point, sort_keys=True)}" if point else ""
+        out.append(f"{s['scenario']}{where} {s['metric']}: {fmt_interval(s, digits)}")
+    return out
+
+
 def summarise(rows: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
     """Per scenario and grid point, per metric: n, mean, std, 95 % CI over the complete runs'
     seeds; and for each pair of scenarios with runs on the same seeds at a point, the paired

@@ -21,9 +21,13 @@ from cosim.scenario.yamlio import YList, YMap, ymap
 PLOT_KEYS = ("signals", "error", "title", "ylabel")
 
 
-METRIC_KINDS = ("rmse", "max_abs", "min", "max", "final", "fraction_outside")
-# kinds of one signal (or the difference of two): min, max, final value, max_abs
-SINGLE_SIGNAL_KINDS = ("max_abs", "min", "max", "final")
+METRIC_KINDS = ("rmse", "mean", "max_abs", "min", "max", "final", "fraction_outside")
+# kinds of one signal (or the difference of two): min, max, final value, max_abs, mean
+SINGLE_SIGNAL_KINDS = ("max_abs", "mean", "min", "max", "final")
+# averages over the run, over its time (default) or its samples: {rmse: [a, b], weight: samples}
+AVERAGE_KINDS = ("rmse", "mean", "fraction_outside")
+WEIGHTS = ("time", "samples")
+METRIC_OPTIONS = ("window", "weight")
 # kinds of one signal against a band [lo, hi]: {signal: a, band: [lo, hi]}
 BAND_KINDS = ("fraction_outside",)
 BAND_KEYS = ("signal", "band")
@@ -72,22 +76,36 @@ def parse_metrics(raw: YMap, problems: list[Problem]) -> list[MetricSpec]:
                 )
             )
             continue
-        window = None
-        if isinstance(spec, dict) and "window" in spec:
-            window = _window(str(name), spec, loc, problems)
-            kinds = {k: v for k, v in spec.items() if k != "window"}
-            if window is None:
+        window, weight, kinds = None, "time", spec
+        if isinstance(spec, dict) and any(k in spec for k in METRIC_OPTIONS):
+            n_before = len(problems)
+            if "window" in spec:
+                window = _window(str(name), spec, loc, problems)
+            if "weight" in spec:
+                weight = _weight(str(name), spec, loc, problems)
+            kinds = {k: v for k, v in spec.items() if k not in METRIC_OPTIONS}
+            if len(problems) > n_before:
                 continue
-        else:
-            kinds = spec
         if not isinstance(spec, dict) or len(kinds) != 1 or next(iter(kinds)) not in METRIC_KINDS:
             problems.append(
                 Problem(
                     "metric",
-                    f"metric '{name}': expected one of rmse: [a, b], max_abs: [a, b] or a, "
-                    "min: a, max: a, final: a, fraction_outside: {signal: a, band: [lo, hi]} "
-                    "(a, b signals), and optionally window: [t0, t1] (s)",
+                    f"metric '{name}': expected one of rmse: [a, b], mean: a or [a, b], "
+                    "max_abs: [a, b] or a, min: a, max: a, final: a, fraction_outside: "
+                    "{signal: a, band: [lo, hi]} (a, b signals), and optionally window: "
+                    "[t0, t1] (s; t1 null: the end) and, for rmse, mean and fraction_outside, "
+                    "weight: time (the default) or samples",
                     loc,
+                )
+            )
+            continue
+        if weight != "time" and next(iter(kinds)) not in AVERAGE_KINDS:
+            problems.append(
+                Problem(
+                    "metric",
+                    f"metric '{name}': 'weight' is for rmse, mean and fraction_outside (averages "
+                    f"over the run); {next(iter(kinds))} is of the recorded samples",
+                    spec.where("weight") if isinstance(spec, YMap) else loc,
                 )
             )
             continue
@@ -96,12 +114,13 @@ def parse_metrics(raw: YMap, problems: list[Problem]) -> list[MetricSpec]:
             kloc = spec.where(kind) if isinstance(spec, YMap) else loc
             band_metric = _band_metric(str(name), kind, sigs, kloc, problems)
             if band_metric is not None:
-                band_metric.window = window
+                band_metric.window, band_metric.weight = window, weight
                 out.append(band_metric)
             continue
         if kind in SINGLE_SIGNAL_KINDS and not isinstance(sigs, list):
             sigs = [sigs]
-        two = kind in ("rmse",) or (kind == "max_abs" and isinstance(sigs, list) and len(sigs) == 2)
+        pair = kind in ("max_abs", "mean") and isinstance(sigs, list) and len(sigs) == 2
+        two = kind == "rmse" or pair
         if not isinstance(sigs, list) or len(sigs) != (2 if two else 1):
             what = "a list of two signals [a, b]" if kind == "rmse" else "one signal (or [a, b])"
             if kind in ("min", "max", "final"):
@@ -110,30 +129,50 @@ def parse_metrics(raw: YMap, problems: list[Problem]) -> list[MetricSpec]:
             continue
         refs = [signal_ref(v, loc, f"metric '{name}' signal", problems) for v in sigs]
         if all(refs):
-            out.append(MetricSpec(str(name), kind, refs, loc, window=window))
+            out.append(MetricSpec(str(name), kind, refs, loc, window=window, weight=weight))
     return out
 
 
 def _window(name: str, spec, loc, problems: list[Problem]) -> tuple[float, float] | None:
-    """A metric's ``window: [t0, t1]`` (s, finite, t0 < t1), or None with a problem."""
+    """A metric's ``window: [t0, t1]`` (s, finite, t0 < t1; t1 null: to the end of the run,
+    kept as inf), or None with a problem."""
     w = spec["window"]
     wloc = spec.where("window") if isinstance(spec, YMap) else loc
-    if (
-        not isinstance(w, list)
-        or len(w) != 2
-        or not all(is_number(v) and math.isfinite(v) for v in w)
-        or not w[0] < w[1]
-    ):
+    ok = (
+        isinstance(w, list)
+        and len(w) == 2
+        and is_number(w[0])
+        and math.isfinite(w[0])
+        and (w[1] is None or (is_number(w[1]) and math.isfinite(w[1]) and w[0] < w[1]))
+    )
+    if not ok:
         problems.append(
             Problem(
                 "metric",
                 f"metric '{name}': 'window' must be [t0, t1], two finite times in s with "
-                f"t0 < t1 (the part of the run the metric is over), got {reprlib.repr(w)}",
+                f"t0 < t1 (the part of the run the metric is over; t1 null: to the end), "
+                f"got {reprlib.repr(w)}",
                 wloc,
             )
         )
         return None
-    return (float(w[0]), float(w[1]))
+    return (float(w[0]), math.inf if w[1] is None else float(w[1]))
+
+
+def _weight(name: str, spec, loc, problems: list[Problem]) -> str:
+    """A metric's ``weight``: ``time`` (an average over the run's time) or ``samples`` (over
+    its recorded samples, each alike)."""
+    w = spec["weight"]
+    if w not in WEIGHTS:
+        problems.append(
+            Problem(
+                "metric",
+                f"metric '{name}': 'weight' must be time (an integral over the run's time, the "
+                f"default) or samples (a mean over the recorded samples), got {reprlib.repr(w)}",
+                spec.where("weight") if isinstance(spec, YMap) else loc,
+            )
+        )
+    return str(w)
 
 
 def _band_metric(name: str, kind: str, body, loc, problems: list[Problem]) -> MetricSpec | None:

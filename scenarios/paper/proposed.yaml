@@ -31,6 +31,10 @@ connections:
   - no_acceleration.y -> master_ctrl.qdd_s
   - no_acceleration.y -> slave_ctrl.qdd_m
 metrics:
-  # after the start-up transient (the springs pull 500-1500 N m at t = 0)
-  rmse_tau1_after_1s: {rmse: ["operator.tau[0]", "environment.tau[0]"], window: [1.0, 20.0]}
-  rmse_tau2_after_1s: {rmse: ["operator.tau[1]", "environment.tau[1]"], window: [1.0, 20.0]}
+  # the torque headline after the start-up transient (the springs pull 500-1500 N m at t = 0,
+  # and the first ~50 ms carry nearly all of a whole-run torque RMSE): [1, 20] s
+  rmse_tau1: {rmse: ["operator.tau[0]", "environment.tau[0]"], window: [1.0, null]}
+  rmse_tau2: {rmse: ["operator.tau[1]", "environment.tau[1]"], window: [1.0, null]}
+  # over the whole run, the start-up included
+  rmse_tau1_all: {rmse: ["operator.tau[0]", "environment.tau[0]"]}
+  rmse_tau2_all: {rmse: ["operator.tau[1]", "environment.tau[1]"]}

@@ -52,12 +52,12 @@ def test_a_band_wider_than_the_signal_gives_0_and_a_point_band_on_a_positive_sig
 
 def test_each_sample_weighs_the_time_it_stands_for():
     """Inside on [0, 1] sampled every 0.1 s, outside on (1, 10] sampled every 1 s: by the
-    count of samples a bit under half are outside; by time, 8.5 of the 10 s (the crossing
-    between the samples at 1 and 2 s is placed half way)."""
+    count of samples a bit under half are outside; by time, 8.8 of the 10 s (the crossing
+    between the samples at 1 and 2 s is placed where the chord from 0 to 5 crosses 1)."""
     t = np.concatenate([np.linspace(0.0, 1.0, 11), np.arange(2.0, 11.0)])
     x = np.where(t <= 1.0, 0.0, 5.0)
     assert np.mean(np.abs(x) > 1.0) == pytest.approx(9 / 20)
-    assert fraction_outside(t, x, -1.0, 1.0)[0] == pytest.approx(0.85, abs=1e-12)
+    assert fraction_outside(t, x, -1.0, 1.0)[0] == pytest.approx(0.88, abs=1e-12)
     # a uniform grid thinned (record_every: 10) gives the same value within the grid error
     tf, xf = sine_periods(4, 0.001)
     fine = fraction_outside(tf, xf, -0.5, 0.5)[0]
@@ -159,13 +159,13 @@ metrics:
 
 def test_a_window_restricts_a_metric_to_a_part_of_the_run():
     """t over [1, 3]: min 1, max 3, final 3; sin(t) on [3, 4] is below -0.5 from
-    pi + asin(0.5) = 3.665 s on, 0.335 of that second; a window holding only t = 0 gives the
-    value there."""
+    pi + asin(0.5) = 3.665 s on, 0.335 of that second; a window inside the first recorded
+    interval averages the interpolant there (sin t - t = O(t^3): about 0)."""
     m = api.run(api.loads(WINDOWED)).metrics
     assert m["whole"] == pytest.approx(4.0)
     assert m["later"] == pytest.approx(1.0) and m["later_max"] == pytest.approx(3.0)
     assert m["later_final"] == pytest.approx(3.0)
-    assert m["rms_sine"] == 0.0  # one row, t = 0: sin 0 - 0
+    assert m["rms_sine"] == pytest.approx(0.0, abs=1e-9)  # sin t - t over [0, 0.5 ms]
     assert m["dz_late"] == pytest.approx(4.0 - (math.pi + math.asin(0.5)), abs=1e-3)
 
 

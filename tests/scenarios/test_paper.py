@@ -49,7 +49,7 @@ def test_in_the_flagship_the_deadzone_acts_and_the_schemes_differ(flagship):
         assert p[m] > 0.1 and c[m] > 0.005, (m, p[m], c[m])
     assert p["rmse_q1"] < c["rmse_q1"] / 5 and p["rmse_q2"] < c["rmse_q2"] / 2
     for j in ("1", "2"):
-        assert p[f"rmse_tau{j}_after_1s"] < 0.7 * c[f"rmse_tau{j}_after_1s"]
+        assert p[f"rmse_tau{j}"] < 0.7 * c[f"rmse_tau{j}"]  # over [1 s, end]
     assert all(p[m] != c[m] for m in METRICS)
 
 
@@ -171,7 +171,7 @@ def test_the_flagship_needs_the_monolithic_coupling_at_1_ms():
     b = api.run(
         api.load(PAPER / "proposed.yaml", [*over, "solver.step=0.00025", "solver.record_every=16"])
     )
-    for m in ("rmse_q1", "rmse_q2", "rmse_tau1", "rmse_tau2"):
+    for m in ("rmse_q1", "rmse_q2", "rmse_tau1_all", "rmse_tau2_all"):  # the whole run
         assert a.metrics[m] == pytest.approx(b.metrics[m], rel=1e-4), m
 
 
