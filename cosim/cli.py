@@ -226,6 +226,16 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(fn=cmd_report)
 
+    p = sub.add_parser(
+        "paper", help="run the flagship pair (proposed, conventional) and write one report"
+    )
+    p.add_argument("--out", default="runs/paper", help="folder for the runs and report.md")
+    p.add_argument(
+        "--set", action="append", default=[], metavar="BLOCK.PARAM=VALUE",
+        help="override a parameter in both runs (repeatable), e.g. solver.stop=5",
+    )  # fmt: skip
+    p.set_defaults(fn=cmd_paper)
+
     p = sub.add_parser("sweep", help="many runs: a grid of parameters times noise seeds")
     p.add_argument("scenarios", nargs="+", help="scenario files (paired on the same seeds)")
     p.add_argument(
@@ -509,6 +519,19 @@ def cmd_report(args) -> int:
         if bad:
             _err(f"warning: could not draw {', '.join(bad)} (see {out / 'index.md'})")
     return 0
+
+
+def cmd_paper(args) -> int:
+    """The flagship pair (proposed, conventional) run into DIR/proposed, DIR/conventional and
+    drawn in DIR/report.md (figures, metrics and their differences); exit 1 if a run failed."""
+    from cosim.paper import run_paper
+
+    out = Path(args.out)
+    made = run_paper(out, overrides=args.set)
+    for controller, folder in made.runs.items():
+        print(terminal_safe(f"{controller}: {made.status[controller]}  results: {folder}"))
+    print(terminal_safe(f"report: {made.report}"))
+    return 0 if made.ok else 1
 
 
 def cmd_fmu_build(args) -> int:

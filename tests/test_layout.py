@@ -32,6 +32,7 @@ ROOMS: list[tuple[str, tuple[str, ...]]] = [
             "cosim.testing",
             "cosim.sweep",
             "cosim.ssp",
+            "cosim.paper",
             "cosim.__main__",
         ),
     ),

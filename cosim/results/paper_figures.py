@@ -16,6 +16,16 @@ Choices:
   (c) and (d) their errors ``q_m - q_s`` or ``tau_h - tau_e``; Figs 7-10 (with measurement
   noise) have (a) and (b) only, as in the paper. The torques are the true ones
   (``operator.tau``, ``environment.tau``), not the noisy measurements the controllers see.
+- **Readable after the start-up.** In the flagship's reading the springs pull 500-1500 N m
+  for the first ~50 ms and the torques settle to tens of N m, their errors to hundredths: at
+  full scale everything after the start is a flat line. A spec with a ``transient`` (s) takes
+  its panels' y-limits from the samples after it and draws the first ``inset`` seconds at full
+  scale in an inset (upper right), so both the start and the rest can be read; a panel whose
+  signal stays inside those limits has no inset. Lines are labelled with the signal, the
+  side it belongs to and the scheme (``q_m master, proposed``); axes carry their units.
+- **The dead-zone.** :data:`DEADZONE_FIGURE` (not one of the paper's figures) draws the
+  slave's dead-zone input ``v`` and output ``DZ(v)`` per joint with the dead band shaded; the
+  paper report (``cosim paper``) draws it.
 - **What is missing.** A figure is drawn with the schemes there are (one column where one run
   of its pair is given) and its title says which figure is left out and why; a figure with
   neither run is not written. A run that did not record a signal a figure needs counts as
@@ -24,6 +34,7 @@ Choices:
 
 from __future__ import annotations
 
+import math
 import textwrap
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -90,13 +101,17 @@ def find_paper_runs(runs: list[dict]) -> PaperRuns:
     return found
 
 
+#: the ``numbers`` of a figure that is not one of the paper's
+NOT_PAPER = (0, 0)
+
+
 @dataclass(frozen=True)
 class FigureSpec:
     """One file: a pair of the paper's figures (conventional's, proposed's)."""
 
     file: str
     noise: bool
-    numbers: tuple[int, int]
+    numbers: tuple[int, int]  # the paper's figure numbers; NOT_PAPER: not one of the paper's
     quantity: str  # "position" or "torque"
     a: str  # block.port of the master side (q_m, tau_h)
     b: str  # of the slave side (q_s, tau_e)
@@ -104,6 +119,12 @@ class FigureSpec:
     b_label: str
     unit: str
     errors: bool  # the (c), (d) panels of the error per joint
+    a_side: str = "master"  # what ``a`` is, in the legend
+    b_side: str = "slave"
+    symbol: str = "q"  # the y-axis name of the signal panels: "q (rad)"
+    transient: float | None = None  # y-limits from t >= transient (s); the start in an inset
+    inset: float = 0.1  # the inset's time span (s)
+    band: tuple[float, float] | None = None  # a band [lo, hi] shaded (the dead band)
 
 
 FIGURES = (
@@ -114,6 +135,7 @@ FIGURES = (
     FigureSpec(
         "fig5_6_torques.png", False, (5, 6), "torque",
         "operator.tau", "environment.tau", "tau_h", "tau_e", "N m", True,
+        a_side="operator", b_side="environment", symbol="tau", transient=1.0,
     ),
     FigureSpec(
         "fig7_8_positions_noise.png", True, (7, 8), "position",
@@ -122,7 +144,15 @@ FIGURES = (
     FigureSpec(
         "fig9_10_torques_noise.png", True, (9, 10), "torque",
         "operator.tau", "environment.tau", "tau_h", "tau_e", "N m", False,
+        a_side="operator", b_side="environment", symbol="tau", transient=1.0,
     ),
+)  # fmt: skip
+
+#: the slave's dead-zone, input and output (the paper report's; not one of the paper's figures)
+DEADZONE_FIGURE = FigureSpec(
+    "deadzone.png", False, NOT_PAPER, "dead-zone signal",
+    "slave_ctrl.v", "deadzone.tau", "v", "DZ(v)", "N m", False,
+    a_side="dead-zone input", b_side="output", symbol="torque", transient=1.0, band=(-15.0, 15.0),
 )  # fmt: skip
 
 
@@ -170,12 +200,15 @@ class PaperFigure:
     def title(self) -> str:
         """The file, the paper's figures drawn, the runs, and what is left out (one line each)."""
         spec = self.spec
-        figs = " and ".join(f"Fig. {p.number} ({p.controller})" for p in self.panels)
         noise = " with measurement noise" if spec.noise else ""
         runs = "; ".join(f"{p.controller}: run {p.label}" for p in self.panels)
-        return "\n".join(
-            [f"{spec.file}: the paper's {figs}, {spec.quantity}s{noise}", runs, *self.left_out]
-        )
+        if spec.numbers == NOT_PAPER:
+            schemes = " and ".join(p.controller for p in self.panels)
+            head = f"{spec.file}: the {spec.quantity}s of the slave, {schemes}{noise}"
+        else:
+            figs = " and ".join(f"Fig. {p.number} ({p.controller})" for p in self.panels)
+            head = f"{spec.file}: the paper's {figs}, {spec.quantity}s{noise}"
+        return "\n".join([head, runs, *self.left_out])
 
 
 def plan_figures(
@@ -212,46 +245,143 @@ def _letter(k: int) -> str:
     return chr(ord("a") + k) if k < 26 else str(k)
 
 
+def _late_limits(panels: list[PaperPanel], curves, after: float) -> tuple[float, float] | None:
+    """y-limits of ``curves`` (per panel, a list of arrays) over ``t >= after``, with a margin;
+    None where there is no such sample or they are all equal."""
+    lo, hi = math.inf, -math.inf
+    for p, ys in zip(panels, curves):
+        late = p.t >= after
+        for y in ys:
+            y = y[late & np.isfinite(y)]
+            if y.size:
+                lo, hi = min(lo, float(y.min())), max(hi, float(y.max()))
+    if not hi > lo:
+        return None
+    pad = 0.08 * (hi - lo)
+    return lo - pad, hi + pad
+
+
+#: where an inset or a legend may go, in axes coordinates (x0, y0, width, height)
+_CORNERS = {
+    "upper right": (0.66, 0.52, 0.32, 0.44),
+    "lower right": (0.66, 0.04, 0.32, 0.44),
+    "upper left": (0.02, 0.52, 0.32, 0.44),
+    "lower left": (0.02, 0.04, 0.32, 0.44),
+    "upper center": (0.34, 0.52, 0.32, 0.44),
+    "lower center": (0.34, 0.04, 0.32, 0.44),
+}
+
+
+def _crowding(p: PaperPanel, ys, limits: tuple[float, float], after: float) -> dict[str, int]:
+    """Per corner of :data:`_CORNERS`, how many samples after ``after`` fall in it."""
+    t0, t1 = float(p.t[0]), float(p.t[-1])
+    late = p.t >= after
+    xs = (p.t[late] - t0) / ((t1 - t0) or 1.0)
+    out = {}
+    for name, (x0, y0, w, h) in _CORNERS.items():
+        n = 0
+        for y in ys:
+            v = (y[late] - limits[0]) / (limits[1] - limits[0])
+            n += int(np.count_nonzero((xs >= x0) & (xs <= x0 + w) & (v >= y0) & (v <= y0 + h)))
+        out[name] = n
+    return out
+
+
+def _inset(ax, p: PaperPanel, ys, styles, spec: FigureSpec, corner: str) -> None:
+    """The first ``spec.inset`` s at full scale, in ``corner`` of ``ax``."""
+    x0, y0, w, h = _CORNERS[corner]
+    ins = ax.inset_axes([x0 + 0.03, y0 + 0.04, w - 0.04, h - 0.06])
+    early = p.t <= spec.inset
+    for y, (color, style) in zip(ys, styles):
+        ins.plot(p.t[early], y[early], color=color, linestyle=style, linewidth=0.9)
+    ins.text(
+        0.97, 0.93, f"first {spec.inset:g} s, full scale", transform=ins.transAxes,
+        ha="right", va="top", fontsize=6, bbox={"facecolor": "white", "alpha": 0.7, "lw": 0},
+    )  # fmt: skip
+    ins.tick_params(labelsize=6)
+    ins.grid(True, alpha=0.3)
+
+
+def _row_curves(spec: FigureSpec, panels: list[PaperPanel], j: int, error: bool):
+    """Per panel, the arrays drawn in joint ``j``'s row (empty where the run lacks it)."""
+    out = []
+    for p in panels:
+        if j >= p.joints:
+            out.append([])
+            continue
+        a, b = p.data[f"{spec.a}[{j}]"], p.data[f"{spec.b}[{j}]"]
+        out.append([a - b] if error else [a, b])
+    return out
+
+
 def paper_figure(fig_plan: PaperFigure):
     """A matplotlib figure: one column per scheme; per joint a row of ``a`` vs ``b`` and, with
-    ``errors``, then per joint a row of ``a - b``; rows share their y-limits."""
+    ``errors``, then per joint a row of ``a - b``; rows share their y-limits (with a
+    ``transient``, those of the samples after it, the start in an inset)."""
     from matplotlib.figure import Figure
 
     spec = fig_plan.spec
-    joints = max(p.joints for p in fig_plan.panels)
+    panels = fig_plan.panels
+    joints = max(p.joints for p in panels)
     nrows = joints * (2 if spec.errors else 1)
-    ncols = len(fig_plan.panels)
-    fig = Figure(figsize=(6.0 * ncols, 2.6 * nrows + 0.6 + 0.2 * len(fig_plan.left_out)))
+    ncols = len(panels)
+    fig = Figure(figsize=(6.0 * ncols, 2.7 * nrows + 0.7 + 0.2 * len(fig_plan.left_out)))
     axes = fig.subplots(nrows, ncols, squeeze=False, sharex=True, sharey="row")
-    for col, p in enumerate(fig_plan.panels):
-        for row in range(nrows):
+    for row in range(nrows):
+        j = row % joints
+        error = row >= joints
+        curves = _row_curves(spec, panels, j, error)
+        limits = None
+        if spec.transient is not None:
+            limits = _late_limits(panels, curves, spec.transient)
+            if limits is not None and spec.band is not None and not error:
+                limits = (min(limits[0], 1.3 * spec.band[0]), max(limits[1], 1.3 * spec.band[1]))
+        for col, p in enumerate(panels):
             ax = axes[row][col]
-            j = row % joints
-            error = row >= joints
             what = f"{spec.quantity} error" if error else spec.quantity
-            ax.set_title(
-                f"Fig. {p.number}({_letter(row)}) {p.controller}: {what} of joint {j + 1}",
-                fontsize=9,
-            )
-            if j < p.joints:
-                a, b = p.data[f"{spec.a}[{j}]"], p.data[f"{spec.b}[{j}]"]
-                if error:
-                    ax.plot(
-                        p.t, a - b, color="k", linewidth=0.9,
-                        label=f"{spec.a_label} - {spec.b_label}",
-                    )  # fmt: skip
-                else:
-                    ax.plot(p.t, a, color="tab:blue", linewidth=1.0, label=spec.a_label)
-                    ax.plot(
-                        p.t, b, color="tab:red", linewidth=1.0, linestyle="--",
-                        label=spec.b_label,
-                    )  # fmt: skip
-                ax.legend(fontsize=8, loc="upper right")
-            ax.set_ylabel(spec.unit)
+            where = f"Fig. {p.number}({_letter(row)}) " if spec.numbers != NOT_PAPER else ""
+            ax.set_title(f"{where}{p.controller}: {what} of joint {j + 1}", fontsize=9)
+            ys = curves[col]
+            if error:
+                styles = [("k", "-")]
+                labels = [f"{spec.a_label} - {spec.b_label}, {p.controller}"]
+            else:
+                styles = [("tab:blue", "-"), ("tab:red", "--")]
+                labels = [
+                    f"{spec.a_label} {spec.a_side}, {p.controller}",
+                    f"{spec.b_label} {spec.b_side}, {p.controller}",
+                ]
+            if spec.band is not None and not error:
+                ax.axhspan(*spec.band, color="0.85", alpha=0.6, linewidth=0, label="dead band")
+            for y, (color, style), label in zip(ys, styles, labels):
+                width = 0.9 if error else 1.0
+                ax.plot(p.t, y, color=color, linestyle=style, linewidth=width, label=label)
+            legend_at = None
+            if limits is not None and ys:
+                ax.set_ylim(*limits)
+                crowd = _crowding(p, ys, limits, spec.transient or 0.0)
+                free = sorted(crowd, key=lambda k: (crowd[k], list(_CORNERS).index(k)))
+                if any(np.nanmax(np.abs(y)) > max(abs(limits[0]), abs(limits[1])) for y in ys):
+                    at = next(k for k in free if "left" not in k)  # the start's spike is left
+                    free.remove(at)
+                    _inset(ax, p, ys, styles, spec, at)
+                legend_at = free[0]
+            if ys and legend_at is None:
+                ax.legend(fontsize=7, loc="best")
+            elif ys:  # inside its corner's box, clear of the inset's
+                ax.legend(fontsize=7, loc=legend_at, bbox_to_anchor=_CORNERS[legend_at])
+            name = "error" if error else spec.symbol
+            ax.set_ylabel(f"{name} ({spec.unit})")
             ax.grid(True, alpha=0.3)
+    for col in range(ncols):
         axes[-1][col].set_xlabel("time (s)")
     width = 70 * ncols + 10
     title = "\n".join(textwrap.fill(line, width) for line in fig_plan.title.splitlines())
+    if spec.transient is not None:
+        title += (
+            f"\ny-limits from t >= {spec.transient:g} s (after the start-up transient); "
+            f"insets: the first {spec.inset:g} s at full scale"
+        )
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     return fig
@@ -260,7 +390,10 @@ def paper_figure(fig_plan: PaperFigure):
 def _figures_of(controllers: list[str], noise: bool) -> str:
     """``Figs 3 and 5``: the paper's figures of these schemes."""
     nums = sorted(
-        f.numbers[CONTROLLERS.index(c)] for f in FIGURES if f.noise == noise for c in controllers
+        f.numbers[CONTROLLERS.index(c)]
+        for f in FIGURES
+        if f.noise == noise
+        for c in controllers
     )
     words = [str(n) for n in nums]
     return "Figs " + (", ".join(words[:-1]) + " and " + words[-1] if len(words) > 1 else words[0])

@@ -332,7 +332,15 @@ def plot_summary(summary: list[dict[str, Any]], params: list[str], folder: Path)
                 if all(math.isfinite(v) for v in lo + hi):
                     ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.2)
             ax.set_xlabel(param)
-            ax.set_ylabel(metric)
+            # the unit the metric's name implies (the paper's metrics: rmse_q* rad, rmse_tau* N m)
+            unit = (
+                " (rad)" if metric.startswith("rmse_q")
+                else " (N m)" if metric.startswith("rmse_tau")
+                else " (share of the run)" if metric.startswith("deadzone_active")
+                else ""
+            )  # fmt: skip
+            ax.set_ylabel(metric + unit)
+            ax.set_title(f"{metric}: mean and 95 % interval against {param}", fontsize=9)
             ax.grid(True, alpha=0.3)
             ax.legend(fontsize=7)
             fig.tight_layout()

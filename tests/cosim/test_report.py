@@ -421,7 +421,7 @@ def test_plots_of_the_four_runs_draw_figs_3_to_10_side_by_side(tmp_path, capsys,
     np.testing.assert_allclose(qm.get_ydata(), np.sin(t + 1))
     np.testing.assert_allclose(qs.get_ydata(), np.sin(t + 1) - 0.4)  # scale 2
     (err,) = grid[3][0].lines
-    assert err.get_label() == "q_m - q_s"
+    assert err.get_label() == "q_m - q_s, conventional"  # the legend names the scheme
     np.testing.assert_allclose(err.get_ydata(), 0.4)
     for row in grid:  # each row of the two schemes on the same y-limits (their errors differ)
         assert row[0].get_ylim() == row[1].get_ylim()
@@ -430,7 +430,9 @@ def test_plots_of_the_four_runs_draw_figs_3_to_10_side_by_side(tmp_path, capsys,
         "Fig. 9(a) conventional: torque of joint 1", "Fig. 10(a) proposed: torque of joint 1",
         "Fig. 9(b) conventional: torque of joint 2", "Fig. 10(b) proposed: torque of joint 2",
     ]  # fmt: skip
-    assert [ln.get_label() for ln in noisy.axes[0].lines] == ["tau_h", "tau_e"]
+    assert [ln.get_label() for ln in noisy.axes[0].lines] == [
+        "tau_h operator, conventional", "tau_e environment, conventional",
+    ]  # fmt: skip
     index = (out / "index.md").read_text()
     assert "| [fig5_6_torques.png](fig5_6_torques.png) | Fig. 5 (conventional), Fig. 6" in index
 
@@ -473,7 +475,8 @@ def test_short_real_paper_runs_give_the_figures(tmp_path, capsys):
     root = Path(__file__).resolve().parents[2]
     dirs = []
     for name in ("proposed", "conventional"):
-        sc = api.load(root / "scenarios" / "paper" / f"{name}.yaml", ["solver.stop=0.02"])
+        # past 1 s: the torque headline rmse_tau1/2 is over [1 s, end]
+        sc = api.load(root / "scenarios" / "paper" / f"{name}.yaml", ["solver.stop=1.02"])
         api.run(sc, out_dir=tmp_path / name, plots=False)
         dirs.append(tmp_path / name)
     assert main(["report", *map(str, dirs)]) == 0

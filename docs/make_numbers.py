@@ -1,0 +1,459 @@
+"""Regenerate every number and figure of the paper sections of the docs from runs.
+
+One command, rerun after any change to the engine, the blocks, the scenarios or the metrics::
+
+    .venv/bin/python docs/make_numbers.py                  # everything (about 5 min on 2 cores)
+    .venv/bin/python docs/make_numbers.py --only flagship,ablations   # some groups
+    .venv/bin/python docs/make_numbers.py --list           # the groups and their blocks
+
+Each table is written between ``<!-- numbers:NAME -->`` and ``<!-- /numbers -->`` in the files
+of :data:`TARGETS` (docs/ablations.md, docs/sweeps.md, README.md, scenarios/*/README.md): a
+rerun replaces the text between the markers and nothing else. A file without a block's
+markers is left alone and said so (README.md is merged by hand: its blocks take effect once
+the markers are in). The paper report (``cosim paper``) is written to docs/paper-report/.
+Sweeps go to ``--work`` (default runs/numbers), one folder each; the same command again runs
+only what is missing there (``cosim sweep`` is resumable), so a rerun after an interruption
+is cheap, and ``--fresh`` starts them over. tests/scenarios/test_committed_numbers.py checks
+the noise-free tables against fresh runs, so they cannot go stale silently.
+
+Why here and not in benchmarks/: the script writes documentation (as docs/paper_variants.py
+does) and measures no time; benchmarks/ holds what times the tool.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import re
+import shutil
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+PAPER = ROOT / "scenarios" / "paper"
+ABL = PAPER / "ablations"
+TARGETS = (
+    ROOT / "docs" / "ablations.md",
+    ROOT / "docs" / "sweeps.md",
+    ROOT / "README.md",
+    ROOT / "scenarios" / "architectures" / "README.md",
+    ROOT / "scenarios" / "delay" / "README.md",
+)
+BLOCK = re.compile(r"(<!-- numbers:([\w-]+) -->\n)(.*?)(<!-- /numbers -->)", re.S)
+
+#: the ablations: name -> (scenario stem under ablations/ or the flagship's, what it changes)
+ABLATIONS: dict[str, tuple[Path, str]] = {
+    "proposed": (PAPER / "proposed.yaml", "the flagship: eta = 5, K_s* = 101 I"),
+    "no_adaptation": (ABL / "no_adaptation.yaml", "eta = 0 only (phi_hat stays 2), K_s* kept"),
+    "no_robust_term": (ABL / "no_robust_term.yaml", "K_s* = 0 only, eta kept"),
+    "conventional": (PAPER / "conventional.yaml", "both: eta = 0, K_s* = 0 (phi_hat E_s at 2)"),
+    "no_compensation": (
+        ABL / "no_compensation.yaml", "conventional without phi_hat E_s (phi_hat = 0)",
+    ),
+    "conventional_tuned": (ABL / "conventional_tuned.yaml", "conventional with K_s = 500 I"),
+    "slotine_li": (ABL / "slotine_li.yaml", "Slotine-Li slave law (printed/ reading's)"),
+    "proposed_printed_coriolis": (
+        ABL / "proposed_printed_coriolis.yaml", "proposed, printed Coriolis matrix",
+    ),
+    "conventional_printed_coriolis": (
+        ABL / "conventional_printed_coriolis.yaml", "conventional, printed Coriolis matrix",
+    ),
+}  # fmt: skip
+KS_VALUES = ("10", "20", "50", "100", "200", "300", "500", "700", "1000", "2000")
+WIDTHS = (("0", "0"), ("5", "-5"), ("10", "-10"), ("15", "-15"), ("20", "-20"), ("30", "-30"))
+TABLE3 = {  # the paper's Table 3 (with measurement noise)
+    "conventional": {"rmse_q1": 0.2373, "rmse_q2": 0.2779, "rmse_tau1": 0.4963, "rmse_tau2": 0.6713},
+    "proposed": {"rmse_q1": 0.1286, "rmse_q2": 0.2016, "rmse_tau1": 0.2135, "rmse_tau2": 0.2355},
+}
+
+
+def late(m: dict, j: int) -> float | None:
+    """Joint ``j``'s torque RMSE after the start-up: ``rmse_tauJ`` where the scenario also has
+    the whole run's as ``rmse_tauJ_all`` (issue 21), else ``rmse_tauJ_after_1s``."""
+    return m.get(f"rmse_tau{j}") if f"rmse_tau{j}_all" in m else m.get(f"rmse_tau{j}_after_1s")
+
+
+def whole(m: dict, j: int) -> float | None:
+    """Joint ``j``'s torque RMSE over the whole run."""
+    return m.get(f"rmse_tau{j}_all", m.get(f"rmse_tau{j}") if f"rmse_tau{j}_after_1s" in m else None)
+
+
+def late_name(m: dict, j: int) -> str:
+    return f"rmse_tau{j}" if f"rmse_tau{j}_all" in m else f"rmse_tau{j}_after_1s"
+
+
+def fmt(x: float | None, digits: int = 4) -> str:
+    if x is None or not isinstance(x, int | float) or not math.isfinite(x):
+        return "-"
+    if x == 0:
+        return "0"
+    return f"{x:.{digits}g}"
+
+
+def pct(x: float | None) -> str:
+    return "-" if x is None or not math.isfinite(x) else f"{100 * x:.1f} %"
+
+
+def ci(s: dict | None, digits: int = 4) -> str:
+    if s is None:
+        return "none completed"
+    if s["n"] < 2:
+        return f"{fmt(s['mean'], digits)} (n = {s['n']})"
+    return f"{fmt(s['mean'], digits)} [{fmt(s['ci95_low'], digits)}, {fmt(s['ci95_high'], digits)}]"
+
+
+# ---------------------------------------------------------------- runs
+
+
+def single(path: Path, overrides: list[str] | None = None) -> dict:
+    """A noise-free run in this process: its metrics and a few diagnostics."""
+    from cosim import api
+
+    res = api.run(path, overrides=overrides, plots=False)
+    out = {"status": res.status, "metrics": dict(res.metrics)}
+    if "slave_ctrl.phi_hat[0]" in res:
+        ph = res["slave_ctrl.phi_hat[0]"]
+        out["phi_hat"] = (float(ph[0]), float(ph.max()), float(ph[-1]))
+    return out
+
+
+def sweep(name: str, scenarios: list[Path], work: Path, *, grid=(), zipped=(), seeds=None,
+          workers: int = 2) -> list[dict]:
+    """``cosim sweep`` through its API into ``work/name``; the summary rows."""
+    from cosim import sweep as sw
+    from cosim.results.sweep_files import summarise
+
+    specs = sw.plan(
+        [str(p) for p in scenarios], list(grid), list(zipped), sw.parse_seeds(seeds)
+    )
+    t0 = time.monotonic()
+    res = sw.execute(specs, work / name, workers=workers)
+    failed = sum(r["status"] != "complete" for r in res.rows)
+    print(f"  sweep {name}: {len(specs)} runs ({res.ran} now, {failed} not complete), "
+          f"{time.monotonic() - t0:.0f} s", flush=True)
+    return summarise(res.rows)
+
+
+def stat(summary: list[dict], scenario: Path | str, metric: str, point: dict | None = None):
+    want = json.dumps(point or {}, sort_keys=True)
+    for s in summary:
+        if s["scenario"] == str(scenario) and s["metric"] == metric and s["point"] == want:
+            return s
+    return None
+
+
+def paired(summary, a: Path, b: Path, metric: str, point: dict | None = None):
+    return stat(summary, f"{a} - {b}", metric, point)
+
+
+# ---------------------------------------------------------------- groups
+
+
+def flagship(ctx: dict) -> dict[str, str]:
+    p = single(PAPER / "proposed.yaml")["metrics"]
+    c = single(PAPER / "conventional.yaml")["metrics"]
+    rows = ["| scheme | rmse_q1 (rad) | rmse_q2 (rad) | rmse_tau1 / 2 after 1 s (N m) | "
+            "dead-zone active 1 / 2 |", "|---|---|---|---|---|"]
+    for name, m in (("proposed", p), ("conventional", c)):
+        rows.append(
+            f"| {name} | {fmt(m['rmse_q1'], 3)} | {fmt(m['rmse_q2'], 3)} | "
+            f"{fmt(late(m, 1), 2)} / {fmt(late(m, 2), 2)} | "
+            f"{pct(m['deadzone_active1'])} / {pct(m['deadzone_active2'])} |"
+        )
+    words = (
+        f"The whole-run torque RMSEs ({fmt(whole(p, 1), 3)} / {fmt(whole(p, 2), 3)} N m "
+        f"proposed, {fmt(whole(c, 1), 3)} / {fmt(whole(c, 2), 3)} conventional) are those "
+        "of the first ~50 ms, where the springs' 500-1500 N m meet the robots."
+    )
+    return {"flagship": "\n".join(rows) + "\n\n" + words + "\n"}
+
+
+def ablations(ctx: dict) -> dict[str, str]:
+    rows = [
+        "| variant | scenario | what changes | rmse_q1 (rad) | rmse_q2 (rad) | "
+        "rmse_tau1 / 2 after 1 s (N m) | dead-zone active 1 / 2 | phi_hat: start, largest, end |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    runs = {}
+    for name, (path, what) in ABLATIONS.items():
+        r = single(path)
+        runs[name] = r
+        m = r["metrics"]
+        ph = r.get("phi_hat")
+        phs = "-" if ph is None else " / ".join(fmt(v, 3) for v in ph)
+        rel = path.relative_to(PAPER)
+        rows.append(
+            f"| {name} | `{rel}` | {what} | {fmt(m['rmse_q1'])} | {fmt(m['rmse_q2'])} | "
+            f"{fmt(late(m, 1), 3)} / {fmt(late(m, 2), 3)} | "
+            f"{pct(m['deadzone_active1'])} / {pct(m['deadzone_active2'])} | {phs} |"
+        )
+    ctx["ablation_runs"] = runs
+    return {"ablations": "\n".join(rows) + "\n"}
+
+
+def ks_scan(ctx: dict) -> dict[str, str]:
+    summ = sweep("ks_scan", [PAPER / "conventional.yaml"], ctx["work"],
+                 grid=[("slave_ctrl.K_s", list(KS_VALUES))], workers=ctx["workers"])
+    conv = PAPER / "conventional.yaml"
+    rows = ["| K_s (N m) | rmse_q1 (rad) | rmse_q2 (rad) | rmse_tau1 / 2 after 1 s (N m) | "
+            "dead-zone active 1 / 2 |", "|---|---|---|---|---|"]
+    names = {s["metric"] for s in summ}
+    tn = {j: f"rmse_tau{j}" if f"rmse_tau{j}_all" in names else f"rmse_tau{j}_after_1s"
+          for j in (1, 2)}
+    for k in KS_VALUES:
+        pt = {"slave_ctrl.K_s": k}
+
+        def g(m, pt=pt):
+            s = stat(summ, conv, m, pt)
+            return None if s is None else s["mean"]
+
+        rows.append(
+            f"| {k} | {fmt(g('rmse_q1'))} | {fmt(g('rmse_q2'))} | "
+            f"{fmt(g(tn[1]), 3)} / {fmt(g(tn[2]), 3)} | "
+            f"{pct(g('deadzone_active1'))} / {pct(g('deadzone_active2'))} |"
+        )
+    return {"ks_scan": "\n".join(rows) + "\n"}
+
+
+def ablations_noise(ctx: dict) -> dict[str, str]:
+    names = list(ABLATIONS)
+    noisy = {n: (PAPER / "proposed_noise.yaml" if n == "proposed" else
+                 PAPER / "conventional_noise.yaml" if n == "conventional" else
+                 ABL / f"{n}_noise.yaml") for n in names}
+    summ = sweep("ablations_noise", [noisy[n] for n in names], ctx["work"], seeds="0:100",
+                 workers=ctx["workers"])
+    base = noisy["proposed"]
+    have = {s["metric"] for s in summ}
+    tn = {j: f"rmse_tau{j}" if f"rmse_tau{j}_all" in have else f"rmse_tau{j}_after_1s"
+          for j in (1, 2)}
+    rows = [
+        "| variant | rmse_q1 (rad) | rmse_q2 (rad) | rmse_q1: variant - proposed | "
+        "rmse_q2: variant - proposed | rmse_tau1 after 1 s (N m) | rmse_tau2 after 1 s (N m) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for n in names:
+        sc = noisy[n]
+        d = {}
+        for m in ("rmse_q1", "rmse_q2"):
+            s = paired(summ, base, sc, m)
+            d[m] = "-" if s is None else ci(
+                {**s, "mean": -s["mean"], "ci95_low": -s["ci95_high"], "ci95_high": -s["ci95_low"]}
+            )
+        rows.append(
+            f"| {n} | {ci(stat(summ, sc, 'rmse_q1'))} | {ci(stat(summ, sc, 'rmse_q2'))} | "
+            f"{d['rmse_q1']} | {d['rmse_q2']} | {ci(stat(summ, sc, tn[1]), 3)} | "
+            f"{ci(stat(summ, sc, tn[2]), 3)} |"
+        )
+    n = stat(summ, base, "rmse_q1")
+    head = f"{n['n'] if n else 0} paired seeds (0 to 99), sigma 0.1 N m on both force sensors.\n\n"
+    return {"ablations_noise": head + "\n".join(rows) + "\n"}
+
+
+def _table3(summ, p: Path, c: Path, metrics) -> str:
+    rows = ["| metric | proposed: mean [95 % CI] | paper | conventional: mean [95 % CI] | paper | "
+            "proposed - conventional, paired [95 % CI] |", "|---|---|---|---|---|---|"]
+    for m in metrics:
+        rows.append(
+            f"| {m} | {ci(stat(summ, p, m))} | {fmt(TABLE3['proposed'].get(m))} | "
+            f"{ci(stat(summ, c, m))} | {fmt(TABLE3['conventional'].get(m))} | "
+            f"{ci(paired(summ, p, c, m))} |"
+        )
+    return "\n".join(rows) + "\n"
+
+
+FLAG_METRICS = ("rmse_q1", "rmse_q2", "rmse_tau1", "rmse_tau2", "rmse_tau1_after_1s",
+                "rmse_tau2_after_1s", "deadzone_active1", "deadzone_active2")
+PRINTED_METRICS = ("rmse_q1", "rmse_q2", "rmse_tau1", "rmse_tau2", "deadzone_active1",
+                   "deadzone_active2")
+
+
+def sweeps_table3(ctx: dict) -> dict[str, str]:
+    out = {}
+    for key, folder, metrics in (("flagship", PAPER, FLAG_METRICS),
+                                 ("printed", PAPER / "printed", PRINTED_METRICS)):
+        p, c = folder / "proposed_noise.yaml", folder / "conventional_noise.yaml"
+        summ = sweep(f"{key}_table3", [p, c], ctx["work"], seeds="0:100",
+                     workers=ctx["workers"])
+        have = {s["metric"] for s in summ}
+        metrics = [m for m in metrics if m in have] + sorted(
+            m for m in have if m.startswith("rmse_tau") and m.endswith("_all")
+        )
+        out[f"sweeps-{key}-table3"] = _table3(summ, p, c, metrics)
+    return out
+
+
+def sweeps_deadzone(ctx: dict) -> dict[str, str]:
+    out = {}
+    zipped = [("deadzone.b_r", [w[0] for w in WIDTHS]), ("deadzone.b_l", [w[1] for w in WIDTHS])]
+    for key, folder, metrics in (
+        ("flagship", PAPER, ("rmse_q1", "rmse_q2", "rmse_tau1_after_1s", "rmse_tau2_after_1s")),
+        ("printed", PAPER / "printed", ("rmse_q1", "rmse_q2", "rmse_tau1", "rmse_tau2")),
+    ):
+        p, c = folder / "proposed_noise.yaml", folder / "conventional_noise.yaml"
+        summ = sweep(f"{key}_deadzone", [p, c], ctx["work"], zipped=zipped, seeds="0:20",
+                     workers=ctx["workers"])
+        have = {s["metric"] for s in summ}
+        metrics = [m if m in have else m.replace("_after_1s", "") for m in metrics]
+        rows = ["| b | | " + " | ".join(metrics) + " |", "|---|---|" + "---|" * len(metrics)]
+        for br, bl in WIDTHS:
+            pt = {"deadzone.b_l": bl, "deadzone.b_r": br}
+            for i, (label, get) in enumerate((
+                ("proposed", lambda m, pt=pt, p=p: stat(summ, p, m, pt)),
+                ("conventional", lambda m, pt=pt, c=c: stat(summ, c, m, pt)),
+                ("paired difference", lambda m, pt=pt, p=p, c=c: paired(summ, p, c, m, pt)),
+            )):
+                cells = " | ".join(ci(get(m), 3) for m in metrics)
+                rows.append(f"| {br if i == 0 else ''} | {label} | {cells} |")
+        out[f"sweeps-{key}-deadzone"] = "\n".join(rows) + "\n"
+    return out
+
+
+def architectures(ctx: dict) -> dict[str, str]:
+    arch = ROOT / "scenarios" / "architectures"
+    rows = ["| run (h = 1 ms) | rmse_position (m) | rmse_force (N) | transparency_log10_rms | "
+            "phase RMS (deg) |", "|---|---|---|---|---|"]
+    for n in ("peb", "dfr", "lawrence_4ch"):
+        m = single(arch / f"{n}.yaml")["metrics"]
+        rows.append(f"| `{n}` | {fmt(m['rmse_position'], 3)} | {fmt(m['rmse_force'], 3)} | "
+                    f"{fmt(m.get('transparency_log10_rms'), 3)} | "
+                    f"{fmt(m.get('transparency_phase_rms_deg'), 3)} |")
+    return {"architectures": "\n".join(rows) + "\n"}
+
+
+DELAY = ("dfr_0ms", "dfr_20ms", "dfr_100ms", "wave_20ms", "wave_100ms", "pc_20ms", "pc_100ms",
+         "tdpn_20ms", "tdpn_100ms")
+
+
+def delay(ctx: dict) -> dict[str, str]:
+    d = ROOT / "scenarios" / "delay"
+    runs = {n: single(d / f"{n}.yaml")["metrics"] for n in DELAY}
+    rows = ["| scenario | round trip | rmse_position (m) | rmse_force (N) | energy_min (J) | "
+            "position_peak (m) | pc_energy_min (J) |", "|---|---|---|---|---|---|---|"]
+    for n, m in runs.items():
+        rt = n.rsplit("_", 1)[1].replace("ms", " ms").replace("0 ms", "0 ms")
+        rt = "0" if rt == "0 ms" else rt
+        rows.append(f"| `{n}` | {rt} | {fmt(m.get('rmse_position'), 3)} | "
+                    f"{fmt(m.get('rmse_force'), 3)} | {fmt(m.get('energy_min'), 3)} | "
+                    f"{fmt(m.get('position_peak'), 3)} | {fmt(m.get('pc_energy_min'), 2)} |")
+
+    def gen(n):  # energy generated: -energy_min, 0 if none
+        return max(0.0, -runs[n].get("energy_min", 0.0))
+
+    def fold(a, b):
+        if gen(b) == 0:
+            return f"removes it at {a.split('_')[1]} (none generated)"
+        return f"cuts it {gen(a) / gen(b):.0f}-fold at {a.split('_')[1]} ({fmt(gen(b), 2)} J left)"
+
+    words = (
+        f"plain DFR generates {fmt(gen('dfr_20ms'), 3)} J at 20 ms and {fmt(gen('dfr_100ms'), 2)}"
+        f" J at 100 ms; the one-port passivity controller {fold('dfr_20ms', 'pc_20ms')} and "
+        f"{fold('dfr_100ms', 'pc_100ms')}; the two-port TDPN generates "
+        f"{fmt(gen('tdpn_20ms'), 2)} / {fmt(gen('tdpn_100ms'), 2)} J and tracks within "
+        f"{1000 * runs['tdpn_20ms']['rmse_position']:.1f} mm (20 ms) and "
+        f"{1000 * runs['tdpn_100ms']['rmse_position']:.1f} mm (100 ms) RMS."
+    )
+    return {"delay": "\n".join(rows) + "\n", "delay-words": words + "\n"}
+
+
+def paper_report(ctx: dict) -> dict[str, str]:
+    from cosim.paper import run_paper
+
+    out = ctx["work"] / "paper"
+    made = run_paper(out)
+    dest = ROOT / "docs" / "paper-report"
+    dest.mkdir(exist_ok=True)
+    for f in [made.report, *sorted(out.glob("*.png"))]:
+        shutil.copyfile(f, dest / f.name)
+    print(f"  paper report: {dest / made.report.name}", flush=True)
+    return {}
+
+
+GROUPS: dict[str, tuple[Callable[[dict], dict[str, str]], str]] = {
+    "flagship": (flagship, "the flagship pair, noise-free (README, docs/ablations.md)"),
+    "ablations": (ablations, "the ablations, noise-free (docs/ablations.md)"),
+    "ks_scan": (ks_scan, "the conventional law over K_s (docs/ablations.md)"),
+    "ablations_noise": (ablations_noise, "the ablations over 100 paired seeds"),
+    "sweeps_table3": (sweeps_table3, "Table 3 over 100 seeds, both readings (docs/sweeps.md)"),
+    "sweeps_deadzone": (sweeps_deadzone, "RMSE against the dead-zone width (docs/sweeps.md)"),
+    "architectures": (architectures, "scenarios/architectures/README.md's first table"),
+    "delay": (delay, "scenarios/delay/README.md's table, README's delay sentence"),
+    "paper_report": (paper_report, "docs/paper-report/ (cosim paper)"),
+}
+
+
+def update_blocks(blocks: dict[str, str], targets=TARGETS) -> set[str]:
+    """Write each block into every target holding its markers; the names written."""
+    written: set[str] = set()
+    for path in targets:
+        if not path.exists():
+            continue
+        text = path.read_text(encoding="utf-8")
+
+        def sub(mt: re.Match) -> str:
+            name = mt.group(2)
+            if name not in blocks:
+                return mt.group(0)
+            written.add(name)
+            return mt.group(1) + blocks[name] + mt.group(4)
+
+        new = BLOCK.sub(sub, text)
+        if new != text:
+            path.write_text(new, encoding="utf-8")
+            print(f"  updated {path}", flush=True)
+    return written
+
+
+def read_block(path: Path, name: str) -> str | None:
+    """The text of block ``name`` in ``path`` (for the tests), or None."""
+    for mt in BLOCK.finditer(path.read_text(encoding="utf-8")):
+        if mt.group(2) == name:
+            return mt.group(3)
+    return None
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--only", help="comma-separated groups (default: all)")
+    ap.add_argument("--list", action="store_true", help="list the groups")
+    ap.add_argument("--work", default=str(ROOT / "runs" / "numbers"), help="sweep folders")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--fresh", action="store_true", help="remove the sweep folders first")
+    ap.add_argument("--print", action="store_true", help="print every block")
+    args = ap.parse_args(argv)
+    if args.list:
+        for k, (_, what) in GROUPS.items():
+            print(f"{k}: {what}")
+        return 0
+    names = args.only.split(",") if args.only else list(GROUPS)
+    unknown = [n for n in names if n not in GROUPS]
+    if unknown:
+        ap.error(f"unknown group(s) {', '.join(unknown)}; --list shows them")
+    work = Path(args.work)
+    if args.fresh and work.exists():
+        shutil.rmtree(work)
+    work.mkdir(parents=True, exist_ok=True)
+    ctx = {"work": work, "workers": args.workers}
+    blocks: dict[str, str] = {}
+    for n in names:
+        t0 = time.monotonic()
+        print(f"{n}: {GROUPS[n][1]}", flush=True)
+        blocks.update(GROUPS[n][0](ctx))
+        print(f"  {time.monotonic() - t0:.0f} s", flush=True)
+    written = update_blocks(blocks)
+    for b in sorted(set(blocks) - written):
+        print(f"no <!-- numbers:{b} --> markers in {', '.join(p.name for p in TARGETS)}: "
+              "not written (--print shows it)")
+    if args.print:
+        for b, text in blocks.items():
+            print(f"\n<!-- numbers:{b} -->\n{text}<!-- /numbers -->")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
