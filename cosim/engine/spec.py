@@ -144,6 +144,8 @@ class PlotSpec:
     title: str
     ylabel: str
     loc: Location
+    elements: str = "element"  # what a vector's elements are called in titles ("joint": 1, 2)
+    ylim_after: float | None = None  # s: y-limits from the samples at t >= this (a transient)
 
 
 @dataclass

@@ -194,6 +194,25 @@ def write_json(path: Path, obj: Any) -> None:
     write_atomic(path, json_text(obj))
 
 
+def _limits_after(axes, t, t0: float) -> None:
+    """Each panel's y-limits from its lines' samples at ``t >= t0``, 5 % margin (a start-up
+    transient would otherwise flatten the rest); panels with no such finite sample keep
+    theirs."""
+    import numpy as np
+
+    keep = np.asarray(t) >= t0
+    for row in axes:
+        for ax in row:
+            ys = [np.asarray(ln.get_ydata(), dtype=float) for ln in ax.lines]
+            vals = [y[keep][np.isfinite(y[keep])] for y in ys if len(y) == len(keep)]
+            vals = [v for v in vals if v.size]
+            if not vals:
+                continue
+            lo, hi = min(float(v.min()) for v in vals), max(float(v.max()) for v in vals)
+            pad = 0.05 * (hi - lo) or 0.05 * max(abs(hi), 1e-12)
+            ax.set_ylim(lo - pad, hi + pad)
+
+
 def make_plots(specs: list[PlotSpec], res: Results, out_dir: Path) -> list[Path]:
     """One PNG per plot: the signals drawn together; with ``error: true`` a second panel of
     the differences (the first signal minus each other one, like the paper's q_m - q_s)."""
@@ -219,9 +238,9 @@ def make_plots(specs: list[PlotSpec], res: Results, out_dir: Path) -> list[Path]
             ax = axes[0][e]
             for name, s in sigs:
                 if e < s.shape[1]:
-                    lbl = name if s.shape[1] == 1 else f"{name}[{e}]"
+                    lbl = name if s.shape[1] == 1 else f"{name}, {pl.elements} {e + 1}"
                     ax.plot(t, s[:, e], label=lbl, linewidth=1.0)
-            ax.set_title(pl.title if n_el == 1 else f"{pl.title} [{e}]")
+            ax.set_title(pl.title if n_el == 1 else f"{pl.title}, {pl.elements} {e + 1}")
             ax.set_ylabel(pl.ylabel)
             ax.grid(True, alpha=0.3)
             ax.legend(fontsize=8)
@@ -233,9 +252,13 @@ def make_plots(specs: list[PlotSpec], res: Results, out_dir: Path) -> list[Path]
                         ax2.plot(
                             t, base[:, e] - s[:, e], linewidth=1.0, label=f"{base_name} - {name}"
                         )
-                ax2.set_ylabel("error")
+                ax2.set_ylabel(f"error ({pl.ylabel})" if pl.ylabel else "error")
                 ax2.grid(True, alpha=0.3)
                 ax2.legend(fontsize=8)
+        if pl.ylim_after is not None:
+            _limits_after(axes, t, pl.ylim_after)
+            fig.suptitle(f"y-limits from t >= {pl.ylim_after:g} s (after the start-up transient)",
+                         fontsize=9)  # fmt: skip
         for ax in axes[-1]:
             ax.set_xlabel("time (s)")
         fig.tight_layout()

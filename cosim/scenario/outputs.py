@@ -18,7 +18,7 @@ from cosim.errors import Problem
 from cosim.scenario.checks import is_number, signal_ref, unknown_keys
 from cosim.scenario.yamlio import YList, YMap, ymap
 
-PLOT_KEYS = ("signals", "error", "title", "ylabel")
+PLOT_KEYS = ("signals", "error", "title", "ylabel", "elements", "ylim_after")
 
 
 METRIC_KINDS = ("rmse", "mean", "max_abs", "min", "max", "final", "fraction_outside")
@@ -369,6 +369,23 @@ def parse_plots(raw: YMap, problems: list[Problem]) -> list[PlotSpec]:
             err = False
         title = spec.get("title", name)
         ylabel = spec.get("ylabel", "")
+        elements = spec.get("elements", "element")
+        if not isinstance(elements, str) or not elements.strip():
+            problems.append(
+                Problem("plot", f"plot '{name}': 'elements' must be a word such as joint", loc)
+            )
+            elements = "element"
+        after = spec.get("ylim_after")
+        if after is not None and not (
+            isinstance(after, int | float) and not isinstance(after, bool) and math.isfinite(after)
+        ):
+            problems.append(
+                Problem("plot", f"plot '{name}': 'ylim_after' must be a time in s, e.g. 1.0", loc)
+            )
+            after = None
         if all(refs):
-            out.append(PlotSpec(name, refs, err, str(title), str(ylabel), loc))
+            out.append(
+                PlotSpec(name, refs, err, str(title), str(ylabel), loc, elements,
+                         None if after is None else float(after))
+            )  # fmt: skip
     return out

@@ -71,8 +71,8 @@ metrics:
   rmse_tau1: {rmse: ["operator.tau[0]", "environment.y[0]"]}
   rmse_tau2: {rmse: ["operator.tau[1]", "environment.y[1]"]}
 plots:
-  positions: {signals: [master.q, slave.q], error: true, ylabel: rad}
-  torques: {signals: [operator.tau, environment.y], error: true, ylabel: N m}
+  positions: {signals: [master.q, slave.q], error: true, ylabel: rad, elements: joint}
+  torques: {signals: [operator.tau, environment.y], error: true, ylabel: N m, elements: joint}
 transparency:
   excitation: excitation.y
   environment_excitation: env_force.y

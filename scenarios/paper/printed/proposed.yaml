@@ -123,6 +123,7 @@ metrics:
 
 plots:
   positions: {signals: [master.q, slave.q], error: true, title: "joint position",
-              ylabel: "rad"}
+              ylabel: "rad", elements: joint}
   torques: {signals: [operator.tau, environment.tau], error: true,
-            title: "tau_h (operator) and tau_e (environment)", ylabel: "N m"}
+            title: "tau_h (operator) and tau_e (environment)", ylabel: "N m", elements: joint,
+            ylim_after: 1.0}
