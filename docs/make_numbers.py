@@ -346,9 +346,10 @@ def delay(ctx: dict) -> dict[str, str]:
         return max(0.0, -runs[n].get("energy_min", 0.0))
 
     def fold(a, b):
+        at = a.split("_")[1].replace("ms", " ms")
         if gen(b) == 0:
-            return f"removes it at {a.split('_')[1]} (none generated)"
-        return f"cuts it {gen(a) / gen(b):.0f}-fold at {a.split('_')[1]} ({fmt(gen(b), 2)} J left)"
+            return f"removes it at {at} (none generated)"
+        return f"cuts it {gen(a) / gen(b):.0f}-fold at {at} ({fmt(gen(b), 2)} J left)"
 
     words = (
         f"plain DFR generates {fmt(gen('dfr_20ms'), 3)} J at 20 ms and {fmt(gen('dfr_100ms'), 2)}"
