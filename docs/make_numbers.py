@@ -68,8 +68,18 @@ ABLATIONS: dict[str, tuple[Path, str]] = {
 KS_VALUES = ("10", "20", "50", "100", "200", "300", "500", "700", "1000", "2000")
 WIDTHS = (("0", "0"), ("5", "-5"), ("10", "-10"), ("15", "-15"), ("20", "-20"), ("30", "-30"))
 TABLE3 = {  # the paper's Table 3 (with measurement noise)
-    "conventional": {"rmse_q1": 0.2373, "rmse_q2": 0.2779, "rmse_tau1": 0.4963, "rmse_tau2": 0.6713},
-    "proposed": {"rmse_q1": 0.1286, "rmse_q2": 0.2016, "rmse_tau1": 0.2135, "rmse_tau2": 0.2355},
+    "conventional": {
+        "rmse_q1": 0.2373,
+        "rmse_q2": 0.2779,
+        "rmse_tau1": 0.4963,
+        "rmse_tau2": 0.6713,
+    },
+    "proposed": {
+        "rmse_q1": 0.1286,
+        "rmse_q2": 0.2016,
+        "rmse_tau1": 0.2135,
+        "rmse_tau2": 0.2355,
+    },
 }
 
 
@@ -81,7 +91,8 @@ def late(m: dict, j: int) -> float | None:
 
 def whole(m: dict, j: int) -> float | None:
     """Joint ``j``'s torque RMSE over the whole run."""
-    return m.get(f"rmse_tau{j}_all", m.get(f"rmse_tau{j}") if f"rmse_tau{j}_after_1s" in m else None)
+    legacy = m.get(f"rmse_tau{j}") if f"rmse_tau{j}_after_1s" in m else None
+    return m.get(f"rmse_tau{j}_all", legacy)
 
 
 def late_name(m: dict, j: int) -> str:
@@ -100,12 +111,18 @@ def pct(x: float | None) -> str:
     return "-" if x is None or not math.isfinite(x) else f"{100 * x:.1f} %"
 
 
-def ci(s: dict | None, digits: int = 4) -> str:
+def ci(s: dict | None, digits: int = 4, of: int | None = None) -> str:
+    """A summary row as ``fmt_interval`` prints it (the mean alone where the interval is of
+    zero width at these digits or undefined, ``(n=1)``); ``(n=k)`` also where ``of`` runs were
+    planned and only ``k`` completed; ``none completed`` for no row."""
+    from cosim.results.sweep_files import fmt_interval
+
     if s is None:
         return "none completed"
-    if s["n"] < 2:
-        return f"{fmt(s['mean'], digits)} (n = {s['n']})"
-    return f"{fmt(s['mean'], digits)} [{fmt(s['ci95_low'], digits)}, {fmt(s['ci95_high'], digits)}]"
+    text = fmt_interval(s, digits)
+    if of is not None and 2 <= s["n"] < of:
+        text += f" (n={s['n']})"
+    return text
 
 
 # ---------------------------------------------------------------- runs
@@ -123,21 +140,35 @@ def single(path: Path, overrides: list[str] | None = None) -> dict:
     return out
 
 
-def sweep(name: str, scenarios: list[Path], work: Path, *, grid=(), zipped=(), seeds=None,
-          workers: int = 2) -> list[dict]:
+def sweep(
+    name: str,
+    scenarios: list[Path],
+    work: Path,
+    *,
+    grid=(),
+    zipped=(),
+    seeds=None,
+    workers: int = 2,
+) -> list[dict]:
     """``cosim sweep`` through its API into ``work/name``; the summary rows."""
     from cosim import sweep as sw
     from cosim.results.sweep_files import summarise
 
-    specs = sw.plan(
-        [str(p) for p in scenarios], list(grid), list(zipped), sw.parse_seeds(seeds)
-    )
+    specs = sw.plan([str(p) for p in scenarios], list(grid), list(zipped), sw.parse_seeds(seeds))
     t0 = time.monotonic()
     res = sw.execute(specs, work / name, workers=workers)
     failed = sum(r["status"] != "complete" for r in res.rows)
-    print(f"  sweep {name}: {len(specs)} runs ({res.ran} now, {failed} not complete), "
-          f"{time.monotonic() - t0:.0f} s", flush=True)
+    SWEPT[name] = {"planned": len(specs), "rows": res.rows}
+    print(
+        f"  sweep {name}: {len(specs)} runs ({res.ran} now, {failed} not complete), "
+        f"{time.monotonic() - t0:.0f} s",
+        flush=True,
+    )
     return summarise(res.rows)
+
+
+#: per sweep of this process: runs planned and the rows (status, error, point, seed)
+SWEPT: dict[str, dict] = {}
 
 
 def stat(summary: list[dict], scenario: Path | str, metric: str, point: dict | None = None):
@@ -158,8 +189,11 @@ def paired(summary, a: Path, b: Path, metric: str, point: dict | None = None):
 def flagship(ctx: dict) -> dict[str, str]:
     p = single(PAPER / "proposed.yaml")["metrics"]
     c = single(PAPER / "conventional.yaml")["metrics"]
-    rows = ["| scheme | rmse_q1 (rad) | rmse_q2 (rad) | rmse_tau1 / 2 after 1 s (N m) | "
-            "dead-zone active 1 / 2 |", "|---|---|---|---|---|"]
+    rows = [
+        "| scheme | rmse_q1 (rad) | rmse_q2 (rad) | rmse_tau1 / 2 after 1 s (N m) | "
+        "dead-zone active 1 / 2 |",
+        "|---|---|---|---|---|",
+    ]
     for name, m in (("proposed", p), ("conventional", c)):
         rows.append(
             f"| {name} | {fmt(m['rmse_q1'], 3)} | {fmt(m['rmse_q2'], 3)} | "
@@ -198,14 +232,24 @@ def ablations(ctx: dict) -> dict[str, str]:
 
 
 def ks_scan(ctx: dict) -> dict[str, str]:
-    summ = sweep("ks_scan", [PAPER / "conventional.yaml"], ctx["work"],
-                 grid=[("slave_ctrl.K_s", list(KS_VALUES))], workers=ctx["workers"])
+    summ = sweep(
+        "ks_scan",
+        [PAPER / "conventional.yaml"],
+        ctx["work"],
+        grid=[("slave_ctrl.K_s", list(KS_VALUES))],
+        workers=ctx["workers"],
+    )
     conv = PAPER / "conventional.yaml"
-    rows = ["| K_s (N m) | rmse_q1 (rad) | rmse_q2 (rad) | rmse_tau1 / 2 after 1 s (N m) | "
-            "dead-zone active 1 / 2 |", "|---|---|---|---|---|"]
+    rows = [
+        "| K_s (N m) | rmse_q1 (rad) | rmse_q2 (rad) | rmse_tau1 / 2 after 1 s (N m) | "
+        "dead-zone active 1 / 2 |",
+        "|---|---|---|---|---|",
+    ]
     names = {s["metric"] for s in summ}
-    tn = {j: f"rmse_tau{j}" if f"rmse_tau{j}_all" in names else f"rmse_tau{j}_after_1s"
-          for j in (1, 2)}
+    tn = {
+        j: f"rmse_tau{j}" if f"rmse_tau{j}_all" in names else f"rmse_tau{j}_after_1s"
+        for j in (1, 2)
+    }
     for k in KS_VALUES:
         pt = {"slave_ctrl.K_s": k}
 
@@ -223,15 +267,28 @@ def ks_scan(ctx: dict) -> dict[str, str]:
 
 def ablations_noise(ctx: dict) -> dict[str, str]:
     names = list(ABLATIONS)
-    noisy = {n: (PAPER / "proposed_noise.yaml" if n == "proposed" else
-                 PAPER / "conventional_noise.yaml" if n == "conventional" else
-                 ABL / f"{n}_noise.yaml") for n in names}
-    summ = sweep("ablations_noise", [noisy[n] for n in names], ctx["work"], seeds="0:100",
-                 workers=ctx["workers"])
+    noisy = {
+        n: (
+            PAPER / "proposed_noise.yaml"
+            if n == "proposed"
+            else PAPER / "conventional_noise.yaml"
+            if n == "conventional"
+            else ABL / f"{n}_noise.yaml"
+        )
+        for n in names
+    }
+    summ = sweep(
+        "ablations_noise",
+        [noisy[n] for n in names],
+        ctx["work"],
+        seeds="0:100",
+        workers=ctx["workers"],
+    )
     base = noisy["proposed"]
     have = {s["metric"] for s in summ}
-    tn = {j: f"rmse_tau{j}" if f"rmse_tau{j}_all" in have else f"rmse_tau{j}_after_1s"
-          for j in (1, 2)}
+    tn = {
+        j: f"rmse_tau{j}" if f"rmse_tau{j}_all" in have else f"rmse_tau{j}_after_1s" for j in (1, 2)
+    }
     rows = [
         "| variant | rmse_q1 (rad) | rmse_q2 (rad) | rmse_q1: variant - proposed | "
         "rmse_q2: variant - proposed | rmse_tau1 after 1 s (N m) | rmse_tau2 after 1 s (N m) |",
@@ -242,8 +299,17 @@ def ablations_noise(ctx: dict) -> dict[str, str]:
         d = {}
         for m in ("rmse_q1", "rmse_q2"):
             s = paired(summ, base, sc, m)
-            d[m] = "-" if s is None else ci(
-                {**s, "mean": -s["mean"], "ci95_low": -s["ci95_high"], "ci95_high": -s["ci95_low"]}
+            d[m] = (
+                "-"
+                if s is None
+                else ci(
+                    {
+                        **s,
+                        "mean": -s["mean"],
+                        "ci95_low": -s["ci95_high"],
+                        "ci95_high": -s["ci95_low"],
+                    }
+                )
             )
         rows.append(
             f"| {n} | {ci(stat(summ, sc, 'rmse_q1'))} | {ci(stat(summ, sc, 'rmse_q2'))} | "
@@ -255,92 +321,275 @@ def ablations_noise(ctx: dict) -> dict[str, str]:
     return {"ablations_noise": head + "\n".join(rows) + "\n"}
 
 
+UNITS = (("rmse_q", "rad"), ("rmse_tau", "N m"), ("deadzone_active", "share of the run"))
+
+
+def metric_label(scenario: Path, metric: str) -> str:
+    """``metric (unit, what part of the run)``, the part read from the scenario's spec (its
+    window or band), so that a table says which ``rmse_tau1`` it holds."""
+    from cosim import api
+
+    spec = {x.name: x for x in api.load(scenario).metrics}.get(metric)
+    unit = next((u for pre, u in UNITS if metric.startswith(pre)), "")
+    if spec is None:
+        return metric
+    if spec.kind == "fraction_outside" and spec.band:
+        lo, hi = spec.band
+        band = f"±{hi:g}" if lo == -hi else f"[{lo:g}, {hi:g}]"
+        return f"{metric} ({unit} with {spec.signals[0]} outside {band})"
+    if spec.window:
+        t0, t1 = spec.window
+        part = f"t ≥ {t0:g} s" if math.isinf(t1) else f"{t0:g} s ≤ t ≤ {t1:g} s"
+    else:
+        part = "whole run"
+    return f"{metric} ({unit}, {part})" if unit else f"{metric} ({part})"
+
+
+def rel(a: float | None, b: float | None) -> str:
+    """``a / b`` as a signed percentage, ``-`` where undefined."""
+    if a is None or b is None or not b or not (math.isfinite(a) and math.isfinite(b)):
+        return "-"
+    return f"{100 * a / b:+.1f} %"
+
+
+def completed_words(name: str, scenarios: dict[str, Path], points=((None, {}),)) -> str:
+    """How many of the planned runs of sweep ``name`` completed, per scheme and point (a
+    dead-zone width), and why and when the others failed (their errors' first sentence with
+    the numbers as ``#``, and the range of the ``t=`` they name)."""
+    sw = SWEPT[name]
+    rows = sw["rows"]
+    done = sum(r["status"] == "complete" for r in rows)
+    if done == sw["planned"]:
+        return f"All {sw['planned']} runs completed."
+    per = sw["planned"] // (len(scenarios) * len(points))
+    parts = []
+    for label, sc in scenarios.items():
+        by_n: dict[int, list[str]] = {}
+        for name_pt, pt in points:
+            n = sum(
+                r["status"] == "complete" and r["scenario"] == str(sc) and r["point"] == pt
+                for r in rows
+            )
+            by_n.setdefault(n, []).append(str(name_pt))
+        if list(by_n) == [per]:
+            parts.append(f"{label}: all")
+            continue
+        parts.append(
+            f"{label}: "
+            + ", ".join(
+                ("all" if n == per else str(n))
+                + ("" if None in pts or pts == ["None"] else f" at b = {', '.join(pts)}")
+                for n, pts in by_n.items()
+            )
+        )
+    errors: dict[str, list[float]] = {}
+    for r in rows:
+        if r["status"] != "complete":
+            first = (r.get("error") or r["status"]).strip().splitlines()[0]
+            first = re.sub(
+                r"^algebraic loop .*? did not", "algebraic loop [its blocks] did not", first
+            )
+            t = re.search(r"\bt=([-+.\deE]+)", first)
+            key = re.sub(r"\d+(\.\d+)?([eE][-+]?\d+)?", "#", first.split(". ")[0])
+            errors.setdefault(key, []).extend([float(t.group(1).rstrip("."))] if t else [])
+    why = "; ".join(
+        f'{len(ts) or "some"} with "{e}"'
+        + (f" (t from {fmt(min(ts), 2)} to {fmt(max(ts), 2)} s)" if ts else "")
+        for e, ts in sorted(errors.items(), key=lambda kv: -len(kv[1]))
+    )
+    return (
+        f"{done} of {sw['planned']} runs completed, of {per} seeds at each point "
+        f"({'; '.join(parts)}); the others failed: {why}, # standing for a number."
+    )
+
+
 def _table3(summ, p: Path, c: Path, metrics) -> str:
-    rows = ["| metric | proposed: mean [95 % CI] | paper | conventional: mean [95 % CI] | paper | "
-            "proposed - conventional, paired [95 % CI] |", "|---|---|---|---|---|---|"]
+    rows = [
+        "| metric | proposed: mean [95 % CI] | paper | conventional: mean [95 % CI] | paper | "
+        "proposed - conventional, paired [95 % CI] | paired / conventional (paper's) |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for m in metrics:
+        tp, tc = TABLE3["proposed"].get(m), TABLE3["conventional"].get(m)
+        d, sc = paired(summ, p, c, m), stat(summ, c, m)
+        change = (
+            "-"
+            if m.startswith("deadzone")
+            else rel(None if d is None else d["mean"], None if sc is None else sc["mean"])
+        )
+        if tp is not None and tc is not None:
+            change += f" ({rel(tp - tc, tc)})"
         rows.append(
-            f"| {m} | {ci(stat(summ, p, m))} | {fmt(TABLE3['proposed'].get(m))} | "
-            f"{ci(stat(summ, c, m))} | {fmt(TABLE3['conventional'].get(m))} | "
-            f"{ci(paired(summ, p, c, m))} |"
+            f"| {metric_label(p, m)} | {ci(stat(summ, p, m))} | {fmt(tp)} | {ci(sc)} | "
+            f"{fmt(tc)} | {ci(d)} | {change} |"
         )
     return "\n".join(rows) + "\n"
 
 
-FLAG_METRICS = ("rmse_q1", "rmse_q2", "rmse_tau1", "rmse_tau2", "rmse_tau1_after_1s",
-                "rmse_tau2_after_1s", "deadzone_active1", "deadzone_active2")
-PRINTED_METRICS = ("rmse_q1", "rmse_q2", "rmse_tau1", "rmse_tau2", "deadzone_active1",
-                   "deadzone_active2")
+FLAG_METRICS = (
+    "rmse_q1",
+    "rmse_q2",
+    "rmse_tau1",
+    "rmse_tau2",
+    "rmse_tau1_all",
+    "rmse_tau2_all",
+    "deadzone_active1",
+    "deadzone_active2",
+)
+PRINTED_METRICS = (
+    "rmse_q1",
+    "rmse_q2",
+    "rmse_tau1",
+    "rmse_tau2",
+    "deadzone_active1",
+    "deadzone_active2",
+)
 
 
 def sweeps_table3(ctx: dict) -> dict[str, str]:
     out = {}
-    for key, folder, metrics in (("flagship", PAPER, FLAG_METRICS),
-                                 ("printed", PAPER / "printed", PRINTED_METRICS)):
+    for key, folder, metrics in (
+        ("flagship", PAPER, FLAG_METRICS),
+        ("printed", PAPER / "printed", PRINTED_METRICS),
+    ):
         p, c = folder / "proposed_noise.yaml", folder / "conventional_noise.yaml"
-        summ = sweep(f"{key}_table3", [p, c], ctx["work"], seeds="0:100",
-                     workers=ctx["workers"])
+        summ = sweep(f"{key}_table3", [p, c], ctx["work"], seeds="0:100", workers=ctx["workers"])
         have = {s["metric"] for s in summ}
-        metrics = [m for m in metrics if m in have] + sorted(
-            m for m in have if m.startswith("rmse_tau") and m.endswith("_all")
+        head = completed_words(f"{key}_table3", {"proposed": p, "conventional": c})
+        out[f"sweeps-{key}-table3"] = (
+            head + "\n\n" + _table3(summ, p, c, [m for m in metrics if m in have])
         )
-        out[f"sweeps-{key}-table3"] = _table3(summ, p, c, metrics)
     return out
+
+
+#: the dead-zone tables: block -> metrics (a reading's ``sweeps-KEY-deadzone`` and, for the
+#: flagship, the whole-run torques and the dead-zone's activity in a second table)
+DEADZONE_TABLES = {
+    "flagship": {
+        "sweeps-flagship-deadzone": ("rmse_q1", "rmse_q2", "rmse_tau1", "rmse_tau2"),
+        "sweeps-flagship-deadzone-whole": (
+            "rmse_tau1_all",
+            "rmse_tau2_all",
+            "deadzone_active1",
+            "deadzone_active2",
+        ),
+    },
+    "printed": {"sweeps-printed-deadzone": ("rmse_q1", "rmse_q2", "rmse_tau1", "rmse_tau2")},
+}
+DEADZONE_SEEDS = 20
+
+
+def _signs(summ, p: Path, c: Path, metrics) -> str:
+    """Per metric, the widths where the paired interval lies below 0, above 0, includes 0."""
+    lines = []
+    for m in metrics:
+        where: dict[str, list[str]] = {}
+        for br, bl in WIDTHS:
+            d = paired(summ, p, c, m, {"deadzone.b_l": bl, "deadzone.b_r": br})
+            if d is None or d["n"] < 2 or not math.isfinite(d["ci95_low"]):
+                k = "fewer than 2 paired runs"
+            elif d["ci95_high"] < 0:
+                k = "below 0"
+            elif d["ci95_low"] > 0:
+                k = "above 0"
+            else:
+                k = "includes 0"
+            where.setdefault(k, []).append(br)
+        order = ("below 0", "above 0", "includes 0", "fewer than 2 paired runs")
+        lines.append(
+            f"- {m}: " + "; ".join(f"{k} at b = {', '.join(where[k])}" for k in order if k in where)
+        )
+    return "The paired interval (proposed - conventional), by width:\n\n" + "\n".join(lines) + "\n"
 
 
 def sweeps_deadzone(ctx: dict) -> dict[str, str]:
     out = {}
     zipped = [("deadzone.b_r", [w[0] for w in WIDTHS]), ("deadzone.b_l", [w[1] for w in WIDTHS])]
-    for key, folder, metrics in (
-        ("flagship", PAPER, ("rmse_q1", "rmse_q2", "rmse_tau1_after_1s", "rmse_tau2_after_1s")),
-        ("printed", PAPER / "printed", ("rmse_q1", "rmse_q2", "rmse_tau1", "rmse_tau2")),
-    ):
+    for key, folder in (("flagship", PAPER), ("printed", PAPER / "printed")):
         p, c = folder / "proposed_noise.yaml", folder / "conventional_noise.yaml"
-        summ = sweep(f"{key}_deadzone", [p, c], ctx["work"], zipped=zipped, seeds="0:20",
-                     workers=ctx["workers"])
+        summ = sweep(
+            f"{key}_deadzone",
+            [p, c],
+            ctx["work"],
+            zipped=zipped,
+            seeds=f"0:{DEADZONE_SEEDS}",
+            workers=ctx["workers"],
+        )
         have = {s["metric"] for s in summ}
-        metrics = [m if m in have else m.replace("_after_1s", "") for m in metrics]
-        rows = ["| b | | " + " | ".join(metrics) + " |", "|---|---|" + "---|" * len(metrics)]
-        for br, bl in WIDTHS:
-            pt = {"deadzone.b_l": bl, "deadzone.b_r": br}
-            for i, (label, get) in enumerate((
-                ("proposed", lambda m, pt=pt, p=p: stat(summ, p, m, pt)),
-                ("conventional", lambda m, pt=pt, c=c: stat(summ, c, m, pt)),
-                ("paired difference", lambda m, pt=pt, p=p, c=c: paired(summ, p, c, m, pt)),
-            )):
-                cells = " | ".join(ci(get(m), 3) for m in metrics)
-                rows.append(f"| {br if i == 0 else ''} | {label} | {cells} |")
-        out[f"sweeps-{key}-deadzone"] = "\n".join(rows) + "\n"
+        points = [(br, {"deadzone.b_r": br, "deadzone.b_l": bl}) for br, bl in WIDTHS]
+        head = completed_words(f"{key}_deadzone", {"proposed": p, "conventional": c}, points)
+        for i, (block, wanted) in enumerate(DEADZONE_TABLES[key].items()):
+            metrics = [m for m in wanted if m in have]
+            whole = any(m.endswith("_all") or m.startswith("deadzone") for m in metrics)
+            digits = 4 if whole else 3
+            rows = [
+                "| b | | " + " | ".join(metric_label(p, m) for m in metrics) + " |",
+                "|---|---|" + "---|" * len(metrics),
+            ]
+            for br, bl in WIDTHS:
+                pt = {"deadzone.b_l": bl, "deadzone.b_r": br}
+                for j, (label, scen) in enumerate(
+                    (
+                        ("proposed", p),
+                        ("conventional", c),
+                        ("paired difference", f"{p} - {c}"),
+                    )
+                ):
+                    cells = " | ".join(
+                        ci(stat(summ, scen, m, pt), digits, DEADZONE_SEEDS) for m in metrics
+                    )
+                    rows.append(f"| {br if j == 0 else ''} | {label} | {cells} |")
+            text = "\n".join(rows) + "\n\n" + _signs(summ, p, c, metrics)
+            out[block] = (head + "\n\n" if i == 0 else "") + text
     return out
 
 
 def architectures(ctx: dict) -> dict[str, str]:
     arch = ROOT / "scenarios" / "architectures"
-    rows = ["| run (h = 1 ms) | rmse_position (m) | rmse_force (N) | transparency_log10_rms | "
-            "phase RMS (deg) |", "|---|---|---|---|---|"]
+    rows = [
+        "| run (h = 1 ms) | rmse_position (m) | rmse_force (N) | transparency_log10_rms | "
+        "phase RMS (deg) |",
+        "|---|---|---|---|---|",
+    ]
     for n in ("peb", "dfr", "lawrence_4ch"):
         m = single(arch / f"{n}.yaml")["metrics"]
-        rows.append(f"| `{n}` | {fmt(m['rmse_position'], 3)} | {fmt(m['rmse_force'], 3)} | "
-                    f"{fmt(m.get('transparency_log10_rms'), 3)} | "
-                    f"{fmt(m.get('transparency_phase_rms_deg'), 3)} |")
+        rows.append(
+            f"| `{n}` | {fmt(m['rmse_position'], 3)} | {fmt(m['rmse_force'], 3)} | "
+            f"{fmt(m.get('transparency_log10_rms'), 3)} | "
+            f"{fmt(m.get('transparency_phase_rms_deg'), 3)} |"
+        )
     return {"architectures": "\n".join(rows) + "\n"}
 
 
-DELAY = ("dfr_0ms", "dfr_20ms", "dfr_100ms", "wave_20ms", "wave_100ms", "pc_20ms", "pc_100ms",
-         "tdpn_20ms", "tdpn_100ms")
+DELAY = (
+    "dfr_0ms",
+    "dfr_20ms",
+    "dfr_100ms",
+    "wave_20ms",
+    "wave_100ms",
+    "pc_20ms",
+    "pc_100ms",
+    "tdpn_20ms",
+    "tdpn_100ms",
+)
 
 
 def delay(ctx: dict) -> dict[str, str]:
     d = ROOT / "scenarios" / "delay"
     runs = {n: single(d / f"{n}.yaml")["metrics"] for n in DELAY}
-    rows = ["| scenario | round trip | rmse_position (m) | rmse_force (N) | energy_min (J) | "
-            "position_peak (m) | pc_energy_min (J) |", "|---|---|---|---|---|---|---|"]
+    rows = [
+        "| scenario | round trip | rmse_position (m) | rmse_force (N) | energy_min (J) | "
+        "position_peak (m) | pc_energy_min (J) |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for n, m in runs.items():
         rt = n.rsplit("_", 1)[1].replace("ms", " ms").replace("0 ms", "0 ms")
         rt = "0" if rt == "0 ms" else rt
-        rows.append(f"| `{n}` | {rt} | {fmt(m.get('rmse_position'), 3)} | "
-                    f"{fmt(m.get('rmse_force'), 3)} | {fmt(m.get('energy_min'), 3)} | "
-                    f"{fmt(m.get('position_peak'), 3)} | {fmt(m.get('pc_energy_min'), 2)} |")
+        rows.append(
+            f"| `{n}` | {rt} | {fmt(m.get('rmse_position'), 3)} | "
+            f"{fmt(m.get('rmse_force'), 3)} | {fmt(m.get('energy_min'), 3)} | "
+            f"{fmt(m.get('position_peak'), 3)} | {fmt(m.get('pc_energy_min'), 2)} |"
+        )
 
     def gen(n):  # energy generated: -energy_min, 0 if none
         return max(0.0, -runs[n].get("energy_min", 0.0))
@@ -448,8 +697,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  {time.monotonic() - t0:.0f} s", flush=True)
     written = update_blocks(blocks)
     for b in sorted(set(blocks) - written):
-        print(f"no <!-- numbers:{b} --> markers in {', '.join(p.name for p in TARGETS)}: "
-              "not written (--print shows it)")
+        print(
+            f"no <!-- numbers:{b} --> markers in {', '.join(p.name for p in TARGETS)}: "
+            "not written (--print shows it)"
+        )
     if args.print:
         for b, text in blocks.items():
             print(f"\n<!-- numbers:{b} -->\n{text}<!-- /numbers -->")

@@ -390,10 +390,7 @@ def paper_figure(fig_plan: PaperFigure):
 def _figures_of(controllers: list[str], noise: bool) -> str:
     """``Figs 3 and 5``: the paper's figures of these schemes."""
     nums = sorted(
-        f.numbers[CONTROLLERS.index(c)]
-        for f in FIGURES
-        if f.noise == noise
-        for c in controllers
+        f.numbers[CONTROLLERS.index(c)] for f in FIGURES if f.noise == noise for c in controllers
     )
     words = [str(n) for n in nums]
     return "Figs " + (", ".join(words[:-1]) + " and " + words[-1] if len(words) > 1 else words[0])

@@ -55,10 +55,14 @@ def test_the_committed_ablation_table_matches_a_fresh_run(variant):
 def test_the_block_writer_replaces_only_between_markers(tmp_path):
     mn = make_numbers()
     f = tmp_path / "doc.md"
-    f.write_text("a\n<!-- numbers:x -->\nold\n<!-- /numbers -->\nb\n<!-- numbers:y -->\nkeep\n<!-- /numbers -->\n")
+    f.write_text(
+        "a\n<!-- numbers:x -->\nold\n<!-- /numbers -->\n"
+        "b\n<!-- numbers:y -->\nkeep\n<!-- /numbers -->\n"
+    )
     assert mn.update_blocks({"x": "new\n"}, targets=(f,)) == {"x"}
     assert f.read_text() == (
-        "a\n<!-- numbers:x -->\nnew\n<!-- /numbers -->\nb\n<!-- numbers:y -->\nkeep\n<!-- /numbers -->\n"
+        "a\n<!-- numbers:x -->\nnew\n<!-- /numbers -->\n"
+        "b\n<!-- numbers:y -->\nkeep\n<!-- /numbers -->\n"
     )
 
 

@@ -203,7 +203,7 @@ def readme_table() -> dict[str, dict[str, float | None]]:
         row = dict(zip(cols, cells))
         name = row.pop("scenario").strip("`")
         row.pop("round trip")
-        rows[name] = {k: (float(v) if v else None) for k, v in row.items()}
+        rows[name] = {k: (float(v) if v not in ("", "-") else None) for k, v in row.items()}
     return rows
 
 

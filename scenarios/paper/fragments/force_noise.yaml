@@ -17,3 +17,12 @@ connections:
 metrics:
   rmse_tau1_measured: {rmse: ["tau_h_sensor.y[0]", "tau_e_sensor.y[0]"]}
   rmse_tau2_measured: {rmse: ["tau_h_sensor.y[1]", "tau_e_sensor.y[1]"]}
+  # the noise is held over each 1 ms sample, so the slave's command v jumps at every sample:
+  # the chord between samples is not the signal there; the held (left-point) fraction is
+  # the fraction of the samples outside the band (docs/paper-notes.md, section 13)
+  deadzone_active1:
+    fraction_outside: {signal: "slave_ctrl.v[0]", band: [-15, 15]}
+    weight: samples
+  deadzone_active2:
+    fraction_outside: {signal: "slave_ctrl.v[1]", band: [-15, 15]}
+    weight: samples
