@@ -69,7 +69,7 @@ def run_paper(
     for controller, scenario in (pair or PAIR).items():
         sc = api.load(scenario, overrides)
         folder = out / controller
-        res = api.run(sc, out_dir=folder, plots=False)
+        res = api.run(sc, out_dir=folder)
         folders[controller] = folder
         status[controller] = res.status
         data = {c: res[c] for c in _columns(res)}

@@ -194,13 +194,14 @@ def write_json(path: Path, obj: Any) -> None:
     write_atomic(path, json_text(obj))
 
 
-def _limits_after(axes, t, t0: float) -> None:
+def _limits_after(axes, t, t0: float) -> bool:
     """Each panel's y-limits from its lines' samples at ``t >= t0``, 5 % margin (a start-up
     transient would otherwise flatten the rest); panels with no such finite sample keep
-    theirs."""
+    theirs. True where any panel's limits were set."""
     import numpy as np
 
     keep = np.asarray(t) >= t0
+    done = False
     for row in axes:
         for ax in row:
             ys = [np.asarray(ln.get_ydata(), dtype=float) for ln in ax.lines]
@@ -211,6 +212,8 @@ def _limits_after(axes, t, t0: float) -> None:
             lo, hi = min(float(v.min()) for v in vals), max(float(v.max()) for v in vals)
             pad = 0.05 * (hi - lo) or 0.05 * max(abs(hi), 1e-12)
             ax.set_ylim(lo - pad, hi + pad)
+            done = True
+    return done
 
 
 def make_plots(specs: list[PlotSpec], res: Results, out_dir: Path) -> list[Path]:
@@ -255,8 +258,7 @@ def make_plots(specs: list[PlotSpec], res: Results, out_dir: Path) -> list[Path]
                 ax2.set_ylabel(f"error ({pl.ylabel})" if pl.ylabel else "error")
                 ax2.grid(True, alpha=0.3)
                 ax2.legend(fontsize=8)
-        if pl.ylim_after is not None:
-            _limits_after(axes, t, pl.ylim_after)
+        if pl.ylim_after is not None and _limits_after(axes, t, pl.ylim_after):
             fig.suptitle(f"y-limits from t >= {pl.ylim_after:g} s (after the start-up transient)",
                          fontsize=9)  # fmt: skip
         for ax in axes[-1]:

@@ -190,6 +190,8 @@ def parse(raw: YMap, path: Path | None = None) -> Scenario:
         path, raw, desc, blocks, connections, solver, record, metrics, plots, transparency
     )
     sc.notes = fmu_notes(sc)
+    if "solver" in raw and isinstance(raw["solver"], YMap) and "stop" in raw["solver"]:
+        _check_windows(sc, problems)  # times the file gives (an FMU's come later: api)
     if solver.tolerance is not None:  # the default of every co-simulation FMU's tolerance
         for bs in blocks.values():
             if bs.type == "fmu" and isinstance(bs.params, dict):
@@ -428,7 +430,45 @@ def _parse_solver(raw: YMap, problems: list[Problem]) -> SolverSpec:
         else:
             unknown_keys(loops, LOOP_KEYS, "solver.loops", problems)
             _apply_settings(loops, LOOP_SETTINGS, "solver.loops.", s.loops, problems)
+    if s.fmu_timeout is not None and s.isolation == "none":
+        problems.append(
+            Problem(
+                "solver",
+                "solver.fmu_timeout needs the run in a process of its own (solver.isolation: "
+                "auto or process): with isolation: none a hung FMU call cannot be stopped",
+                node.where("fmu_timeout"),
+            )
+        )
     return s
+
+
+def _check_windows(sc: Scenario, problems: list[Problem]) -> None:
+    """A metric's ``window`` or a plot's ``ylim_after`` outside the run's time gives no value
+    or no limits, and a window past the end is cut there: each said in a note (not an error:
+    a run shortened with ``--set solver.stop=...`` for a quick look is still a run)."""
+    start, stop = sc.solver.start, sc.solver.stop
+    for m in sc.metrics:
+        if m.window is None:
+            continue
+        t0, t1 = m.window
+        if t0 > stop or t1 < start:
+            sc.notes.append(
+                f"metric '{m.name}' ({m.loc}): window [{t0:g}, {t1:g}] s lies outside the run "
+                f"[{start:g}, {stop:g}] s, so it has no value; move the window or the "
+                "solver's start/stop"
+            )
+        elif t1 != math.inf and t1 > stop:
+            sc.notes.append(
+                f"metric '{m.name}' ({m.loc}): window [{t0:g}, {t1:g}] s runs past the run's "
+                f"end at {stop:g} s: it is taken over [{t0:g}, {stop:g}] s"
+            )
+    for pl in sc.plots:
+        after = pl.ylim_after
+        if after is not None and not start <= after < stop:
+            sc.notes.append(
+                f"plot '{pl.name}' ({pl.loc}): ylim_after {after:g} s is outside the run "
+                f"[{start:g}, {stop:g}) s: its y-limits are the whole run's"
+            )
 
 
 def _check_times(s: SolverSpec, node: YMap, problems: list[Problem]) -> None:

@@ -1,8 +1,2 @@
 description: The flagship with noisy force measurements (Figs. 8, 10; Table 3).
-extends: [proposed.yaml, fragments/force_noise.yaml]
-metrics:
-  # the measured torques' RMSE after the start-up (as rmse_tau1/2), and over the whole run
-  rmse_tau1_measured: {rmse: ["tau_h_sensor.y[0]", "tau_e_sensor.y[0]"], window: [1.0, null]}
-  rmse_tau2_measured: {rmse: ["tau_h_sensor.y[1]", "tau_e_sensor.y[1]"], window: [1.0, null]}
-  rmse_tau1_measured_all: {rmse: ["tau_h_sensor.y[0]", "tau_e_sensor.y[0]"]}
-  rmse_tau2_measured_all: {rmse: ["tau_h_sensor.y[1]", "tau_e_sensor.y[1]"]}
+extends: [proposed.yaml, fragments/force_noise.yaml, fragments/flagship_noise_metrics.yaml]

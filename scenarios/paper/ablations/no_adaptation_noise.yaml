@@ -1,2 +1,2 @@
 description: no_adaptation.yaml with noisy force measurements (../fragments/force_noise.yaml), for the paired sweeps of docs/ablations.md.
-extends: [no_adaptation.yaml, ../fragments/force_noise.yaml]
+extends: [no_adaptation.yaml, ../fragments/force_noise.yaml, ../fragments/flagship_noise_metrics.yaml]

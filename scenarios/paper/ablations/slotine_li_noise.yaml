@@ -1,2 +1,2 @@
 description: slotine_li.yaml with noisy force measurements (../fragments/force_noise.yaml), for the paired sweeps of docs/ablations.md.
-extends: [slotine_li.yaml, ../fragments/force_noise.yaml]
+extends: [slotine_li.yaml, ../fragments/force_noise.yaml, ../fragments/flagship_noise_metrics.yaml]
