@@ -248,6 +248,8 @@ def comparison(
         lines = [head, "  ".join(f"{h:<{w}}" for h, w in zip(header, ws)).rstrip()]
         lines.append("-" * len(lines[-1]))
         lines += ["  ".join(f"{c:<{w}}" for c, w in zip(cells, ws)).rstrip() for cells in table]
+    if markdown:
+        lines.append("")  # the notes below are a paragraph, not rows of the table
     if not rows:
         lines.append("(no rmse or max_abs metric in these runs)")
     if unranked:

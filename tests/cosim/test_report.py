@@ -345,6 +345,10 @@ def test_rmse_is_ranked_by_name_where_the_run_has_no_resolved_scenario(tmp_path,
     assert "| rmse_x | conventional, 66.7% lower |" not in out
     assert "| rmse_x | proposed, 66.7% lower |  |" in out
     assert "not ranked (no better direction): final_y" in out
+    # in Markdown the notes after the table are a paragraph of their own, not table rows
+    lines = out.splitlines()
+    note = lines.index("not ranked (no better direction): final_y")
+    assert lines[note - 1] == "" and lines[note - 2].startswith("| ")
     assert main(["report", str(a), str(b), "--no-paper"]) == 0  # no paper, no verdicts
     assert "proposed vs conventional" not in capsys.readouterr().out
 
