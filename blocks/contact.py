@@ -27,11 +27,29 @@ Two outputs carry the force, with opposite signs:
 
 ``in_contact`` is 1.0 while ``d > 0``, else 0.0. The block is static (no state): ``f``, ``tau``
 have feedthrough from ``q`` and ``qd``, ``in_contact`` from ``q``.
+
+``locate_contact: true`` (opt-in; false by default) declares where the force switches between
+0 and the model as state events, one indicator per element (:mod:`cosim.engine.events`)::
+
+    z = min(d, k d + b d_dot)              spring_damper
+    z = min(d, k + lambda d_dot)           hunt_crossley (the sign of k d^n + lambda d^n d_dot)
+
+``z > 0`` exactly where ``F > 0``: ``z`` crosses 0 at contact onset (``d``) and where the wall
+lets go (``d``, or the push reaching 0 first when damped), so under ``coupling: monolithic``
+the engine splits the step there instead of letting RK4 integrate across the kink (or, for
+the spring-damper's ``b d_dot``, the jump). The event changes no state (the force is a
+function of the state; the event only splits the step). The engine locates the indicators of
+the blocks it joins to the monolithic RK4 only, so a locating wall is built as a continuous
+block with no state (:class:`LocatingContact`, chosen in ``configure``): it steps, and a
+diagram holding one runs interpreted (the code generator refuses located events). The
+indicator reads the inputs of the last RK stage of a trial integration (exact in free flight
+under a constant force, where RK4's last stage position equals its result). With it false
+(the default) the block is the static one, bit for bit, and compiles as before.
 """
 
 from __future__ import annotations
 
-from cosim.engine.block import Param, Params, Port, StaticBlock
+from cosim.engine.block import ContinuousBlock, Param, Params, Port, State, StaticBlock
 from cosim.engine.registry import register
 from cosim.engine.symbolic import select
 
@@ -87,6 +105,13 @@ class Contact(StaticBlock):
             size="n",
         ),
         Param("exponent", 1.5, "exponent n of hunt_crossley (1.5: Hertz), >= 1", minimum=1.0),
+        Param(
+            "locate_contact",
+            False,
+            "true: contact onset and release are state events, located inside a monolithic "
+            "step (the diagram then runs interpreted)",
+            "bool",
+        ),
     )
     inputs = (
         Port("q", "n", "position of the robot touching the wall (m, or rad)"),
@@ -117,6 +142,30 @@ class Contact(StaticBlock):
                 )
         return problems
 
+    def configure(self, name: str, p: Params, base_dir: str) -> list[str]:
+        # the engine locates the events of the blocks joined to the monolithic RK4 only
+        self.__class__ = LocatingContact if p.locate_contact else Contact
+        return []
+
+    def zero_crossing_count(self, p: Params) -> int:
+        return p.n if getattr(p, "locate_contact", False) else 0
+
+    def zero_crossings(self, t, x, u, p) -> list[float]:
+        """Per element ``min(d, push)``: ``> 0`` exactly where the wall pushes (module doc)."""
+        q, qd = u
+        z = []
+        for qi, vi, xw, s, k, b, lam in zip(q, qd, p.x_wall, p.side, p.k, p.b, p.lam):
+            d = s * (qi - xw)
+            if p.model == "hunt_crossley":
+                push = k + lam * s * vi  # the sign of d^n (k + lambda d_dot) for d > 0
+            else:
+                push = k * d + b * s * vi
+            z.append(min(d, push))
+        return z
+
+    def on_event(self, t, x, u, p, kind) -> list[float]:
+        return x  # the force is a function of the state: the event only splits the step
+
     def output(self, t, x, u, p):
         q, qd = u
         f, tau, touching = [], [], []
@@ -127,3 +176,15 @@ class Contact(StaticBlock):
             tau.append(s * F)  # on the environment (tau_e)
             touching.append(select(d > 0.0, 1.0, 0.0))
         return (f, tau, touching)
+
+
+class LocatingContact(Contact, ContinuousBlock):
+    """A contact block with ``locate_contact: true``: a continuous block with no state, so that
+    the engine joins it to the monolithic RK4 and locates its indicators (module doc)."""
+
+    kind = "continuous"
+    states = (State("none", 0, doc="no state: a continuous block only to have its events located"),)
+    derivative_of_inputs_only = True  # the step is x + h f(u) = [] (no RK4 stages)
+
+    def derivative(self, t, x, u, p):
+        return []

@@ -248,3 +248,83 @@ def test_a_nan_position_is_passed_on_not_taken_for_no_contact(model):
     assert math.isnan(wall_force(math.nan, 0.0, 1000.0, 10.0, 5.0, 1.5, model))
     assert math.isnan(wall_force(math.inf, 0.0, 1000.0, 10.0, 5.0, 1.5, "hunt_crossley"))
     assert wall_force(-0.01, 0.0, 1000.0, 10.0, 5.0, 1.5, model) == 0.0
+
+
+# -- locate_contact: the onset and release as state events --------------------------------------
+
+FALL = """\
+blocks:
+  g: {type: constant, params: {value: -9.81}}
+  total: {type: sum}
+  mass: {type: mass_spring_damper, params: {m: 1.0}, initial: {q: 0.05, qd: 0.0}}
+  wall: {type: contact, params: {x_wall: 0.0, side: -1, k: 1.0e3, b: 10.0LOC}}
+connections: [g.y -> total.u0, wall.f -> total.u1, total.y -> mass.f, mass.q -> wall.q,
+              mass.qd -> wall.qd]
+solver: {step: H, stop: 0.5}
+"""
+
+
+def fall(h: float, loc: str = ""):
+    return api.run(scenario(FALL.replace("H", repr(h)).replace("LOC", loc)))
+
+
+def peak_penetration(res) -> float:
+    """The deepest ``-q`` between the samples: a cubic Hermite through ``q`` and ``qd`` at
+    each step (the samples alone miss the peak by up to ``a h^2 / 8``)."""
+    t, q, v = res.time, res["mass.q[0]"], res["mass.qd[0]"]
+    s = np.linspace(0.0, 1.0, 201)
+    h00, h10, h01, h11 = (
+        2 * s**3 - 3 * s**2 + 1,
+        s**3 - 2 * s**2 + s,
+        -2 * s**3 + 3 * s**2,
+        s**3 - s**2,
+    )
+    deepest = 0.0
+    for k in np.nonzero(q[:-1] < 0.0)[0]:
+        dt = t[k + 1] - t[k]
+        qs = h00 * q[k] + h10 * dt * v[k] + h01 * q[k + 1] + h11 * dt * v[k + 1]
+        deepest = max(deepest, float(np.max(-qs)))
+    return deepest
+
+
+def test_locate_contact_false_changes_nothing_bit_for_bit():
+    """The default (off) and ``locate_contact: false`` are the static block of before: same
+    bits, and the diagram still compiles (no indicators declared)."""
+    default, off = fall(1e-3), fall(1e-3, ", locate_contact: false")
+    for name in ("mass.q[0]", "mass.qd[0]", "wall.f[0]", "wall.in_contact[0]"):
+        assert np.array_equal(default[name], off[name]), name
+    p = make_params(Contact(), locate_contact=False)
+    assert Contact().zero_crossing_count(p) == 0
+    blk = Contact()
+    assert blk.configure("wall", p, ".") == [] and type(blk) is Contact and not blk.has_state
+
+
+def test_locate_contact_declares_min_of_penetration_and_push():
+    from blocks.contact import LocatingContact
+
+    blk = Contact()
+    p = make_params(blk, n=2, x_wall=[0.1, -0.1], side=[1, -1], k=1e3, b=20.0,
+                    locate_contact=True)  # fmt: skip
+    blk.configure("wall", p, ".")
+    assert isinstance(blk, LocatingContact) and blk.zero_crossing_count(p) == 2
+    assert blk.initial_state(p, {}) == [] and blk.step(0.0, 0.01, [], ([0.0] * 2,) * 2, p) == []
+    z = blk.zero_crossings(0.0, [], ([0.12, -0.09], [0.5, 2.0]), p)
+    assert z[0] == pytest.approx(0.02) and z[1] == pytest.approx(-10.0 - 40.0)  # min(d, push)
+    z = blk.zero_crossings(0.0, [], ([0.12, -0.12], [-2.0, 0.0]), p)
+    assert z[0] == pytest.approx(1e3 * 0.02 - 40.0) and z[1] == pytest.approx(0.02)  # let go
+    assert blk.on_event(0.0, [], ([0.1] * 2, [0.0] * 2), p, "state") == []
+
+
+def test_locating_the_contact_brings_a_coarse_step_closer_to_a_fine_one():
+    """A mass falling 5 cm onto a damped wall (k = 1e3, b = 10, bounces off, lands again): at
+    h = 10 ms, with the onset and release located, the end position and the peak penetration
+    are closer to h = 0.1 ms (located) than without."""
+    ref = fall(1e-4, ", locate_contact: true")
+    plain, located = fall(1e-2), fall(1e-2, ", locate_contact: true")
+    q_ref, pen_ref = ref["mass.q[0]"][-1], peak_penetration(ref)
+    err_q = [abs(r["mass.q[0]"][-1] - q_ref) for r in (plain, located)]
+    err_pen = [abs(peak_penetration(r) - pen_ref) for r in (plain, located)]
+    print(f"q(end) ref {q_ref:.9g}: errors plain {err_q[0]:.3g}, located {err_q[1]:.3g}")
+    print(f"peak ref {pen_ref:.9g}: errors plain {err_pen[0]:.3g}, located {err_pen[1]:.3g}")
+    assert err_q[1] < err_q[0] and err_pen[1] < err_pen[0]
+    assert np.max(located["wall.in_contact[0]"]) == 1.0
