@@ -4,31 +4,20 @@ its FMI-LS-DAE manifest under extra/)."""
 
 from __future__ import annotations
 
-import subprocess
-import zipfile
 from pathlib import Path
 
+from tests.cosim.fmi_test_fmus import compile_binary, zip_fmu
+
 HERE = Path(__file__).parent / "data" / "me_cvode"
+DAE_MANIFEST = "extra/org.fmi-standard.fmi-ls-dae/fmi-ls-manifest.xml"
 
 
 def build(folder: Path, model: str, fmi: int, manifest: bool = False) -> Path:
     """``folder/<model><fmi>.fmu`` (gcc, fmpy's FMI headers)."""
-    import fmpy
-
     ident = f"{model}{fmi}"
-    so = folder / f"{ident}{'_dae' if manifest else ''}.so"
-    inc = Path(fmpy.__file__).parent / "c-code"
-    cmd = ["gcc", "-shared", "-fPIC", "-O2", f"-I{inc}", f"-I{HERE}"]
-    cmd += [f'-DMODEL="{model}.h"', str(HERE / f"shell{fmi}.c"), "-lm", "-o", str(so)]
-    subprocess.run(cmd, check=True)
-    fmu = folder / f"{ident}{'_dae' if manifest else ''}.fmu"
-    plat = fmpy.platform_tuple if fmi == 3 else fmpy.platform
-    with zipfile.ZipFile(fmu, "w") as z:
-        z.writestr("modelDescription.xml", (HERE / f"{ident}.xml").read_text())
-        z.write(so, f"binaries/{plat}/{ident}.so")
-        if manifest:
-            z.write(
-                HERE / "fmi-ls-manifest.xml",
-                "extra/org.fmi-standard.fmi-ls-dae/fmi-ls-manifest.xml",
-            )
-    return fmu
+    tail = "_dae" if manifest else ""
+    flags = (f"-I{HERE}", f'-DMODEL="{model}.h"')
+    so = compile_binary(HERE / f"shell{fmi}.c", folder / f"{ident}{tail}.so", flags)
+    extra = {DAE_MANIFEST: HERE / "fmi-ls-manifest.xml"} if manifest else None
+    xml = (HERE / f"{ident}.xml").read_text()
+    return zip_fmu(folder / f"{ident}{tail}.fmu", xml, so, ident, fmi, extra)

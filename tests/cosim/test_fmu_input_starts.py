@@ -11,8 +11,6 @@ its input, der(x) = u from x = x_start = 0, so a held u = 0.5 gives x(t) = 0.5 t
 from __future__ import annotations
 
 import shutil
-import subprocess
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +19,7 @@ import yaml
 
 from cosim import api
 from cosim.ssp import export_ssp, import_ssp
+from tests.cosim.fmi_test_fmus import compile_binary, zip_fmu
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
 
@@ -33,20 +32,12 @@ def build_integ(folder: Path, fmi: int, name: str | None = None, xml: str | None
     """``folder/<name>.fmu`` (default ``integ<fmi>``) from data/input_starts/integ<fmi>.c with
     the model description ``xml`` (default: integ<fmi>.xml); the binary is built once per
     folder."""
-    import fmpy
-
     ident = f"integ{fmi}"
     so = folder / f"{ident}.so"
     if not so.exists():
-        inc = Path(fmpy.__file__).parent / "c-code"
-        cmd = ["gcc", "-shared", "-fPIC", "-O2", f"-I{inc}", str(SRC / f"{ident}.c"), "-lm"]
-        subprocess.run([*cmd, "-o", str(so)], check=True)
-    plat = fmpy.platform if fmi == 2 else fmpy.platform_tuple
-    fmu = folder / f"{name or ident}.fmu"
-    with zipfile.ZipFile(fmu, "w") as z:
-        z.writestr("modelDescription.xml", xml or (SRC / f"{ident}.xml").read_text())
-        z.write(so, f"binaries/{plat}/{ident}.so")
-    return fmu
+        compile_binary(SRC / f"{ident}.c", so)
+    xml = xml or (SRC / f"{ident}.xml").read_text()
+    return zip_fmu(folder / f"{name or ident}.fmu", xml, so, ident, fmi)
 
 
 @pytest.fixture(scope="module")

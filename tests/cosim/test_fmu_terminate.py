@@ -8,8 +8,6 @@ from __future__ import annotations
 
 import json
 import shutil
-import subprocess
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -18,34 +16,19 @@ import pytest
 from cosim import api
 from cosim.cli import main
 from cosim.results.sweep_files import STATUSES
+from tests.cosim.fmi_test_fmus import build_fmu
 
 DATA = Path(__file__).parent / "data"
 ENGINES = ("interpreted", "python", "compiled")
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
 
 
-def build(folder: Path, src: Path, name: str, fmi: int) -> Path:
-    """``folder/name.fmu`` from ``src/name.c`` and ``src/name.xml``, with fmpy's headers."""
-    import fmpy
-
-    plat = fmpy.platform if fmi == 2 else fmpy.platform_tuple
-    inc = Path(fmpy.__file__).parent / "c-code"
-    so = folder / f"{name}.so"
-    cmd = ["gcc", "-shared", "-fPIC", "-O2", f"-I{inc}", str(src / f"{name}.c"), "-lm"]
-    subprocess.run([*cmd, "-o", str(so)], check=True)
-    fmu = folder / f"{name}.fmu"
-    with zipfile.ZipFile(fmu, "w") as z:
-        z.writestr("modelDescription.xml", (src / f"{name}.xml").read_text())
-        z.write(so, f"binaries/{plat}/{name}.so")
-    return fmu
-
-
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory) -> dict[int, Path]:
     d = tmp_path_factory.mktemp("stop")
     return {
-        2: build(d, DATA / "fmu_stop", "stop2", 2),
-        3: build(d, DATA / "compiled_fmu", "stop3", 3),
+        2: build_fmu(d, DATA / "fmu_stop", "stop2", 2),
+        3: build_fmu(d, DATA / "compiled_fmu", "stop3", 3),
     }
 
 

@@ -9,15 +9,14 @@ from __future__ import annotations
 
 import math
 import shutil
-import subprocess
 import textwrap
-import zipfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from cosim import api
+from tests.cosim.fmi_test_fmus import build_fmu
 
 DATA = Path(__file__).parent / "data"
 G, E, H0, STOP = 9.81, 0.7, 1.0, 2.5  # the pure bouncing ball: ball.c with no gravity switch
@@ -26,29 +25,13 @@ COUPLINGS = ("monolithic", "cosimulation")
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
 
 
-def build(folder: Path, src: Path, ident: str, fmi: int) -> Path:
-    """``folder/ident.fmu`` from ``src/ident.c`` and ``.xml`` (gcc, fmpy's FMI headers)."""
-    import fmpy
-
-    so = folder / f"{ident}.so"
-    inc = Path(fmpy.__file__).parent / "c-code"
-    cmd = ["gcc", "-shared", "-fPIC", "-O2", f"-I{inc}", str(src / f"{ident}.c"), "-lm"]
-    subprocess.run([*cmd, "-o", str(so)], check=True)
-    fmu = folder / f"{ident}.fmu"
-    plat = fmpy.platform_tuple if fmi == 3 else fmpy.platform
-    with zipfile.ZipFile(fmu, "w") as z:
-        z.writestr("modelDescription.xml", (src / f"{ident}.xml").read_text())
-        z.write(so, f"binaries/{plat}/{ident}.so")
-    return fmu
-
-
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory) -> Path:
     """ball.fmu (FMI 2), ball3.fmu (FMI 3) and stairs.fmu (FMI 2, no states)."""
     d = tmp_path_factory.mktemp("me_events")
-    build(d, DATA / "model_exchange", "ball", 2)
-    build(d, DATA / "model_exchange", "ball3", 3)
-    build(d, DATA / "me_events", "stairs", 2)
+    build_fmu(d, DATA / "model_exchange", "ball", 2)
+    build_fmu(d, DATA / "model_exchange", "ball3", 3)
+    build_fmu(d, DATA / "me_events", "stairs", 2)
     return d
 
 
