@@ -399,11 +399,12 @@ class Master:
                     rows = pending[:]
                     pending.clear()
                     data.extend(rows)
-                batch = rows if rows is not None else array("d", buf).tolist()
-                if on_rows is not None and batch:  # an empty batch is no rows to hand over
-                    ts = time.perf_counter()
-                    on_rows(batch)
-                    sink_time += time.perf_counter() - ts
+                if on_rows is not None:
+                    batch = rows if rows is not None else array("d", buf).tolist()
+                    if batch:  # an empty batch is no rows to hand over
+                        ts = time.perf_counter()
+                        on_rows(batch)
+                        sink_time += time.perf_counter() - ts
 
         guard = InterruptGuard()
         wall0 = time.perf_counter()
