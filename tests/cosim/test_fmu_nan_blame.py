@@ -9,14 +9,15 @@ import shutil
 import pytest
 
 from cosim import api
-from tests.cosim.test_fmu_terminate import DATA, ENGINES, build
+from tests.cosim.fmi_test_fmus import build_fmu
+from tests.cosim.test_fmu_terminate import DATA, ENGINES
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
 
 
 @pytest.fixture(scope="module")
 def stop2(tmp_path_factory):
-    return build(tmp_path_factory.mktemp("nan"), DATA / "fmu_stop", "stop2", 2)
+    return build_fmu(tmp_path_factory.mktemp("nan"), DATA / "fmu_stop", "stop2", 2)
 
 
 @pytest.mark.parametrize("engine", ENGINES)

@@ -16,9 +16,9 @@ import pytest
 from cosim import api
 from cosim.errors import CosimError
 
+from .fmi_test_fmus import build_fmu as build_ball
 from .me_cvode_fmus import build
 from .test_me_events import DATA, PURE, analytic
-from .test_me_events import build as build_ball
 
 ENGINES = ("interpreted", "python", "compiled")
 COUPLINGS = ("monolithic", "cosimulation")
