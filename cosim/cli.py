@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import math
 import os
 import shutil
 import signal
@@ -16,8 +15,13 @@ import sys
 import time
 from pathlib import Path
 
+from cosim.cli_common import (
+    add_set,
+    not_a_run_folder,
+    terminal_safe,
+)
 from cosim.engine.interrupts import RunSignal, ending_signals_raise
-from cosim.errors import CosimError, printable
+from cosim.errors import CosimError
 
 
 def _progress_bar(stop: float, start: float):
@@ -176,23 +180,6 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = ap.add_subparsers(dest="command", required=True)
 
-    def add_set(p):
-        p.add_argument(
-            "--set",
-            action="append",
-            default=[],
-            metavar="BLOCK.PARAM=VALUE",
-            help="override a parameter (repeatable); also solver.step=..., BLOCK.initial.STATE=...",
-        )
-        p.add_argument(
-            "--allow-extends",
-            action="append",
-            default=None,
-            metavar="DIR",
-            help="let extends: read files under DIR too (repeatable); by default only the "
-            "scenario's own folder tree and the shipped scenarios/",
-        )
-
     p = sub.add_parser("run", help="run a scenario and write results")
     p.add_argument("scenario")
     p.add_argument("--out", help="output folder (default runs/<scenario name>)")
@@ -260,24 +247,9 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     p.set_defaults(fn=cmd_sweep)
 
-    p = sub.add_parser(
-        "transparency",
-        help="Z_t (what the operator feels) against Z_e, from the linearized diagram and runs",
-    )
-    p.add_argument("scenarios", nargs="+", help="scenarios with a transparency: section")
-    p.add_argument(
-        "--from-run",
-        action="append",
-        default=[],
-        metavar="RUN_DIR",
-        help="a run of the scenario (one per scenario, in order) to estimate Z_t from",
-    )
-    p.add_argument("--band", metavar="F0:F1", type=_band, help="frequency band (Hz), e.g. 0.1:100")
-    p.add_argument(
-        "--out", default="runs/transparency", help="folder for transparency.csv/.png/.json"
-    )
-    add_set(p)
-    p.set_defaults(fn=cmd_transparency)
+    from cosim.cli_analysis import add_analysis_parsers
+
+    add_analysis_parsers(sub)  # cosim transparency
 
     p = sub.add_parser("fmu", help="build or inspect FMUs")
     fsub = p.add_subparsers(dest="fmu_command", required=True)
@@ -309,54 +281,13 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def _band(text: str) -> tuple[float, float]:
-    """``--band F0:F1`` (Hz); an argparse type, so a bad one is a usage error (exit 2)."""
-    try:
-        lo, hi = (float(v) for v in text.split(":"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected F0:F1 in Hz, e.g. 0.1:100, got {text!r}"
-        ) from None
-    if not (0.0 < lo < hi and math.isfinite(hi)):
-        raise argparse.ArgumentTypeError(f"expected 0 < F0 < F1 (Hz), got {text!r}")
-    return lo, hi
-
-
-def _not_a_run_folder(path: Path, what: str) -> None:
-    from cosim.results.rundir import is_run_folder
-
-    if is_run_folder(path):
-        raise CosimError(
-            f"{what} {path} is a run folder: it holds one run's files only; choose another"
-        )
-
-
-def _run_of(run_dir: Path, scenario: str) -> None:
-    """``run_dir`` is a run (``run.json``) of ``scenario``: an estimate from another
-    scenario's run would be drawn as this one's."""
-    from cosim.results.rundir import read_run_json
-
-    run = read_run_json(run_dir / "run.json")
-    if run is None or "scenario" not in run:
-        raise CosimError(
-            f"--from-run {run_dir}: not a run folder (no readable run.json); give the --out "
-            "folder of `cosim run`"
-        )
-    recorded = str(run["scenario"])
-    if Path(recorded).resolve() != Path(scenario).resolve():
-        raise CosimError(
-            f"--from-run {run_dir} is a run of {recorded}, not of {scenario}: give the runs in "
-            "the scenarios' order"
-        )
-
-
 def cmd_sweep(args) -> int:
     """Plan (its size checked first, every point validated), run what is not done yet,
     summarise. Ctrl-C, SIGTERM and SIGHUP stop it at once with what finished kept (exit 1)."""
     from cosim import sweep as sw
 
     out = Path(args.out)
-    _not_a_run_folder(out, "--out")
+    not_a_run_folder(out, "--out")
     if args.workers is not None and args.workers < 1:
         raise CosimError(f"--workers {args.workers}: expected at least 1")
     max_runs = sw.MAX_RUNS if args.max_runs is None else args.max_runs
@@ -405,68 +336,6 @@ def cmd_sweep(args) -> int:
     return 1 if failed else 0
 
 
-def _unique_names(paths: list[str]) -> list[str]:
-    """Scenario labels: the file stems, or the parent folder too where stems collide."""
-    stems = [Path(p).stem for p in paths]
-    out = []
-    for p, stem in zip(paths, stems):
-        label = stem if stems.count(stem) == 1 else f"{Path(p).parent.name}/{stem}"
-        while label in out:
-            label += "'"
-        out.append(label)
-    return out
-
-
-def cmd_transparency(args) -> int:
-    """Z_t and Z_e of each scenario from its linearization (and from its run, with
-    ``--from-run``): a table of the metrics, ``transparency.csv``, ``transparency.png`` (all
-    scenarios on one figure) and ``transparency.json`` in ``--out``."""
-    from cosim import api
-    from cosim.analysis import transparency as tr
-    from cosim.results.records import write_json
-
-    band = args.band
-    _not_a_run_folder(Path(args.out), "--out")
-    if args.from_run and len(args.from_run) != len(args.scenarios):
-        raise CosimError(
-            f"--from-run: give one run per scenario ({len(args.scenarios)} scenario(s), "
-            f"{len(args.from_run)} run(s))"
-        )
-    for k, path in enumerate(args.scenarios if args.from_run else ()):
-        _run_of(Path(args.from_run[k]), path)
-    results = []
-    names = _unique_names(args.scenarios)
-    for k, path in enumerate(args.scenarios):
-        dg = api.validate(api.load(path, args.set, allow_extends=args.allow_extends))
-        r = tr.analyse(dg, names[k], band)
-        if args.from_run:
-            r.estimate = tr.estimate_from_run(dg, Path(args.from_run[k]), band)
-            _, ezt, eze = r.estimate
-            r.metrics.update(tr.metrics_of(ezt, eze, prefix="run_"))
-            r.metrics.update(tr.agreement(r))
-        results.append(r)
-    out = Path(args.out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise CosimError(f"cannot write {out}: {e.strerror or e}") from None
-    tr.write_table(results, out / "transparency.csv")
-    tr.plot(results, out / "transparency.png")
-    write_json(out / "transparency.json", {r.name: r.metrics for r in results})
-    keys = sorted({k for r in results for k in r.metrics})
-    w = max(len(r.name) for r in results)
-    print(terminal_safe(f"{'scenario':<{w}}  " + "  ".join(keys)))
-    for r in results:
-        cells = [f"{r.metrics[k]:.4g}" if k in r.metrics else "-" for k in keys]
-        print(
-            terminal_safe(
-                f"{r.name:<{w}}  " + "  ".join(f"{c:>{len(k)}}" for c, k in zip(cells, keys))
-            )
-        )
-    print(terminal_safe(f"wrote {out / 'transparency.csv'}, transparency.png, transparency.json"))
-    return 0
-
-
 def cmd_cache(args) -> int:
     """Where the caches are, what they hold, and why the runs refuse one (others could write
     to it); ``--clear`` empties the compiled-run cache (every distinct diagram adds a library;
@@ -504,7 +373,7 @@ def cmd_report(args) -> int:
 
     dirs = [Path(d) for d in args.runs]
     if args.plots:
-        _not_a_run_folder(Path(args.plots), "--plots")
+        not_a_run_folder(Path(args.plots), "--plots")
     plan = plan_plots(dirs) if args.plots else None
     text = report(dirs, paper=not args.no_paper, markdown=args.markdown)
     print(terminal_safe(text))
@@ -576,13 +445,6 @@ def cmd_fmu_compile(args) -> int:
     out = compile_fmu(Path(args.fmu), Path(args.out) if args.out else None)
     print(terminal_safe(f"{out}  (binary built for this platform with fmpy)"))
     return 0
-
-
-def terminal_safe(text: str) -> str:
-    """``text`` with every character that could drive a terminal escaped (``\\x1b``), line
-    by line (:func:`cosim.errors.printable`): nothing from a scenario file or an FMU reaches
-    the terminal raw."""
-    return "\n".join(printable(line) for line in text.split("\n"))
 
 
 def _err(text: str) -> None:

@@ -28,6 +28,8 @@ ROOMS: list[tuple[str, tuple[str, ...]]] = [
         (
             "cosim.api",
             "cosim.cli",
+            "cosim.cli_common",
+            "cosim.cli_analysis",
             "cosim.describe",
             "cosim.testing",
             "cosim.sweep",
