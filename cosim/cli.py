@@ -207,6 +207,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-paper", action="store_true", help="leave out the paper's columns")
     p.add_argument("--markdown", action="store_true", help="a markdown table")
     p.add_argument(
+        "--rank", action="append", default=None, metavar="METRIC",
+        help="rank the runs on this metric, best first, with its unit (repeatable; 'all': "
+        "every metric with a better direction; the default for runs that are not the paper's)",
+    )  # fmt: skip
+    p.add_argument(
         "--plots",
         metavar="DIR",
         help="also overlay the signals all the runs recorded: DIR/BLOCK.PORT.png, DIR/index.md",
@@ -375,7 +380,7 @@ def cmd_report(args) -> int:
     if args.plots:
         not_a_run_folder(Path(args.plots), "--plots")
     plan = plan_plots(dirs) if args.plots else None
-    text = report(dirs, paper=not args.no_paper, markdown=args.markdown)
+    text = report(dirs, paper=not args.no_paper, markdown=args.markdown, rank=args.rank)
     print(terminal_safe(text))
     if plan is not None:
         out = Path(args.plots)

@@ -98,7 +98,7 @@ class CsvSink:
 #: metric kinds where a lower value is better (``cosim report`` ranks runs by these)
 LOWER_IS_BETTER = ("rmse", "max_abs")
 #: a metric's options beside its kind (``{rmse: [a, b], window: [1, 20], weight: time}``)
-OPTIONS = ("window", "weight")
+OPTIONS = ("window", "weight", "unit", "better")
 
 
 def metric_kinds(d: Path) -> dict[str, str]:

@@ -31,6 +31,7 @@ from cosim.results.paper_figures import (
     run_notes,
     scenario_name,
 )
+from cosim.results.ranking import fmt_value, ranking_section, units_of
 from cosim.results.records import lower_is_better, metric_kinds, metric_windows
 from cosim.results.rundir import OutputWriteError, write_atomic
 
@@ -82,17 +83,19 @@ def _when(run: dict) -> str:
     return f"{t:.6g} s" if isinstance(t, int | float) else "an unknown time"
 
 
-def fmt_value(v: float | None) -> str:
-    """A metric as the table prints it (also what "equal to print precision" means)."""
-    if v is None:
-        return ""
-    return f"{v:.4f}" if v == 0 or 1e-3 <= abs(v) < 1e6 else f"{v:.3g}"  # tiny: 5e-11
-
-
-def report(dirs: list[Path], *, paper: bool = True, markdown: bool = False) -> str:
+def report(
+    dirs: list[Path],
+    *,
+    paper: bool = True,
+    markdown: bool = False,
+    rank: list[str] | None = None,
+) -> str:
     """The table as text (or markdown); with ``paper``, Table 3's columns beside the runs when
     one of them is of a scenario in ``scenarios/paper/``, then which scheme wins each metric
-    for the paper's runs given (:func:`comparison`) and which of its four runs are missing."""
+    for the paper's runs given (:func:`comparison`) and which of its four runs are missing.
+    ``rank``: metrics to rank the runs on, best first (:mod:`cosim.results.ranking`; ``["all"]``
+    every metric with a direction); by default all of them for two or more runs that are not
+    the paper's, none otherwise."""
     cols: list[tuple[str, dict[str, float]]] = []
     notes = []
     of_paper = False
@@ -116,20 +119,24 @@ def report(dirs: list[Path], *, paper: bool = True, markdown: bool = False) -> s
     def cell(m, r):
         return fmt_value(m.get(r))
 
+    units = units_of(dirs, rows)
+    label = {r: f"{r} ({units[r]})" if units.get(r) else r for r in rows}
+
     if markdown:
         lines = [
             "| metric | " + " | ".join(c for c, _ in cols) + " |",
             "|---|" + "---|" * len(cols),
         ]
-        lines += [f"| {r} | " + " | ".join(cell(m, r) for _, m in cols) + " |" for r in rows]
+        lines += [f"| {label[r]} | " + " | ".join(cell(m, r) for _, m in cols) + " |" for r in rows]
     else:
-        w0 = max(len(r) for r in rows)
+        w0 = max(len(label[r]) for r in rows)
         ws = [max(len(c), 8) for c, _ in cols]
         lines = [f"{'metric':<{w0}}  " + "  ".join(f"{c:>{w}}" for (c, _), w in zip(cols, ws))]
         lines.append("-" * len(lines[0]))
         for r in rows:
             lines.append(
-                f"{r:<{w0}}  " + "  ".join(f"{cell(m, r):>{w}}" for (_, m), w in zip(cols, ws))
+                f"{label[r]:<{w0}}  "
+                + "  ".join(f"{cell(m, r):>{w}}" for (_, m), w in zip(cols, ws))
             )
     if paper:
         lines.append("")
@@ -144,6 +151,7 @@ def report(dirs: list[Path], *, paper: bool = True, markdown: bool = False) -> s
             kinds = [metric_kinds(d) if i in used else {} for i, d in enumerate(dirs)]
             lines += ["", *comparison(found, cols, kinds, runs, markdown=markdown)]
             lines += run_notes(found, labels)
+    lines += ranking_section(dirs, cols[: len(dirs)], rank, paper, markdown)
     lines += window_notes(dirs, [c for c, _ in cols])
     lines += notes
     return "\n".join(lines)

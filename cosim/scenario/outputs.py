@@ -27,7 +27,9 @@ SINGLE_SIGNAL_KINDS = ("max_abs", "mean", "min", "max", "final")
 # averages over the run, over its time (default) or its samples: {rmse: [a, b], weight: samples}
 AVERAGE_KINDS = ("rmse", "mean", "fraction_outside")
 WEIGHTS = ("time", "samples")
-METRIC_OPTIONS = ("window", "weight")
+METRIC_OPTIONS = ("window", "weight", "unit", "better")
+#: which way a metric is better (``cosim report`` ranks by it); default from its kind
+BETTER = ("lower", "higher")
 # kinds of one signal against a band [lo, hi]: {signal: a, band: [lo, hi]}
 BAND_KINDS = ("fraction_outside",)
 BAND_KEYS = ("signal", "band")
@@ -83,6 +85,7 @@ def parse_metrics(raw: YMap, problems: list[Problem]) -> list[MetricSpec]:
                 window = _window(str(name), spec, loc, problems)
             if "weight" in spec:
                 weight = _weight(str(name), spec, loc, problems)
+            _unit_and_better(str(name), spec, loc, problems)
             kinds = {k: v for k, v in spec.items() if k not in METRIC_OPTIONS}
             if len(problems) > n_before:
                 continue
@@ -93,8 +96,9 @@ def parse_metrics(raw: YMap, problems: list[Problem]) -> list[MetricSpec]:
                     f"metric '{name}': expected one of rmse: [a, b], mean: a or [a, b], "
                     "max_abs: [a, b] or a, min: a, max: a, final: a, fraction_outside: "
                     "{signal: a, band: [lo, hi]} (a, b signals), and optionally window: "
-                    "[t0, t1] (s; t1 null: the end) and, for rmse, mean and fraction_outside, "
-                    "weight: time (the default) or samples",
+                    "[t0, t1] (s; t1 null: the end), unit: TEXT, better: lower or higher, "
+                    "and, for rmse, mean and fraction_outside, weight: time (the default) or "
+                    "samples",
                     loc,
                 )
             )
@@ -157,6 +161,33 @@ def _window(name: str, spec, loc, problems: list[Problem]) -> tuple[float, float
         )
         return None
     return (float(w[0]), math.inf if w[1] is None else float(w[1]))
+
+
+def _unit_and_better(name: str, spec, loc, problems: list[Problem]) -> None:
+    """A metric's ``unit`` (text shown beside its values, e.g. ``m``, ``N s/m``) and
+    ``better`` (``lower`` or ``higher``: the direction ``cosim report`` ranks runs in; by
+    default lower for rmse and max_abs, none for the other kinds)."""
+    where = spec.where if isinstance(spec, YMap) else (lambda _k: loc)
+    if "unit" in spec:
+        u = spec["unit"]
+        if not isinstance(u, str) or not u.isprintable() or len(u) > 24:
+            problems.append(
+                Problem(
+                    "metric",
+                    f"metric '{name}': 'unit' must be a short text (at most 24 printable "
+                    f"characters, e.g. m, N, N s/m, J), got {u!r}",
+                    where("unit"),
+                )
+            )
+    if "better" in spec and spec["better"] not in BETTER:
+        problems.append(
+            Problem(
+                "metric",
+                f"metric '{name}': 'better' must be lower or higher (the direction in which "
+                f"`cosim report` ranks runs), got {spec['better']!r}",
+                where("better"),
+            )
+        )
 
 
 def _weight(name: str, spec, loc, problems: list[Problem]) -> str:

@@ -56,8 +56,8 @@ solver:
   loops: {mode: iterate}       # the hand's mass and the acceleration channels close loops
 record: all
 metrics:
-  rmse_position: {rmse: [master.q, slave.q]}       # m: slave tracking the master
-  rmse_force: {rmse: [hand.y, environment.y]}      # N: the hand's force against the wall's
+  rmse_position: {rmse: [master.q, slave.q], unit: m}       # slave tracking the master
+  rmse_force: {rmse: [hand.y, environment.y], unit: N}      # the hand's force against the wall's
 plots:
   positions: {signals: [master.q, slave.q, hand_trajectory.y], error: true, ylabel: m}
   forces: {signals: [hand.y, environment.y], error: true, ylabel: N}

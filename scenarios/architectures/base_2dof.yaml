@@ -66,10 +66,10 @@ solver:
   loops: {mode: iterate}
 record: all
 metrics:
-  rmse_q1: {rmse: ["master.q[0]", "slave.q[0]"]}
-  rmse_q2: {rmse: ["master.q[1]", "slave.q[1]"]}
-  rmse_tau1: {rmse: ["operator.tau[0]", "environment.y[0]"]}
-  rmse_tau2: {rmse: ["operator.tau[1]", "environment.y[1]"]}
+  rmse_q1: {rmse: ["master.q[0]", "slave.q[0]"], unit: rad}
+  rmse_q2: {rmse: ["master.q[1]", "slave.q[1]"], unit: rad}
+  rmse_tau1: {rmse: ["operator.tau[0]", "environment.y[0]"], unit: N m}
+  rmse_tau2: {rmse: ["operator.tau[1]", "environment.y[1]"], unit: N m}
 plots:
   positions: {signals: [master.q, slave.q], error: true, ylabel: rad, elements: joint}
   torques: {signals: [operator.tau, environment.y], error: true, ylabel: N m, elements: joint}

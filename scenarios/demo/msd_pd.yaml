@@ -11,7 +11,7 @@ connections:
   - ctrl.f -> plant.f
 solver: {step: 0.001, stop: 5.0}
 metrics:
-  rmse_q: {rmse: [plant.q, ref.y]}
-  max_error_q: {max_abs: [plant.q, ref.y]}
+  rmse_q: {rmse: [plant.q, ref.y], unit: m}
+  max_error_q: {max_abs: [plant.q, ref.y], unit: m}
 plots:
   tracking: {signals: [ref.y, plant.q], error: true, title: "position tracking", ylabel: "m"}

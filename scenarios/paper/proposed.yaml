@@ -33,8 +33,8 @@ connections:
 metrics:
   # the torque headline after the start-up transient (the springs pull 500-1500 N m at t = 0,
   # and the first ~50 ms carry nearly all of a whole-run torque RMSE): [1, 20] s
-  rmse_tau1: {rmse: ["operator.tau[0]", "environment.tau[0]"], window: [1.0, null]}
-  rmse_tau2: {rmse: ["operator.tau[1]", "environment.tau[1]"], window: [1.0, null]}
+  rmse_tau1: {rmse: ["operator.tau[0]", "environment.tau[0]"], window: [1.0, null], unit: N m}
+  rmse_tau2: {rmse: ["operator.tau[1]", "environment.tau[1]"], window: [1.0, null], unit: N m}
   # over the whole run, the start-up included
-  rmse_tau1_all: {rmse: ["operator.tau[0]", "environment.tau[0]"]}
-  rmse_tau2_all: {rmse: ["operator.tau[1]", "environment.tau[1]"]}
+  rmse_tau1_all: {rmse: ["operator.tau[0]", "environment.tau[0]"], unit: N m}
+  rmse_tau2_all: {rmse: ["operator.tau[1]", "environment.tau[1]"], unit: N m}

@@ -5,7 +5,7 @@ description: >
   whose whole-run rmse_tau*_measured it replaces, so every noisy scenario of that reading
   (proposed_noise, conventional_noise, ablations/*_noise) means the same by the same name.
 metrics:
-  rmse_tau1_measured: {rmse: ["tau_h_sensor.y[0]", "tau_e_sensor.y[0]"], window: [1.0, null]}
-  rmse_tau2_measured: {rmse: ["tau_h_sensor.y[1]", "tau_e_sensor.y[1]"], window: [1.0, null]}
-  rmse_tau1_measured_all: {rmse: ["tau_h_sensor.y[0]", "tau_e_sensor.y[0]"]}
-  rmse_tau2_measured_all: {rmse: ["tau_h_sensor.y[1]", "tau_e_sensor.y[1]"]}
+  rmse_tau1_measured: {rmse: ["tau_h_sensor.y[0]", "tau_e_sensor.y[0]"], window: [1.0, null], unit: N m}
+  rmse_tau2_measured: {rmse: ["tau_h_sensor.y[1]", "tau_e_sensor.y[1]"], window: [1.0, null], unit: N m}
+  rmse_tau1_measured_all: {rmse: ["tau_h_sensor.y[0]", "tau_e_sensor.y[0]"], unit: N m}
+  rmse_tau2_measured_all: {rmse: ["tau_h_sensor.y[1]", "tau_e_sensor.y[1]"], unit: N m}

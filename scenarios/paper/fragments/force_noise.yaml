@@ -15,8 +15,8 @@ connections:
   - tau_e_sensor.y -> C3.tau_e
   - tau_e_sensor.y -> C5.tau
 metrics:
-  rmse_tau1_measured: {rmse: ["tau_h_sensor.y[0]", "tau_e_sensor.y[0]"]}
-  rmse_tau2_measured: {rmse: ["tau_h_sensor.y[1]", "tau_e_sensor.y[1]"]}
+  rmse_tau1_measured: {rmse: ["tau_h_sensor.y[0]", "tau_e_sensor.y[0]"], unit: N m}
+  rmse_tau2_measured: {rmse: ["tau_h_sensor.y[1]", "tau_e_sensor.y[1]"], unit: N m}
   # the noise is held over each 1 ms sample, so the slave's command v jumps at every sample:
   # the chord between samples is not the signal there; the held (left-point) fraction is
   # the fraction of the samples outside the band (docs/paper-notes.md, section 13)

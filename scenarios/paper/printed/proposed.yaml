@@ -114,12 +114,12 @@ record: all
 
 metrics:
   # how much the dead-zone acts: the fraction of the run the slave's command is outside it
-  deadzone_active1: {fraction_outside: {signal: "slave_ctrl.v[0]", band: [-15, 15]}}
-  deadzone_active2: {fraction_outside: {signal: "slave_ctrl.v[1]", band: [-15, 15]}}
-  rmse_q1: {rmse: ["master.q[0]", "slave.q[0]"]}
-  rmse_q2: {rmse: ["master.q[1]", "slave.q[1]"]}
-  rmse_tau1: {rmse: ["operator.tau[0]", "environment.tau[0]"]}
-  rmse_tau2: {rmse: ["operator.tau[1]", "environment.tau[1]"]}
+  deadzone_active1: {fraction_outside: {signal: "slave_ctrl.v[0]", band: [-15, 15]}, unit: fraction}
+  deadzone_active2: {fraction_outside: {signal: "slave_ctrl.v[1]", band: [-15, 15]}, unit: fraction}
+  rmse_q1: {rmse: ["master.q[0]", "slave.q[0]"], unit: rad}
+  rmse_q2: {rmse: ["master.q[1]", "slave.q[1]"], unit: rad}
+  rmse_tau1: {rmse: ["operator.tau[0]", "environment.tau[0]"], unit: N m}
+  rmse_tau2: {rmse: ["operator.tau[1]", "environment.tau[1]"], unit: N m}
 
 plots:
   positions: {signals: [master.q, slave.q], error: true, title: "joint position",
