@@ -16,8 +16,31 @@ y`` (M: which output element drives which input element) plus the exogenous inpu
 solved once (a singular ``I - M D`` is an algebraic loop without a unique solution). A delayed
 connection counts as direct: in continuous time a delay of one communication step vanishes.
 
-Sampled blocks (a unit delay, noise) and FMUs have no continuous-time model here and are
-refused with the reason; sources are constants (their outputs depend on ``t`` alone).
+**Delays.** A ``channel`` block (``blocks/channel.py``) with a constant ``delay`` T > 0, no
+jitter, no loss and no input delay is the delay ``y(s) = exp(-s T) u(s)``: the model is the
+diagram with that channel *cut* (its outputs become inputs of the cut system, its inputs
+outputs) and the loop closed in the frequency domain. With ``fractional: hold`` a packet is
+read at the first communication point at or after its arrival, so the delay is ``ceil(T / h)
+h`` (h the solver step; the same T where T is a whole number of steps); ``interpolate`` reads
+``u(t - T)`` itself. ``delay_model: zoh`` multiplies each delay by the hold of the packets,
+``(1 - exp(-s h_p)) / (s h_p)`` (h_p the channel's packet period: its ``sample_time`` or the
+step): the simulated channel's output is held between communication points, which adds
+``h_p / 2`` to its delay in phase (``w h_p / 2`` rad, a share ``h_p / (2 T)`` of the delay's
+own phase lag: where the delay matters, so does this, in that proportion) and a gain
+``|sinc(w h_p / 2)|`` that matters only near the packet rate; ``exact`` (the default) is the
+continuous delay alone.
+A channel with delay 0 (and no jitter, loss or input delay) is a direct connection. Any other
+channel (jitter, loss, an input delay) is random or time-varying and is refused with the
+reason. With the cut inputs and outputs ``d`` (channels' outputs) and ``c`` (their inputs),
+
+    z = G_zw w + G_zd y_d,  u_c = G_cw w + G_cd y_d,  y_d = E u_c,  E = diag(exp(-s T_i))
+    z = [G_zw + G_zd (I - E G_cd)^-1 E G_cw] w                       (frequency_response)
+
+Sampled blocks (a unit delay, noise, a passivity observer or controller) and FMUs have no
+continuous-time model here. Those no requested output depends on (metrics-only blocks such
+as a passivity observer) are dropped, with a note in :attr:`Linearization.notes`; the others
+are refused with the reason (a passivity controller is time-varying and nonlinear: estimate
+from a run instead). Sources are constants (their outputs depend on ``t`` alone).
 
 An input ``block.port`` adds a perturbation to that signal: to an output (the signal every
 block it feeds sees) or to an input port (what that block alone sees). An output is any
@@ -28,11 +51,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from blocks.channel import HEAD as CHANNEL_HEAD
+from blocks.channel import Channel
 from cosim.engine.block import ContinuousBlock, ExternalStateBlock
 from cosim.engine.diagram import Diagram
 from cosim.engine.master import Master
@@ -44,8 +69,22 @@ from cosim.errors import CosimError
 FD_STEP = 1e-5
 
 
+DELAY_MODELS = ("exact", "zoh")
+
+
 class LinearizationError(CosimError):
     """The diagram (or a requested signal) has no linear model here; the message says why."""
+
+
+@dataclass(frozen=True)
+class DelayLink:
+    """A delayed channel cut out of the model: ``block``, its delay ``T`` (s, as the channel
+    applies it), its ``n`` elements and its packet period ``h`` (s, for ``delay_model: zoh``)."""
+
+    block: str
+    T: float
+    n: int
+    h: float = 0.0
 
 
 @dataclass
@@ -60,11 +99,43 @@ class Linearization:
     outputs: list[str]
     states: list[str]
     t: float
+    #: the delayed channels cut out of ``A, B, C, D``: after the requested inputs come their
+    #: outputs (``'<block>.y[i]'``), after the requested outputs their inputs (``.u[i]``)
+    delays: list[DelayLink] = field(default_factory=list)
+    delay_model: str = "exact"
+    #: what was left out of the model and why (sampled blocks no output depends on)
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def n_delayed(self) -> int:
+        """Elements carried by the delayed channels (m)."""
+        return sum(d.n for d in self.delays)
+
+    @property
+    def n_in(self) -> int:
+        """The requested inputs (the columns of B and D before the channels' outputs)."""
+        return len(self.inputs) - self.n_delayed
+
+    @property
+    def n_out(self) -> int:
+        """The requested outputs (the rows of C and D before the channels' inputs)."""
+        return len(self.outputs) - self.n_delayed
 
     def system(self):
         """The model as a ``control.StateSpace``, its signals named ``block:port[i]``
-        (python-control reserves ``.`` for its own subsystem names)."""
+        (python-control reserves ``.`` for its own subsystem names). Refused with delays:
+        ``exp(-s T)`` has no finite state space (use :meth:`frequency_response`, or a Pade
+        approximation of the cut system's loop, its order stated)."""
         import control
+
+        if self.delays:
+            raise LinearizationError(
+                "the model has delays ("
+                + ", ".join(f"'{d.block}' {d.T:g} s" for d in self.delays)
+                + "): exp(-s T) has no finite state space; use frequency_response(), or "
+                "close the cut system (A, B, C, D with the channels' signals) with a Pade "
+                "approximation of stated order"
+            )
 
         def label(names: list[str]) -> list[str]:
             return [n.replace(".", ":", 1) for n in names]
@@ -74,18 +145,55 @@ class Linearization:
             outputs=label(self.outputs), states=label(self.states) or None,
         )  # fmt: skip
 
-    def frequency_response(self, freqs_hz: Sequence[float]) -> np.ndarray:
-        """``G(j 2 pi f)``, shape (outputs, inputs, frequencies): ``C (jwI - A)^-1 B + D``."""
+    def cut_response(self, freqs_hz: Sequence[float]) -> np.ndarray:
+        """The cut system's ``C (jwI - A)^-1 B + D``, shape (frequencies, all outputs, all
+        inputs): without delays, the model's response."""
         n = self.A.shape[0]
-        out = np.empty((self.C.shape[0], self.B.shape[1], len(freqs_hz)), dtype=complex)
+        out = np.empty((len(freqs_hz), self.C.shape[0], self.B.shape[1]), dtype=complex)
         eye = np.eye(n)
         for k, f in enumerate(freqs_hz):
             s = 2j * math.pi * f
             if n:
-                out[:, :, k] = self.C @ np.linalg.solve(s * eye - self.A, self.B) + self.D
+                out[k] = self.C @ np.linalg.solve(s * eye - self.A, self.B) + self.D
             else:
-                out[:, :, k] = self.D
+                out[k] = self.D
         return out
+
+    def delay_factors(self, freqs_hz: Sequence[float]) -> np.ndarray:
+        """``E``: the diagonal of the delays, ``exp(-jw T)`` per channel element (times the
+        hold ``(1 - exp(-jw h)) / (jw h)`` with ``delay_model: zoh``), shape (frequencies, m)."""
+        w = 2 * math.pi * np.asarray(freqs_hz, float)[:, None]
+        T = np.array([d.T for d in self.delays for _ in range(d.n)], float)[None, :]
+        E = np.exp(-1j * w * T)
+        if self.delay_model == "zoh":
+            h = np.array([d.h for d in self.delays for _ in range(d.n)], float)[None, :]
+            x = w * h
+            with np.errstate(invalid="ignore", divide="ignore"):
+                hold = np.where(x > 0, (1 - np.exp(-1j * x)) / (1j * np.where(x > 0, x, 1)), 1)
+            E = E * hold
+        return E
+
+    def delay_loop(self, freqs_hz: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+        """What a Nyquist test of the delay loop needs: ``G_dd`` (frequencies, m, m), the cut
+        system's response from the channels' outputs to their inputs, and ``E`` (frequencies,
+        m), the delays' diagonal factors; the loop is closed by ``y_d = E u_c``, its return
+        difference ``det(I - E G_dd)``."""
+        G = self.cut_response(freqs_hz)
+        return G[:, self.n_out :, self.n_in :], self.delay_factors(freqs_hz)
+
+    def frequency_response(self, freqs_hz: Sequence[float]) -> np.ndarray:
+        """``G(j 2 pi f)`` between the requested signals, shape (outputs, inputs,
+        frequencies): ``C (jwI - A)^-1 B + D``, with delays closed exactly,
+        ``G_zw + G_zd (I - E G_cd)^-1 E G_cw``."""
+        G = self.cut_response(freqs_hz)
+        if self.delays:
+            p, q = self.n_out, self.n_in
+            E = self.delay_factors(freqs_hz)
+            m = E.shape[1]
+            EG = E[:, :, None] * G[:, p:, :q]  # E G_cw
+            loop = np.eye(m)[None] - E[:, :, None] * G[:, p:, q:]  # I - E G_cd
+            G = G[:, :p, :q] + G[:, :p, q:] @ np.linalg.solve(loop, EG)
+        return np.moveaxis(G, 0, 2)
 
 
 def _refs(dg: Diagram, names: Sequence[str], what: str) -> list[tuple[str, str, int, str]]:
@@ -148,6 +256,93 @@ def _block_jacobians(blk, p, t: float, xb: list[float], ub: list[float], split, 
     return Ab, Bb, Cb, Db
 
 
+def _channel_delay(name: str, blk: Channel, p, h: float) -> DelayLink | None:
+    """The channel as a delay (None: delay 0, a direct connection), or refused."""
+    random = [
+        why
+        for cond, why in (
+            (p.jitter > 0.0, f"jitter {p.jitter:g} s"),
+            (p.loss_model != "none", f"packet loss ({p.loss_model})"),
+            (p.delay_input, "a delay from its input d"),
+        )
+        if cond
+    ]
+    if random:
+        raise LinearizationError(
+            f"block '{name}' (channel) has {' and '.join(random)}: a random or time-varying "
+            "delay has no linear time-invariant model; set it to a constant delay for the "
+            "analysis, or estimate from a run (cosim transparency --simulate)"
+        )
+    if p.passthrough:
+        return None
+    T = float(p.delay)
+    if p.fractional == "hold":  # read at the first communication point after arrival
+        T = math.ceil(T / h - 1e-9) * h
+    return DelayLink(name, T, int(p.n), float(p.sample_time) or h)
+
+
+def _reaching(dg: Diagram, targets: set[str]) -> set[str]:
+    """The blocks with a wire path to any of ``targets`` (the targets included)."""
+    feeds: dict[str, set[str]] = {}
+    for w in dg.wires:
+        feeds.setdefault(w.dst, set()).add(w.src)
+    seen, todo = set(targets), list(targets)
+    while todo:
+        for src in feeds.get(todo.pop(), ()):
+            if src not in seen:
+                seen.add(src)
+                todo.append(src)
+    return seen
+
+
+def _classify(dg: Diagram, in_refs, out_refs) -> tuple[dict[str, str], list[DelayLink], list[str]]:
+    """Each block's part in the model: 'model' (continuous or static), 'direct' (a channel
+    of delay 0), 'cut' (a delayed channel), 'drop' (sampled, no requested output depends
+    on it); with the delays and the notes. Refuses FMUs and sampled blocks in the loop."""
+    h = dg.scenario.solver.step
+    needed = _reaching(dg, {r[0] for r in out_refs})
+    kinds: dict[str, str] = {}
+    delays: list[DelayLink] = []
+    notes: list[str] = []
+    for name, node in dg.nodes.items():
+        blk = node.block
+        if isinstance(blk, ExternalStateBlock):
+            raise LinearizationError(
+                f"block '{name}' is an FMU: its state lives in the FMU, so it has no linear "
+                "model here; linearize the native twin of the diagram"
+            )
+        if isinstance(blk, Channel):
+            link = _channel_delay(name, blk, node.params, h)
+            kinds[name] = "direct" if link is None else "cut"
+            if link is not None:
+                delays.append(link)
+            continue
+        if not blk.has_state or isinstance(blk, ContinuousBlock):
+            kinds[name] = "model"
+            continue
+        if name not in needed:
+            kinds[name] = "drop"
+            notes.append(
+                f"block '{name}' ({blk.type_name}) is sampled and no output analysed depends "
+                "on it: left out"
+            )
+            continue
+        raise LinearizationError(
+            f"block '{name}' ({blk.type_name}) is sampled and in the loop of the signals "
+            "analysed: a sampled block (time-varying, and nonlinear where it switches, as a "
+            "passivity controller's damper does) has no place in a linear continuous-time "
+            "model; estimate from a run instead (cosim transparency --simulate), or remove it "
+            "for the analysis (a noise block: connect around it)"
+        )
+    for blk_name, *_ in in_refs:
+        if kinds[blk_name] == "drop":
+            raise LinearizationError(
+                f"input at block '{blk_name}': no output analysed depends on it "
+                "(a sampled block left out of the model)"
+            )
+    return kinds, delays, notes
+
+
 def linearize(
     dg: Diagram,
     inputs: Sequence[str],
@@ -155,32 +350,28 @@ def linearize(
     *,
     t: float | None = None,
     initial: Mapping[str, Mapping[str, Any]] | None = None,
+    delay_model: str = "exact",
 ) -> Linearization:
     """Linearize ``dg`` about the states at ``t`` (default: the solver's start) given by the
     blocks' initial states, overridden per block by ``initial`` (``{block: {state: value}}``,
     the scenario's ``initial:`` format). ``inputs``/``outputs``: signals ``block.port`` or
-    ``block.port[i]``. Raises :class:`LinearizationError` with the reason where the diagram has
-    no linear model."""
+    ``block.port[i]``. Delayed channels are cut (:attr:`Linearization.delays`; at the
+    operating point their outputs equal their inputs, a steady state of the delay);
+    ``delay_model``: ``exact`` or ``zoh`` (see the module's text). Raises
+    :class:`LinearizationError` with the reason where the diagram has no linear model."""
+    if delay_model not in DELAY_MODELS:
+        raise LinearizationError(
+            f"delay_model {delay_model!r}: expected one of {', '.join(DELAY_MODELS)}"
+        )
     sc = dg.scenario
     t = sc.solver.start if t is None else float(t)
     inputs = [inputs] if isinstance(inputs, str) else list(inputs)
     outputs = [outputs] if isinstance(outputs, str) else list(outputs)
     names = list(dg.nodes)
-    for name in names:
-        blk = dg.nodes[name].block
-        if isinstance(blk, ExternalStateBlock):
-            raise LinearizationError(
-                f"block '{name}' is an FMU: its state lives in the FMU, so it has no linear "
-                "model here; linearize the native twin of the diagram"
-            )
-        if blk.has_state and not isinstance(blk, ContinuousBlock):
-            raise LinearizationError(
-                f"block '{name}' ({blk.type_name}) is sampled: a linear continuous-time model "
-                "has no place for it; remove it for the analysis (a noise block: connect "
-                "around it)"
-            )
     in_refs = _refs(dg, inputs, "input")
     out_refs = _refs(dg, outputs, "output")
+    kinds, delays, notes = _classify(dg, in_refs, out_refs)
+    modelled = lambda name: kinds[name] == "model" and dg.nodes[name].block.has_state
 
     # the operating point: states, then one output pass (loops solved)
     x0: dict[str, list[float]] = {}
@@ -211,9 +402,21 @@ def linearize(
     c = m.c
     for lp in c.loops:
         lp.history = []
-    X = [x0.get(name, c.x0[b]) for b, name in enumerate(c.names)]
+    X = [list(x0.get(name, c.x0[b])) for b, name in enumerate(c.names)]
+    cut_ix = [c.names.index(d.block) for d in delays]
     try:
-        m.output_pass(t, X)
+        # a delayed channel's output is its held value: hold its input (a steady state of
+        # the delay), one pass per channel on a path at most
+        for _ in range(len(cut_ix) + 1):
+            m.output_pass(t, X)
+            moved = False
+            for b in cut_ix:
+                n = len(c.U[b][0])
+                if X[b][CHANNEL_HEAD : CHANNEL_HEAD + n] != list(c.U[b][0]):
+                    X[b][CHANNEL_HEAD : CHANNEL_HEAD + n] = list(c.U[b][0])
+                    moved = True
+            if not moved:
+                break
     except CosimError as e:
         raise LinearizationError(f"the operating point at t={t:g} s: {e}") from None
     U = [list(map(list, c.U[b])) for b in range(len(names))]
@@ -226,7 +429,7 @@ def linearize(
     for b, name in enumerate(c.names):
         node = dg.nodes[name]
         blk = node.block
-        if blk.has_state:
+        if modelled(name):
             layout = blk.state_layout(node.params)
             for s, start, n in layout:
                 for j in range(n):
@@ -246,6 +449,12 @@ def linearize(
     for b, name in enumerate(c.names):
         node = dg.nodes[name]
         blk, p = node.block, node.params
+        if kinds[name] in ("cut", "drop"):  # outputs: injected (cut) or constant (dropped)
+            continue
+        if kinds[name] == "direct":  # y = u
+            for j in range(node.in_sizes["u"]):
+                D[y_ix[(b, 0, j)], u_ix[(b, 0, j)]] = 1.0
+            continue
         xb = list(X[b]) if blk.has_state else []
         sizes = [node.in_sizes[port.name] for port in blk.inputs]
         ub = [v for port_vals in U[b] for v in port_vals]
@@ -294,7 +503,10 @@ def linearize(
         dst = w.dst_idx if w.dst_idx is not None else list(range(len(w.src_idx)))
         for k_src, j_dst in zip(w.src_idx, dst):
             M[u_ix[(d, w.dst_port, j_dst)], y_ix[(s, w.src_port, k_src)]] = 1.0
-    nw = len(in_refs)
+    # the cut channels: their outputs are inputs of the cut system, their inputs outputs
+    cut_y = [y_ix[(bidx[dl.block], 0, j)] for dl in delays for j in range(dl.n)]
+    cut_u = [u_ix[(bidx[dl.block], 0, j)] for dl in delays for j in range(dl.n)]
+    nw = len(in_refs) + len(cut_y)
     Ey = np.zeros((ny, nw))  # injections into outputs
     Eu = np.zeros((nu, nw))  # injections into inputs
     for col, (blk_name, kind, port, el) in enumerate(in_refs):
@@ -303,6 +515,8 @@ def linearize(
             Ey[y_ix[(b, port, el)], col] = 1.0
         else:
             Eu[u_ix[(b, port, el)], col] = 1.0
+    for k, row in enumerate(cut_y):
+        Ey[row, len(in_refs) + k] = 1.0
     # y_tot = C x + D u + Ey w; u = M y_tot + Eu w
     I_MD = np.eye(nu) - M @ D
     if nu and np.linalg.cond(I_MD) > 1e12:
@@ -319,12 +533,16 @@ def linearize(
     S = np.zeros((len(out_refs), ny))
     for row, (blk_name, _, port, el) in enumerate(out_refs):
         S[row, y_ix[(bidx[blk_name], port, el)]] = 1.0
+    C_out = np.vstack([S @ Cy, Ku_x[cut_u]]) if cut_u else S @ Cy
+    D_out = np.vstack([S @ Dy, Ku_w[cut_u]]) if cut_u else S @ Dy
     names_of = lambda refs: [
         f"{blk_name}.{dg.nodes[blk_name].block.outputs[port].name}[{el}]"
         if kind == "out"
         else f"{blk_name}.{dg.nodes[blk_name].block.inputs[port].name}[{el}]"
         for blk_name, kind, port, el in refs
     ]
+    in_names = names_of(in_refs) + [f"{dl.block}.y[{j}]" for dl in delays for j in range(dl.n)]
+    out_names = names_of(out_refs) + [f"{dl.block}.u[{j}]" for dl in delays for j in range(dl.n)]
     return Linearization(
-        A_cl, B_cl, S @ Cy, S @ Dy, names_of(in_refs), names_of(out_refs), state_names, t
+        A_cl, B_cl, C_out, D_out, in_names, out_names, state_names, t, delays, delay_model, notes
     )

@@ -21,6 +21,17 @@ are these with the other sign.
 **From a run.** With a broadband excitation (a chirp) recorded in the run, the same ratios are
 estimated from cross-spectra with the excitation (Welch): ``Z_t,ii ~ S(e_i, f_h,i) / S(e_i,
 v_m,i)``, joint by joint (exact for one joint; for several, exact where the joints decouple).
+H from two runs (excited at the operator, then at the environment) is
+:mod:`cosim.analysis.estimate`'s H1 estimate; neither needs the model, so a scenario the model
+refuses (a sampled controller in the loop) is estimated from runs alone
+(:func:`without_model`).
+
+**The two-port's stability and passivity**, per frequency where H is known:
+:mod:`cosim.analysis.twoport` (Llewellyn's eta on ``H_hs = diag(1, -1) H``, the smallest
+eigenvalue of the Hermitian part of ``diag(1, -1) H``), written as CSV columns.
+
+**Delays.** Constant channel delays are ``exp(-s T)`` in the model
+(:mod:`cosim.analysis.linearize`; ``transparency.delay_model``: ``exact`` or ``zoh``).
 
 **Metric.** Over the band, on a log-spaced grid, the RMS of ``log10 |Z_t,ii / Z_e,ii|``
 (0: the operator feels the environment's magnitude exactly; 1: a factor of 10 off) and the RMS
@@ -35,6 +46,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cosim.analysis import twoport
 from cosim.analysis.linearize import LinearizationError, linearize
 from cosim.engine.block import ExternalStateBlock
 from cosim.engine.diagram import Diagram
@@ -58,6 +70,11 @@ class Transparency:
     H: np.ndarray | None = None
     estimate: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # freqs, Zt, Ze diagonal
     metrics: dict[str, float] = field(default_factory=dict)
+    #: the two-port's summary (:func:`cosim.analysis.twoport.summary`), model and run
+    twoport: dict[str, float | None] = field(default_factory=dict)
+    #: H estimated from two runs (:mod:`cosim.analysis.estimate`)
+    run_h: object | None = None
+    notes: list[str] = field(default_factory=list)  # what the model left out and why
 
 
 def _names(dg: Diagram, refs: list[SignalRef]) -> list[str]:
@@ -199,6 +216,7 @@ def analyse(dg: Diagram, name: str = "", band: tuple[float, float] | None = None
         sig["f_h"] + sig["v_m"] + sig["f_e"] + sig["v_s"],
         t=spec.at,
         initial=spec.initial,
+        delay_model=spec.delay_model,
     )
     G = np.moveaxis(lin.frequency_response(freqs), 2, 0)  # (freqs, 4n, inputs)
     Gfh, Gvm, Gfe, Gvs = (G[:, k * n : (k + 1) * n, :] for k in range(4))
@@ -226,9 +244,47 @@ def analyse(dg: Diagram, name: str = "", band: tuple[float, float] | None = None
         top = np.concatenate([Gfh, Gvs], axis=1)  # [f_h; v_s]
         bottom = np.concatenate([Gvm, Gfe], axis=1)  # [v_m; f_e]
         H = ratio(top, bottom, "the hybrid matrix")
-    res = Transparency(name or dg.scenario.file, freqs, Zt, Ze, H)
+    res = Transparency(name or dg.scenario.file, freqs, Zt, Ze, H, notes=list(lin.notes))
     res.metrics = metrics_of(diagonal(Zt), diagonal(Ze))
+    if H is not None:
+        res.twoport = twoport.summary(freqs, H)
     return res
+
+
+def without_model(dg: Diagram, name: str, reason: str) -> Transparency:
+    """A result with no model (refused with ``reason``), for the estimates from runs."""
+    n = len(_names(dg, spec_of(dg).f_h))
+    empty = np.zeros((0, n, n), complex)
+    return Transparency(name, np.zeros(0), empty, empty.copy(), notes=[f"no model: {reason}"])
+
+
+def json_of(r: Transparency) -> dict:
+    """``transparency.json``'s entry: the metrics, the two-port's summary, the notes, and per
+    frequency the two-port's columns per joint and the full 2n x 2n passivity eigenvalue
+    (model: ``twoport``; from runs: ``twoport_run``, with the coherences)."""
+    out: dict = dict(r.metrics)
+    out["summary"] = dict(r.twoport)
+    out["notes"] = list(r.notes)
+
+    def columns(freqs: np.ndarray, H: np.ndarray) -> dict:
+        n = H.shape[1] // 2
+        per = [twoport.columns(H, i) for i in range(n)]
+        return {
+            "freq_hz": freqs.tolist(),
+            **{c: [np.asarray(p[c], float).tolist() for p in per] for c in twoport.COLUMNS},
+            "passivity_min_eig_full": twoport.passivity_min_eig(H).tolist(),
+        }
+
+    if r.H is not None:
+        out["twoport"] = columns(r.freqs, r.H)
+    if r.run_h is not None:
+        est = r.run_h
+        out["twoport_run"] = {
+            **columns(est.freqs, est.H),
+            "coherence": est.coh.T.tolist(),
+            "kept": est.kept.astype(int).tolist(),
+        }
+    return out
 
 
 def metrics_of(zt: np.ndarray, ze: np.ndarray, prefix: str = "") -> dict[str, float]:
@@ -330,30 +386,50 @@ def estimate_from_run(
     return freqs[sel], np.array(zt).T[sel], np.array(ze).T[sel]
 
 
+def pair(z: complex) -> list[str]:
+    """``|z|`` and its phase (deg), as the CSVs write them."""
+    return [repr(float(abs(z))), repr(float(np.degrees(np.angle(z))))]
+
+
+def twoport_cells(H: np.ndarray, i: int) -> list[list[str]]:
+    """Joint ``i``'s h entries (abs, deg) and the two-port's columns
+    (:data:`cosim.analysis.twoport.COLUMNS`), per frequency of ``H``."""
+    n = H.shape[1] // 2
+    cols = twoport.columns(H, i)
+    rows = []
+    for k in range(H.shape[0]):
+        row: list[str] = []
+        for a, b in ((i, i), (i, n + i), (n + i, i), (n + i, n + i)):
+            row += pair(H[k, a, b])
+        for c in twoport.COLUMNS:
+            v = cols[c][k]
+            row.append(str(int(v)) if c in ("re_h11_ok", "re_h22_ok", "absolutely_stable")
+                       else repr(float(v)))  # fmt: skip
+        rows.append(row)
+    return rows
+
+
+H_HEAD = [f"{w}_h{a}{b}" for a in (1, 2) for b in (1, 2) for w in ("abs", "deg")]
+
+
 def write_table(results: list[Transparency], path: Path) -> None:
     """One CSV in long form, a row per scenario, joint and frequency: |Z_t|, phase Z_t (deg),
     |Z_e|, phase Z_e, and, where the hybrid matrix is known, |h11|, phase h11 ... h22 of that
-    joint's two-port (blank otherwise), so scenarios of different sizes share one header."""
+    joint's two-port and its stability and passivity columns (:mod:`cosim.analysis.twoport`;
+    blank otherwise), so scenarios of different sizes share one header."""
     from cosim.results.rundir import write_atomic
 
-    hs = [f"h{a}{b}" for a in (1, 2) for b in (1, 2)]
     head = ["scenario", "joint", "freq_hz", "abs_Zt", "deg_Zt", "abs_Ze", "deg_Ze"]
-    head += [f"{w}_{h}" for h in hs for w in ("abs", "deg")]
+    head += H_HEAD + list(twoport.COLUMNS)
     lines = [",".join(head)]
-
-    def pair(z: complex) -> list[str]:
-        return [repr(float(abs(z))), repr(float(np.degrees(np.angle(z))))]
-
+    blank = [""] * (len(H_HEAD) + len(twoport.COLUMNS))
     for r in results:
         n = r.Zt.shape[1]
         for i in range(n):
+            cells = twoport_cells(r.H, i) if r.H is not None else None
             for k, f in enumerate(r.freqs):
                 row = [r.name, str(i), repr(float(f)), *pair(r.Zt[k, i, i]), *pair(r.Ze[k, i, i])]
-                if r.H is not None:  # joint i's entries: [f_h_i; v_s_i] from [v_m_i; f_e_i]
-                    for a, b in ((i, i), (i, n + i), (n + i, i), (n + i, n + i)):
-                        row += pair(r.H[k, a, b])
-                else:
-                    row += [""] * 8
+                row += cells[k] if cells is not None else blank
                 lines.append(",".join(row))
     write_atomic(path, "\n".join(lines) + "\n")
 
@@ -378,7 +454,9 @@ def plot(results: list[Transparency], path: Path) -> None:
         for r in results:
             if i >= r.Zt.shape[1]:
                 continue
-            (line,) = mag.loglog(r.freqs, np.abs(r.Zt[:, i, i]), label=f"Z_t {r.name}")
+            model = len(r.freqs) > 0  # a scenario the model refused: its estimate alone
+            (line,) = mag.loglog(r.freqs, np.abs(r.Zt[:, i, i]),
+                                 label=f"Z_t {r.name}" if model else None)  # fmt: skip
             ph.semilogx(r.freqs, np.degrees(np.angle(r.Zt[:, i, i])), color=line.get_color())
             if r.estimate is not None:
                 ef, ezt, _ = r.estimate
@@ -387,7 +465,7 @@ def plot(results: list[Transparency], path: Path) -> None:
                 ph.semilogx(ef, np.degrees(np.angle(ezt[:, i])), "o", ms=3,
                             color=line.get_color(), alpha=0.6)  # fmt: skip
             ze = r.Ze[:, i, i]
-            if not any(len(z) == len(ze) and np.allclose(z, ze) for z in drawn_ze):
+            if model and not any(len(z) == len(ze) and np.allclose(z, ze) for z in drawn_ze):
                 drawn_ze.append(ze)
                 mag.loglog(r.freqs, np.abs(ze), "k--", lw=1.4, zorder=5, label=f"Z_e {r.name}")
                 ph.semilogx(r.freqs, np.degrees(np.angle(ze)), "k--", lw=1.4, zorder=5)

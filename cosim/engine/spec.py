@@ -172,6 +172,7 @@ class TransparencySpec:
     initial: dict[str, dict[str, Any]] = field(default_factory=dict)  # operating point states
     window: tuple[float, float] | None = None  # s: the part of a run the estimate uses
     loc: Location = field(default_factory=Location)
+    delay_model: str = "exact"  # a delayed channel: exp(-sT) ('exact') or with its hold ('zoh')
 
 
 @dataclass

@@ -266,6 +266,7 @@ TRANSPARENCY_KEYS = (
     "at",
     "initial",
     "window",
+    "delay_model",
 )
 
 
@@ -349,6 +350,16 @@ def parse_transparency(raw: YMap, problems: list[Problem]) -> TransparencySpec |
             )
         )
         at = None
+    delay_model = node.get("delay_model", "exact")
+    if delay_model not in ("exact", "zoh"):
+        problems.append(
+            Problem(
+                "transparency",
+                f"transparency 'delay_model': expected exact (a channel is exp(-s T)) or zoh "
+                f"(times its sample-and-hold), got {delay_model!r}",
+                node.where("delay_model"),
+            )
+        )
     initial = node.get("initial", {})
     if not isinstance(initial, dict) or not all(isinstance(v, dict) for v in initial.values()):
         problems.append(
@@ -364,7 +375,7 @@ def parse_transparency(raw: YMap, problems: list[Problem]) -> TransparencySpec |
     return TransparencySpec(
         sigs["excitation"], sigs["f_h"], sigs["v_m"], sigs["f_e"], sigs["v_s"], env,
         tuple(band), points, None if at is None else float(at),
-        {str(k): dict(v) for k, v in initial.items()}, window, loc,
+        {str(k): dict(v) for k, v in initial.items()}, window, loc, str(delay_model),
     )  # fmt: skip
 
 

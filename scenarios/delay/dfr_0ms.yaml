@@ -29,4 +29,5 @@ metrics:
   position_peak: {max_abs: slave.q}       # m: bounded runs stay near the wall (5 cm)
 plots:
   energy: {signals: [energy.E], ylabel: J}
-transparency: null                        # sampled blocks (channels, observer): no linear model
+# transparency: the base's section (architectures/base.yaml): the channels are exp(-s T) in the
+# model, the observer (which no analysed signal depends on) is left out; README.md here

@@ -56,7 +56,8 @@ def test_every_delay_scenario_runs_to_the_end_with_its_metrics(runs, name):
     assert res.time[-1] == pytest.approx(12.0)
     assert {"rmse_position", "rmse_force", "energy_min", "position_peak"} <= set(res.metrics)
     assert all(np.isfinite(v) for v in res.metrics.values())
-    assert "transparency_error" not in res.run  # the section is removed, not failing
+    # the model takes the channels; the sampled controllers are refused (estimate from runs)
+    assert ("transparency_error" in res.run) == name.startswith(("pc_", "tdpn_"))
 
 
 @pytest.mark.parametrize("name", NAMES)
