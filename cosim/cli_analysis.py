@@ -1,5 +1,5 @@
 """The analysis commands: ``cosim transparency`` (the two-port from the linearized diagram and
-from runs)."""
+from runs) and ``cosim stability`` (stability and passivity boundaries, Z-width)."""
 
 from __future__ import annotations
 
@@ -53,14 +53,56 @@ def add_analysis_parsers(sub) -> None:
     )
     add_set(p)
     p.set_defaults(fn=cmd_transparency)
+    add_stability_parser(sub)  # cosim stability
+
+
+def _simulate(api, sc, out: Path, name: str) -> tuple[Path, Path, object, object]:
+    """Run the two experiments of :func:`cosim.analysis.estimate.experiments`."""
+    from cosim.analysis import estimate as es
+
+    sc_op, sc_env = es.experiments(sc)
+    runs = out / "runs" / name.replace("/", "_")
+    dirs = []
+    for sub, s in (("operator", sc_op), ("environment", sc_env)):
+        res = api.run(s, out_dir=runs / sub, plots=False)
+        if res.status != "complete":
+            raise CosimError(
+                f"--simulate: {name}, the experiment excited at the {sub}: "
+                f"{res.run.get('error', res.status)} (the run's folder: {runs / sub})"
+            )
+        dirs.append(runs / sub)
+    return dirs[0], dirs[1], api.validate(sc_op), api.validate(sc_env)
+
+
+def _table(rows: list[tuple[str, dict]]) -> None:
+    keys = sorted({k for _, d in rows for k in d})
+    if not keys:
+        return
+    w = max(len(n) for n, _ in rows)
+    print(terminal_safe(f"{'scenario':<{w}}  " + "  ".join(keys)))
+    for name, d in rows:
+        # "-": not computed for that scenario; "none": no frequency of the band fails
+        cells = ["-" if k not in d else "none" if d[k] is None else f"{d[k]:.4g}" for k in keys]
+        print(
+            terminal_safe(
+                f"{name:<{w}}  " + "  ".join(f"{c:>{len(k)}}" for c, k in zip(cells, keys))
+            )
+        )
 
 
 def cmd_transparency(args) -> int:
     """Z_t and Z_e of each scenario from its linearization (and from its run, with
-    ``--from-run``): a table of the metrics, ``transparency.csv``, ``transparency.png`` (all
-    scenarios on one figure) and ``transparency.json`` in ``--out``."""
+    ``--from-run``), the two-port's absolute stability and passivity, and H estimated from two
+    runs (``--from-run`` with ``--from-env-run``, or ``--simulate``): tables of the metrics and
+    the two-port's summary, ``transparency.csv``, ``transparency.png`` (all scenarios on one
+    figure), ``twoport.png``, ``transparency.json`` (and ``transparency_run.csv``) in
+    ``--out``. A scenario the model refuses (a sampled controller in the loop) is estimated
+    from runs alone, with the reason noted; without runs its refusal is the error."""
     from cosim import api
+    from cosim.analysis import estimate as es
     from cosim.analysis import transparency as tr
+    from cosim.analysis import twoport
+    from cosim.analysis.linearize import LinearizationError
     from cosim.results.records import write_json
 
     band = args.band
@@ -114,16 +156,247 @@ def cmd_transparency(args) -> int:
         raise CosimError(f"cannot write {out}: {e.strerror or e}") from None
     tr.write_table(results, out / "transparency.csv")
     tr.plot(results, out / "transparency.png")
-    write_json(out / "transparency.json", {r.name: r.metrics for r in results})
-    keys = sorted({k for r in results for k in r.metrics})
-    w = max(len(r.name) for r in results)
-    print(terminal_safe(f"{'scenario':<{w}}  " + "  ".join(keys)))
-    for r in results:
-        cells = [f"{r.metrics[k]:.4g}" if k in r.metrics else "-" for k in keys]
-        print(
-            terminal_safe(
-                f"{r.name:<{w}}  " + "  ".join(f"{c:>{len(k)}}" for c, k in zip(cells, keys))
-            )
+    series = [(r.name, r.freqs, r.H) for r in results if r.H is not None]
+    series += [
+        (f"{r.name} (run)", r.run_h.freqs[r.run_h.kept], r.run_h.H[r.run_h.kept])
+        for r in results
+        if r.run_h is not None
+    ]
+    written = ["transparency.csv", "transparency.png", "transparency.json"]
+    if series:
+        twoport.plot(series, out / "twoport.png")
+        written.append("twoport.png")
+    if any(r.run_h is not None for r in results):
+        es.write_table(
+            [(r.name, r.run_h) for r in results if r.run_h is not None],
+            out / "transparency_run.csv",
         )
-    print(terminal_safe(f"wrote {out / 'transparency.csv'}, transparency.png, transparency.json"))
+        written.append("transparency_run.csv")
+    write_json(out / "transparency.json", {r.name: tr.json_of(r) for r in results})
+    _table([(r.name, r.metrics) for r in results])
+    if any(r.twoport for r in results):
+        print(terminal_safe("two-port: minimum over the band; first frequency that fails (Hz)"))
+        _table([(r.name, r.twoport) for r in results])
+    for r in results:
+        for note in r.notes:
+            print(terminal_safe(f"note: {r.name}: {note}"))
+    print(terminal_safe(f"wrote {out}: {', '.join(written)}"))
+    return 0
+
+
+# -- cosim stability ---------------------------------------------------------------------------
+def _range_arg(text: str) -> tuple[float, float]:
+    """``--range LO:HI``; an argparse type (a bad one is a usage error)."""
+    import argparse
+    import math
+
+    try:
+        lo, hi = (float(v) for v in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected LO:HI, e.g. 100:1e6, got {text!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise argparse.ArgumentTypeError(f"expected finite LO < HI, got {text!r}")
+    return lo, hi
+
+
+def _zwidth_arg(text: str) -> tuple[tuple[float, float], tuple[float, float]]:
+    """``--zwidth K0:K1,B0:B1`` (N/m, N s/m): 0 < K0 < K1 (log axis), 0 <= B0 < B1."""
+    import argparse
+
+    try:
+        k, b = text.split(",")
+        K, B = _range_arg(k), _range_arg(b)
+    except (ValueError, argparse.ArgumentTypeError):
+        raise argparse.ArgumentTypeError(
+            f"expected K0:K1,B0:B1 (N/m, N s/m), e.g. 100:1e6,0:50, got {text!r}"
+        ) from None
+    if K[0] <= 0 or B[0] < 0:
+        raise argparse.ArgumentTypeError(f"expected 0 < K0 (a log axis) and 0 <= B0, got {text!r}")
+    return K, B
+
+
+def _points_arg(text: str) -> tuple[int, int]:
+    import argparse
+
+    try:
+        nk, nb = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected NKxNB, e.g. 20x10, got {text!r}") from None
+    if not (2 <= nk <= 200 and 2 <= nb <= 200):
+        raise argparse.ArgumentTypeError(f"expected 2 to 200 points per axis, got {text!r}")
+    return nk, nb
+
+
+def add_stability_parser(sub) -> None:
+    """``cosim stability``: the stability and passivity boundaries along a parameter, and the
+    Z-width region."""
+    p = sub.add_parser(
+        "stability",
+        help="where the linearized closed loop (delays exact) loses stability and passivity "
+        "along a parameter; the Z-width region of walls rendered stably and passively",
+    )
+    p.add_argument("scenarios", nargs="+", help="scenarios (a transparency: section gives the "
+                   "operating point and the passivity tests)")  # fmt: skip
+    p.add_argument(
+        "--param",
+        metavar="BLOCK.PARAM[,BLOCK.PARAM...]",
+        help="the parameter searched (several, comma-separated, are set to the same value: "
+        "forward.delay,backward.delay)",
+    )
+    p.add_argument(
+        "--range",
+        metavar="LO:HI",
+        type=_range_arg,
+        help="the range searched (default: the current value times 1e-3 to 1e3; log-spaced "
+        "scan where LO > 0)",
+    )
+    p.add_argument(
+        "--direction",
+        choices=("up", "down"),
+        default="up",
+        help="up (default): the boundary is the smallest value above which the loop is "
+        "unstable; down: the largest value below which it is",
+    )
+    p.add_argument(
+        "--delay-model",
+        choices=("zoh", "exact", "sampled"),
+        default="zoh",
+        help="a delayed channel: with its packets' hold, exp(-sT) (1 - exp(-sh))/(sh) (zoh, the "
+        "default: what the engine runs, about h/2 more delay), exp(-sT) alone (exact), or the "
+        "engine's own step map (sampled: RK4 of h, the channels as shift registers)",
+    )
+    p.add_argument(
+        "--zwidth",
+        metavar="K0:K1,B0:B1",
+        type=_zwidth_arg,
+        help="grid the environment's stiffness (N/m, log) and damping (N s/m): zwidth.png",
+    )
+    p.add_argument(
+        "--zwidth-params",
+        default="wall.k,wall.b",
+        metavar="K_PARAM,B_PARAM",
+        help="the stiffness and damping parameters of the grid (default wall.k,wall.b)",
+    )
+    p.add_argument(
+        "--zwidth-points",
+        default=(16, 9),
+        type=_points_arg,
+        metavar="NKxNB",
+        help="grid points along K and B (default 16x9)",
+    )
+    p.add_argument("--out", default="runs/stability", help="folder for stability.json, zwidth.png")
+    add_set(p)
+    p.set_defaults(fn=cmd_stability)
+
+
+def _stability_of(api, path: str, args, name: str) -> dict:
+    """One scenario's entry of stability.json."""
+    from cosim.analysis import zwidth as zw
+
+    def build(values: dict[str, float]):
+        sets = list(args.set) + [f"{k}={v!r}" for k, v in values.items()]
+        return api.validate(api.load(path, sets, allow_extends=args.allow_extends))
+
+    ev = zw.Evaluator(build, delay_model=args.delay_model)
+    dg0 = build({})
+    here = ev({}, twoport=True)
+    if here.verdict.method == "none":  # the model refused at the scenario's own values
+        raise CosimError(f"{path}: no linear model to test: {here.verdict.note}")
+    out: dict = {"scenario": path, "delay_model": args.delay_model, "nominal": here.as_dict()}
+    if args.param:
+        params = [q.strip() for q in args.param.split(",") if q.strip()]
+        current = [zw.parameter_value(dg0, q) for q in params]
+        if args.range is not None:
+            lo, hi = args.range
+        elif current[0] > 0:
+            lo, hi = current[0] * 1e-3, current[0] * 1e3
+        else:
+            raise CosimError(
+                f"--param {params[0]} is {current[0]:g}: give --range LO:HI (the default range, "
+                "1e-3 to 1e3 times the current value, needs a positive value)"
+            )
+
+        def at(v: float, twoport: bool = False):
+            return ev({q: v for q in params}, twoport=twoport)
+
+        res = zw.boundaries(_OneParam(at), ",".join(params), lo, hi, direction=args.direction)
+        out.update({"param": ",".join(params), "current": current[0], **res})
+    if args.zwidth is not None:
+        import numpy as np
+
+        (k0, k1), (b0, b1) = args.zwidth
+        nk, nb = args.zwidth_points
+        kp, bp = (q.strip() for q in args.zwidth_params.split(","))
+        nominal = (zw.parameter_value(dg0, kp), zw.parameter_value(dg0, bp))
+        Ks, Bs = np.geomspace(k0, k1, nk), np.linspace(b0, b1, nb)
+        out["zwidth_result"] = zw.zwidth(ev, name, (kp, bp), Ks, Bs, nominal)
+    return out
+
+
+class _OneParam:
+    """A one-parameter view of an evaluator: ``({param: v}) -> Point`` with ``v`` set on
+    every parameter of the list."""
+
+    def __init__(self, at):
+        self.at = at
+
+    def __call__(self, values: dict[str, float], twoport: bool = False):
+        (v,) = values.values()
+        return self.at(v, twoport)
+
+
+def cmd_stability(args) -> int:
+    """The stability (and passivity) boundary of each scenario along ``--param``:
+    ``stability.json`` (one scenario: its entry; several: ``{"scenarios": {name: entry}}``), a
+    table, and with ``--zwidth`` the region plot ``zwidth.png``."""
+    from cosim import api
+    from cosim.analysis import zwidth as zw
+    from cosim.results.records import write_json
+
+    if not args.param and args.zwidth is None:
+        raise CosimError("cosim stability: give --param BLOCK.PARAM, --zwidth K0:K1,B0:B1, or both")
+    if len([q for q in args.zwidth_params.split(",") if q.strip()]) != 2:
+        raise CosimError(f"--zwidth-params {args.zwidth_params!r}: expected K_PARAM,B_PARAM")
+    out = Path(args.out)
+    not_a_run_folder(out, "--out")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise CosimError(f"cannot write {out}: {e.strerror or e}") from None
+    names = unique_names(args.scenarios)
+    entries: dict[str, dict] = {}
+    regions = []
+    for name, path in zip(names, args.scenarios):
+        entry = _stability_of(api, path, args, name)
+        if "zwidth_result" in entry:
+            z = entry.pop("zwidth_result")
+            regions.append(z)
+            entry["zwidth"] = z.as_dict()
+        entries[name] = entry
+        doc = entries[names[0]] if len(names) == 1 else {"scenarios": entries}
+        write_json(out / "stability.json", doc)  # after each scenario: an interrupt keeps them
+    if regions:
+        zw.plot(regions, out / "zwidth.png", args.delay_model)
+
+    def num(v) -> str:
+        return "none" if v is None else f"{v:.6g}"
+
+    w = max(len(n) for n in names)
+    print(terminal_safe(f"{'scenario':<{w}}  stable  port-passive  two-port-passive  "
+                        "param  current  boundary  passivity-boundary"))  # fmt: skip
+    for name in names:
+        e = entries[name]
+        nom = e["nominal"]
+        cells = [str(nom["stable"]), str(nom["port_passive"]), str(nom["twoport_passive"])]
+        if "boundary" in e:
+            cells += [e["param"], num(e["current"]), num(e["boundary"]["value"]),
+                      num(e["passivity_boundary"]["value"])]  # fmt: skip
+        print(terminal_safe(f"{name:<{w}}  " + "  ".join(cells)))
+        for key in ("boundary", "passivity_boundary"):
+            note = e.get(key, {}).get("note")
+            if note:
+                print(terminal_safe(f"  {key}: {note}"))
+        if nom["note"]:
+            print(terminal_safe(f"  nominal: {nom['note']}"))
+    print(terminal_safe(f"wrote {out / 'stability.json'}" + (", zwidth.png" if regions else "")))
     return 0
