@@ -16,5 +16,6 @@ from blocks import (  # noqa: F401
     robot,
     slave_controller,
     sources,
+    urdf_robot,
     wave,
 )
