@@ -1,6 +1,7 @@
 """The block library. Importing this package registers every block type."""
 
 from blocks import (  # noqa: F401
+    adaptive_ndof,
     channel,
     contact,
     conventional_controller,
