@@ -17,6 +17,7 @@ from blocks import (  # noqa: F401
     robot,
     slave_controller,
     sources,
+    task_space,
     urdf_robot,
     wave,
 )
