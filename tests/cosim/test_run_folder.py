@@ -253,7 +253,7 @@ def test_a_reused_folder_holds_only_the_new_runs_files(tmp_path):
     other.write_text(
         DEMO.read_text()
         .replace("tracking:", "position:")
-        .replace("max_error_q: {max_abs: [plant.q, ref.y]}", "")
+        .replace("max_error_q: {max_abs: [plant.q, ref.y], unit: m}", "")
     )
     (out / ".run.json.abcd1234.tmp").write_text("left by a killed writer")
     assert main(["run", str(other), "--out", str(out)]) == 0
