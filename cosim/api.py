@@ -247,6 +247,8 @@ def run_info(sc: Scenario, rr: RunResult | None, **extra) -> dict:
         info["terminated"] = rr.terminated
     if rr and rr.engine_note:
         info["engine_note"] = rr.engine_note
+    if rr and getattr(rr, "real_time", None):  # solver.real_time: the pacing's figures
+        info["real_time"] = rr.real_time
     if rr and rr.loop_stats:
         info["algebraic_loops"] = rr.loop_stats
     info.update(extra)

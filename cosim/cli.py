@@ -24,19 +24,24 @@ from cosim.engine.interrupts import RunSignal, ending_signals_raise
 from cosim.errors import CosimError
 
 
-def _progress_bar(stop: float, start: float):
-    """A one-line progress bar on a terminal; None in a CI log or a pipe."""
+def _progress_bar(stop: float, start: float, real_time: float | None = None):
+    """A one-line progress bar on a terminal; None in a CI log or a pipe. A real-time run's
+    line adds its misses and worst lateness so far (:mod:`cosim.engine.realtime`)."""
     if not sys.stderr.isatty() or os.environ.get("CI"):
         return None
     t_wall = time.monotonic()
+    from cosim.engine.realtime import LIVE
 
     def show(t: float) -> None:
         frac = (t - start) / (stop - start) if stop > start else 1.0
         n = int(30 * frac)
         el = time.monotonic() - t_wall
+        pacer = LIVE[0] if real_time is not None else None
+        rt = pacer.live_text() if pacer is not None and pacer.end is None else ""
         with contextlib.suppress(OSError):  # the terminal went away (SIGHUP follows)
             sys.stderr.write(
                 f"\r[{'#' * n}{'.' * (30 - n)}] {100 * frac:5.1f}%  t={t:8.3f} s  {el:6.1f} s wall"
+                + rt
             )
             sys.stderr.flush()
 
@@ -60,7 +65,7 @@ def cmd_run(args) -> int:
     for note in sc.notes:  # what the user should know before it runs (native code, ...)
         _err(f"note: {note}")
     out = Path(args.out) if args.out else Path("runs") / Path(args.scenario).stem
-    bar = _progress_bar(sc.solver.stop, sc.solver.start)
+    bar = _progress_bar(sc.solver.stop, sc.solver.start, getattr(sc.solver, "real_time", None))
     try:
         res = api.run(sc, out_dir=out, plots=not args.no_plots, progress=bar)
     finally:
@@ -75,6 +80,13 @@ def cmd_run(args) -> int:
             f"results: {out}"
         )
     )
+    rt = info.get("real_time")
+    if rt:  # solver.real_time: the pacing's figures (run.json real_time)
+        print(
+            f"real time x{rt['factor']:g}: {rt['misses']} of {rt['steps']} steps late, late "
+            f"max {1e3 * rt['late_max_s']:.3f} ms, p99 {1e3 * rt['late_p99_s']:.3f} ms, loop "
+            f"{rt['loop_time_s']:.3f} s"
+        )
     stop = info.get("terminated") if info["status"] == "terminated" else None
     if stop:  # an FMU asked to end the run: a clean end, exit 0
         print(

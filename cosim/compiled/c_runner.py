@@ -159,6 +159,9 @@ class CRunner:
             P(ctypes.c_void_p),
         ]
         self.fn.restype = ctypes.c_int
+        self.rt_set = lib.cosim_rt_set  # the pacing array of a real-time run (engine.realtime)
+        self.rt_set.argtypes = [P(ctypes.c_double)]
+        self.rt_set.restype = None
         self.init = compile(ast.Module(init, []), "<cosim-c-init>", "exec")
         self.final = compile(ast.Module(final, []), "<cosim-c-final>", "exec")
         self.glb = glb
@@ -194,6 +197,10 @@ class CRunner:
         next_progress = 0
         self.k, self.t = 0, master.t0
         self._X = X
+        pacer = getattr(master, "pacer", None)
+        if pacer is not None:  # real time: C sleeps to each deadline; chunks of ~10 ms wall
+            self.rt_set(pacer.c_buffer(master.n_steps))
+            cap = max(1, min(cap, pacer.rows_per_flush(master.record_every)))
         try:
             # the FMUs' instances and buffers (initialized here, at the first point)
             FX, self._fx_buffers = fmu_code.bind(tr.fmus, X, master.t0 + 0 * master.h)
@@ -219,6 +226,8 @@ class CRunner:
                 if status == 2:
                     self._raise(master, S, E, EI)
         finally:
+            if pacer is not None:
+                self.rt_set(None)
             for g in tr.fmus:  # a Model Exchange block's state back to Python (me_code)
                 getattr(g, "release", lambda: None)()
             vals = dict(ns)  # the init's names (an FMU's handle), then the C code's

@@ -29,6 +29,7 @@ from typing import Any
 from blocks.discrete import noise_values, sample_index
 from cosim.compiled import fmu_code, me_code
 from cosim.engine.block import only_instant
+from cosim.engine.realtime import C_SOURCE as PACING_C
 
 # -O0 compiles the paper's run in 0.15 s (-O2: 1 s) and runs it in 0.03 s (-O2: 0.02 s): for
 # runs of a few million steps or more, -O2 pays (see optimization_flag)
@@ -507,6 +508,9 @@ class _Translator:
         if isinstance(st, ast.If):
             test = st.test
             text = ast.unparse(test)
+            if "_pace" in text:  # solver.real_time: sleep to the deadline (engine.realtime)
+                E("if (rt_) cosim_pace(k);", depth)
+                return
             if "_progress" in text or "_chunks" in text:
                 return  # Python's part: between chunks
             if "sum(_row)" in text:  # the row's finiteness test
@@ -593,7 +597,7 @@ def translate(source: str, glb: dict, owners: dict, ncol: int, loop_sizes: dict)
     longs = [n for n in names if _is_long(n)]
     doubles = [n for n in names if not _is_long(n) and not n.endswith("sing")]
     sings = [n for n in names if n.endswith("sing")]
-    out = [HEADER, *([me_code.FMU_HEADERS] if tr.fmus else []), f"#define NCOL {ncol}"]
+    out = [HEADER, PACING_C, *([me_code.FMU_HEADERS] if tr.fmus else []), f"#define NCOL {ncol}"]
     save = [f"S[{i}] = {n};" for i, n in enumerate(doubles)]
     save += [f"SI[{i + 2}] = {n};" for i, n in enumerate(longs)]
     load = [f"{n} = S[{i}];" for i, n in enumerate(doubles)]

@@ -40,7 +40,7 @@ from cosim.compiled.loop_code import emit_loop
 from cosim.compiled.program import IDENT_RE, Program, Stmt
 from cosim.compiled.reuse import keep, lookup, structure_key, symbolic_params
 from cosim.compiled.rk4_code import emit_monolithic_step
-from cosim.engine.block import ExternalStateBlock
+from cosim.engine.block import ExternalStateBlock, python_only_note
 from cosim.engine.linalg import solve_inverse
 from cosim.engine.master import NotCompilable
 from cosim.engine.schedule import Loop
@@ -451,6 +451,7 @@ class Generator:
             P.indent = 3
             body_at = len(P.items)
             L(f"t = {t0!r} + k * {h!r}")
+            L("if _pace is not None: _pace(k)")  # solver.real_time: t_k's deadline (realtime)
             self.output_pass(tsym, schedule)
             re_ = m.record_every
             if re_ == 1:
@@ -609,8 +610,8 @@ class Generator:
 
         run = CompiledRun(None, src, filename, owners, sorted(self.traced), sorted(self.called))
         run.make_fn = python_function
-        run.glb = glb
-        if m.engine == "compiled":  # the same code in C, where it translates
+        run.glb, run.c_note = glb, python_only_note(c.names, c.blocks, m.engine)
+        if m.engine == "compiled" and not run.c_note:  # the same code in C, where it translates
             from cosim.compiled.c_runner import make_runner
             from cosim.compiled.c_translate import NotTranslatable
             from fmus.build import CompilerNotFoundError

@@ -33,7 +33,7 @@ BIG_INT = 2**31  # integers from here up (hashes) are numbers, below they are st
 KEEP = 16  # structures a process keeps
 
 #: names of the generated code's globals that belong to one master
-PER_MASTER = ("_LOOPS", "_loop_fail", "_loop_singular", "_nonfinite", "_check_states")
+PER_MASTER = ("_LOOPS", "_loop_fail", "_loop_singular", "_nonfinite", "_check_states", "_pace")
 _METHOD_OBJECT = re.compile(r"^[BP]\d+$")  # a block called as a method, and its parameters
 
 

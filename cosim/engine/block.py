@@ -229,6 +229,9 @@ class Block:
     #: parameters the traced maths branch on (a sample period): traced with their values,
     #: so part of the generated program's structure (cosim.compiled.reuse)
     structural_params: ClassVar[tuple[str, ...]] = ()
+    #: why the compiled engine keeps this block in Python, not C (a side effect: device
+    #: I/O), one sentence after "block 'name'"; empty: none
+    python_only: ClassVar[str] = ""
 
     # -- the maths (pure) -------------------------------------------------------------------
     def output(self, t: float, x: list[float], u: Sequence[Sequence[float]], p: Params) -> tuple:
@@ -377,6 +380,17 @@ class Block:
         """The state after an event at ``t`` (s), ``kind`` ``"state"`` or ``"time"`` (the
         default: unchanged, for an indicator that only marks a switch of the derivative)."""
         return x
+
+
+def python_only_note(names: Sequence[str], blocks: Sequence[Block], engine: str) -> str:
+    """Why ``engine: compiled`` keeps a diagram in Python, not C: the first block with a
+    ``python_only`` reason (``block 'dev' does network I/O ...``); empty if none, or for
+    another engine."""
+    if engine != "compiled":
+        return ""
+    return next(
+        (f"block '{n}' {b.python_only}" for n, b in zip(names, blocks) if b.python_only), ""
+    )
 
 
 class SourceBlock(Block):

@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from cosim.engine import coupling as _coupling
+from cosim.engine import realtime as _realtime
 from cosim.engine.block import ExternalStateBlock
 from cosim.engine.culprits import RunTerminated, find_culprit, own_error, raise_nonfinite
 from cosim.engine.diagram import Diagram
@@ -90,6 +91,7 @@ class RunResult:
     engine_note: str = ""  # why a compiled run was interpreted
     coupling: str = "cosimulation"  # monolithic | cosimulation (cosim.engine.coupling)
     terminated: dict | None = None  # status terminated: the FMU's {block, time, reason}
+    real_time: dict | None = None  # solver.real_time: the pacing's figures (engine.realtime)
 
     @property
     def rows(self) -> int:
@@ -110,6 +112,9 @@ class Master(LoopSolver):
         self.algorithm = s.algorithm
         self.loop_cfg = s.loops
         self.engine = getattr(s, "engine", "compiled")
+        self.real_time = getattr(s, "real_time", None)  # sim s per wall s (engine.realtime)
+        self.real_time_priority = getattr(s, "real_time_priority", "auto")
+        self.pacer: _realtime.Pacer | None = None
         c = self.c
         self.coupling = _coupling.resolve(getattr(s, "coupling", "auto"), c.blocks)
         self.mono = (
@@ -279,7 +284,22 @@ class Master(LoopSolver):
         if run is not None and run.c is None and run.c_note:
             self.engine_note = f"python, not c: {run.c_note}"
         self.codegen_s = time.perf_counter() - wall0
+        pacer = self.pacer = (
+            None
+            if self.real_time is None
+            else _realtime.Pacer(self.real_time, h, priority=self.real_time_priority)
+        )
+        pace = None if pacer is None else pacer.wait
+        add = chunks.append  # real time: rows handed over in blocks of ~10 ms of wall time
+        if pacer is not None:
+            rt_rows = pacer.rows_per_flush(record_every)
+            flush_every = min(flush_every, rt_rows * ncol)
+            add = _realtime.appender(chunks, flush, rt_rows)
+        if run is not None and run.glb:  # the generated loop's pacing hook (None: none)
+            run.glb["_pace"] = pace
         try:
+            if pacer is not None:
+                pacer.enter()  # SCHED_FIFO for this thread, where allowed
             for b, blk in enumerate(blocks):
                 blk.setup(c.names[b], params[b], self.dg.scenario.base_dir)
                 started[b] = True
@@ -295,10 +315,12 @@ class Master(LoopSolver):
                     run.c.run(self, X, chunks.append, flush, progress, every, guard)
                 else:
                     pack = struct.Struct(f"{ncol}d").pack  # native, as array("d")
-                    run.fn(X, chunks.append, chunks, pack, flush, progress, every)
+                    run.fn(X, add, chunks, pack, flush, progress, every)
                 k = n_steps
             while run is None:
                 t = t0 + k * h
+                if pace is not None:  # real time: wait for the deadline of t_k
+                    pace(k)
                 op = "output"
                 self.output_pass(t, X, schedule if k else None)
                 if k % record_every == 0 or k == n_steps:
@@ -418,6 +440,8 @@ class Master(LoopSolver):
                 self.error = be
         finally:
             wall = time.perf_counter() - wall0
+            if pacer is not None:
+                pacer.finish()
             guard.closing = True
             try:
                 if pending or chunks:
@@ -458,6 +482,7 @@ class Master(LoopSolver):
             self.engine_note,
             self.coupling,
             self.terminated,
+            None if pacer is None else pacer.stats(),
         )
         return result
 

@@ -119,6 +119,11 @@ class SolverSpec:
     fmu_timeout: float | None = None
     #: 1, or None: the relative tolerance FMUs are told at initialization (toleranceDefined)
     tolerance: float | None = None
+    #: simulated seconds per wall-clock second, or None: as fast as it computes
+    #: (cosim.engine.realtime paces every communication step to an absolute deadline)
+    real_time: float | None = None
+    #: one of realtime.PRIORITIES: SCHED_FIFO for the paced loop (auto: where allowed)
+    real_time_priority: str = "auto"
 
     def where(self, key: str) -> Location:
         """Location of ``solver.<key>``, or of the solver section where not given."""

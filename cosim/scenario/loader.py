@@ -85,6 +85,8 @@ SOLVER_KEYS = (
     "isolation",
     "fmu_timeout",
     "tolerance",
+    "real_time",
+    "real_time_priority",
 )
 LOOP_KEYS = ("mode", "method", "tolerance", "max_iterations", "relaxation")
 
@@ -349,6 +351,14 @@ SOLVER_SETTINGS = (
         lambda v: v is None or (is_number(v) and 0 < v < 1),
         lambda v: None if v is None else float(v),
     ),
+    Setting(
+        Param("real_time", None, kind="any"),
+        "a positive number of simulated seconds per wall-clock second (1.0: the wall "
+        "clock, 2.0: twice as fast), or null to run as fast as it computes",
+        lambda v: v is None or (is_number(v) and 0 < v < math.inf),
+        lambda v: None if v is None else float(v),
+    ),
+    _choice("real_time_priority", ("auto", "fifo", "normal")),
 )
 LOOP_SETTINGS = (
     _choice("mode", ("error", "iterate"), "'error' or 'iterate'"),
