@@ -18,6 +18,7 @@ from blocks import (  # noqa: F401
     slave_controller,
     sources,
     task_space,
+    udp,
     urdf_robot,
     wave,
 )
