@@ -17,6 +17,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from cosim.engine import rates
 from cosim.engine.assumed import loop_hint, settle
 from cosim.engine.block import Block, ExternalStateBlock, Params, ParamValueError, Port
 from cosim.engine.coupling import held_in_loop
@@ -211,11 +212,13 @@ def build_diagram(sc: Scenario) -> Diagram:
     _check_unconnected(sc, nodes, wires, problems)
     _check_refs(sc, nodes, problems)
     _check_output_size(sc, nodes, problems)
+    problems += rates.problems(sc, nodes)  # blocks' own sample_time keys
     if problems:
         raise ScenarioError(problems)
     dg = Diagram(sc, nodes, wires, notes=notes)
     loops = settle(dg, find_loops)  # an FMU's assumed dependencies: probed
     dg.loops = loops
+    rates.wrap(dg)  # blocks at their own sample_time: their sampled, held form
     if loops and sc.solver.loops.mode == "error":
         raise AlgebraicLoopError([_loop_problem(dg, loop) for loop in loops])
     held = held_in_loop(dg) if getattr(sc.solver, "coupling", "auto") == "monolithic" else []
@@ -224,7 +227,8 @@ def build_diagram(sc: Scenario) -> Diagram:
             [
                 Problem(
                     "solver",
-                    "solver.coupling: monolithic holds an FMU's outputs over the step, but "
+                    "solver.coupling: monolithic holds an FMU's (and a sampled block's) "
+                    "outputs over the step, but "
                     f"{', '.join(repr(n) for n in held)} {'is' if len(held) == 1 else 'are'} "
                     "in an algebraic loop; use coupling: cosimulation (or auto), or break "
                     "the loop with a delayed connection",

@@ -203,13 +203,14 @@ def compile_diagram(dg: Diagram) -> Compiled:
     # a sampled (discrete) block takes its sample with the inputs of t_k, whatever steps
     # before it: every discrete block steps first, before any output of t_k + h exists, and
     # passes on its outputs at t_k + h at its place in the sweep (a unit delay stays one
-    # sample late under both algorithms)
-    discrete = [b for b in seen if blocks[b].kind == "discrete" and stateful[b]]
+    # sample late under both algorithms). A block at its own sample_time (cosim.engine.rates,
+    # kind "sampled") steps first too, and passes nothing on: its outputs hold until t_k + Ts
+    discrete = [b for b in seen if blocks[b].kind in ("discrete", "sampled") and stateful[b]]
     sweeps = [stateful[b] and b not in discrete for b in range(len(names))]
     pos = {b: k for k, b in enumerate(seen)}
     needed: dict[int, bool] = {}
     for b in reversed(seen):
-        needed[b] = any(
+        needed[b] = blocks[b].kind != "sampled" and any(
             pos[c] > pos[b] and (sweeps[c] or needed.get(c, False)) for c in consumers[b]
         )
     # in the sweep a block inside an algebraic loop passes on only its outputs that depend on

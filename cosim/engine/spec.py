@@ -79,6 +79,10 @@ class BlockSpec:
     loc: Location
     param_loc: dict[str, Location] = field(default_factory=dict)
     initial_loc: dict[str, Location] = field(default_factory=dict)
+    #: s, or None: the block runs at ``t0 + k sample_time`` only, its outputs held in
+    #: between (:mod:`cosim.engine.rates`); None = every communication step
+    sample_time: float | None = None
+    sample_loc: Location | None = None  # where ``sample_time`` was given
 
 
 @dataclass

@@ -70,7 +70,7 @@ TOP_KEYS = (
     "plots",
     "transparency",
 )
-BLOCK_KEYS = ("type", "params", "initial", "description")
+BLOCK_KEYS = ("type", "params", "initial", "sample_time", "description")
 CONNECTION_KEYS = ("from", "to", "delayed", "initial")
 SOLVER_KEYS = (
     "step",
@@ -170,6 +170,13 @@ def parse(raw: YMap, path: Path | None = None) -> Scenario:
                         )
                     )
                     ok = False
+            ts = spec.get("sample_time")  # s: whole multiples of the step (engine.rates)
+            if ts is not None and not (is_number(ts) and math.isfinite(ts) and ts > 0):
+                msg = f"block '{name}': 'sample_time' must be a positive number of seconds"
+                problems.append(
+                    Problem("structure", f"{msg}, got {ts!r}", spec.where("sample_time"))
+                )
+                ok = False
             if not ok:
                 continue
             blocks[name] = BlockSpec(
@@ -180,6 +187,8 @@ def parse(raw: YMap, path: Path | None = None) -> Scenario:
                 spec.where("type"),
                 {k: where(params, k) if isinstance(params, YMap) else loc for k in params},
                 {k: where(initial, k) if isinstance(initial, YMap) else loc for k in initial},
+                None if ts is None else float(ts),
+                spec.where("sample_time") if ts is not None else None,
             )
 
     connections = _parse_connections(raw, problems)
