@@ -180,24 +180,33 @@ solver: {step: 0.1, stop: 3.0}
     assert np.max(np.abs(res["i.y[0]"] - (1 - np.cos(res.time)))) < 1e-6
 
 
-def test_every_shipped_native_scenario_is_bit_identical_under_cosimulation_too():
-    """The three engines agree under the coupling that is not the default, on a short run of
-    each shipped native scenario (the default's is test_codegen's)."""
+def _shipped_native() -> list:
+    """Every shipped native scenario: four quick (a plant, an architecture, a delay, a block
+    at its own rate), the rest slow."""
     paths = sorted((ROOT / "scenarios").rglob("*.yaml"))
     paths = [p for p in paths if "fragments" not in p.parts and not p.stem.endswith("_fmu")]
     assert len(paths) > 15
-    for p in paths:
-        sc = api.load(p, ["solver.stop=0.2", "solver.coupling=cosimulation"])
-        runs = run_both(sc, ENGINES)
-        a = np.frombuffer(runs["interpreted"][1].data)
-        for engine in ("python", "compiled"):
-            rr = runs[engine][1]
-            assert rr.coupling == "cosimulation"
-            b = np.frombuffer(rr.data)
-            assert a.shape == b.shape and np.array_equal(a.view(np.int64), b.view(np.int64)), (
-                p.stem,
-                engine,
-            )
+    quick = {"msd_pd", "peb", "dfr_20ms", "msd_pd_1khz"}
+    return [
+        pytest.param(p, id=p.stem, marks=() if p.stem in quick else pytest.mark.slow) for p in paths
+    ]
+
+
+@pytest.mark.parametrize("path", _shipped_native())
+def test_every_shipped_native_scenario_is_bit_identical_under_cosimulation_too(path):
+    """The three engines agree under the coupling that is not the default, on a short run of
+    each shipped native scenario (the default's is test_codegen's)."""
+    sc = api.load(path, ["solver.stop=0.2", "solver.coupling=cosimulation"])
+    runs = run_both(sc, ENGINES)
+    a = np.frombuffer(runs["interpreted"][1].data)
+    for engine in ("python", "compiled"):
+        rr = runs[engine][1]
+        assert rr.coupling == "cosimulation"
+        b = np.frombuffer(rr.data)
+        assert a.shape == b.shape and np.array_equal(a.view(np.int64), b.view(np.int64)), (
+            path.stem,
+            engine,
+        )
 
 
 @pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
