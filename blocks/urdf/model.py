@@ -42,6 +42,7 @@ from blocks.urdf.spatial import (
     inertia_to_parent,
     rigid_inertia,
     rpy_matrix,
+    structural,
 )
 
 AXIS_TOL = 1e-6  # how far from unit length an axis may be before it is refused
@@ -235,9 +236,9 @@ def build_model(urdf: Urdf, sha256: str = "") -> RobotModel:
                 "prismatic" if j.type == "prismatic" else "revolute",
                 j.type == "continuous",
                 d["parent"],
-                d["origin"],
-                _axis(j),
-                I,
+                structural(d["origin"]),
+                structural(_axis(j)),
+                structural(I),
                 mass,
                 j.lower,
                 j.upper,
@@ -246,6 +247,7 @@ def build_model(urdf: Urdf, sha256: str = "") -> RobotModel:
                 j.where,
             )
         )
+    frames = {k: (b, structural(pose)) for k, (b, pose) in frames.items()}
     return RobotModel(urdf.name, urdf.path, sha256, root, tuple(out), frames)
 
 

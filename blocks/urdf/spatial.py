@@ -34,20 +34,43 @@ Force = tuple[Vec3, Vec3]  # (moment, force)
 Inertia = tuple[Mat3, Mat3, Mat3]  # (A, B, C) of [[A, B], [B^T, C]]
 Pose = tuple[Mat3, Vec3]  # (R, p): x_parent = R x_child + p
 
-ZERO3: Vec3 = (0.0, 0.0, 0.0)
-IDENTITY: Mat3 = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+
+class StructuralZero(float):
+    """The model's own zeros (an axis component, an inertia entry, the identity's off-diagonal
+    terms): the only values the helpers below drop. A run-time value that happens to be 0.0
+    (a joint at rest, q = -0.0) is a plain float and is computed like any other, so the
+    interpreter performs exactly the operations of the traced code, where run-time values are
+    symbols: the same bits (a signed zero, a NaN times 0) in every engine."""
+
+    __slots__ = ()
+
+
+ZERO = StructuralZero(0.0)
+ZERO3: Vec3 = (ZERO, ZERO, ZERO)
+IDENTITY: Mat3 = ((1.0, ZERO, ZERO), (ZERO, 1.0, ZERO), (ZERO, ZERO, 1.0))
 ZERO33: Mat3 = (ZERO3, ZERO3, ZERO3)
 
 
 def is_zero(x: Any) -> bool:
-    """Whether ``x`` is the constant 0 (a symbol never is)."""
-    return x.__class__ in (float, int) and x == 0
+    """Whether ``x`` is a structural zero of the model (:class:`StructuralZero`)."""
+    return x.__class__ is StructuralZero
+
+
+def structural(x: Any) -> Any:
+    """A model constant as the helpers keep it: exact zeros (of either sign) become
+    :data:`ZERO`, tuples element by element; anything else unchanged. For values fixed when
+    the model is built, never for run-time values."""
+    if isinstance(x, tuple):
+        return tuple(structural(e) for e in x)
+    if x.__class__ in (float, int) and x == 0:
+        return ZERO
+    return x
 
 
 def mul(a: Any, b: Any) -> Any:
-    """``a * b``, or the constant 0.0 where a factor is the constant 0."""
+    """``a * b``, or :data:`ZERO` where a factor is a structural zero."""
     if is_zero(a) or is_zero(b):
-        return 0.0
+        return ZERO
     return a * b
 
 
@@ -70,7 +93,7 @@ def sub(a: Any, b: Any) -> Any:
 
 
 def neg(a: Any) -> Any:
-    return 0.0 if is_zero(a) else -a
+    return ZERO if is_zero(a) else -a
 
 
 # -- 3-vectors and 3x3 matrices -----------------------------------------------------------------

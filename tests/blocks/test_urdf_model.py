@@ -175,3 +175,19 @@ def test_shipped_urdfs_are_what_make_robots_writes():
     for name, fn in (("paper_2dof", mod.paper_2dof), ("haptic_3dof", mod.haptic_3dof),
                      ("arm_7dof", mod.arm_7dof)):  # fmt: skip
         assert (ROBOTS / f"{name}.urdf").read_text() == fn(), name
+
+
+def test_only_the_models_own_zeros_are_dropped_so_every_engine_computes_the_same():
+    """Run-time values are floats in the interpreter and symbols in the traced code: a
+    run-time 0.0 must be computed, not dropped, or the two differ in a signed zero or a NaN
+    the interpreter hides (0.0 * nan dropped to 0.0)."""
+    import math
+
+    from blocks.urdf.spatial import ZERO, StructuralZero, add, mul, neg, structural, sub
+
+    assert math.isnan(mul(0.0, math.nan)) and math.isnan(mul(math.nan, -0.0))
+    assert math.copysign(1.0, add(0.0, -0.0)) == 1.0  # 0.0 + -0.0 is +0.0, not the -0.0 term
+    assert math.copysign(1.0, sub(-0.0, 0.0)) == -1.0 and math.copysign(1.0, neg(0.0)) == -1.0
+    assert mul(ZERO, math.nan) is ZERO and add(ZERO, -0.0) == 0.0
+    s = structural(((0.0, -0.0, 1.5), 2))
+    assert s == ((0.0, 0.0, 1.5), 2) and all(type(e) is StructuralZero for e in s[0][:2])
