@@ -13,8 +13,12 @@ y`` (M: which output element drives which input element) plus the exogenous inpu
 
     (I - M D) u = M C x + (what the inputs inject)
 
-solved once (a singular ``I - M D`` is an algebraic loop without a unique solution). A delayed
-connection counts as direct: in continuous time a delay of one communication step vanishes.
+solved once (a singular ``I - M D`` is an algebraic loop without a unique solution). Singular
+means singular up to the scaling of its rows and columns: the test is on the condition number
+of ``I - M D`` equilibrated (:func:`equilibrate`), so that a stiff gain (a wall of 1e7 N/m
+feeding a force into a loop of unit gains) is not taken for a near-singularity, and the solve
+goes through the same scaling. A delayed connection counts as direct: in continuous time a
+delay of one communication step vanishes.
 
 **Delays.** A ``channel`` block (``blocks/channel.py``) with a constant ``delay`` T > 0, no
 jitter, no loss and no input delay is the delay ``y(s) = exp(-s T) u(s)``: the model is the
@@ -76,6 +80,46 @@ class LinearizationError(CosimError):
     """The diagram (or a requested signal) has no linear model here; the message says why."""
 
 
+#: a matrix whose condition number, rows and columns equilibrated, exceeds this is singular
+SINGULAR_COND = 1e12
+
+
+def equilibrate(
+    A: np.ndarray, sweeps: int = 500, tol: float = 1e-3
+) -> tuple[np.ndarray, np.ndarray]:
+    """Row and column scalings ``r``, ``c`` (positive powers of 2) that bring ``|diag(r) A
+    diag(c)|`` near doubly stochastic (every row and column summing to 1): the Sinkhorn-Knopp
+    iteration (Sinkhorn and Knopp 1967) on ``|A|``, rows then columns divided by their sums,
+    until the row sums are within ``tol`` of 1 or after ``sweeps`` (a zero row or column
+    keeps its scale). The scaled matrix's condition number does not see how the rows and
+    columns of A were scaled to begin with (a wall's 1e7 N/m in one entry of a loop of unit
+    gains is not a near-singularity; the max-magnitude scaling leaves small pivots there),
+    while a singular A stays singular: the scaling is a product of invertible diagonals."""
+    S = np.abs(np.asarray(A, float))
+    r, c = np.ones(S.shape[0]), np.ones(S.shape[1])
+    for _ in range(sweeps):
+        rs = S @ c
+        r = np.where(rs > 0, 1.0 / np.where(rs > 0, rs, 1.0), 1.0)
+        cs = S.T @ r
+        c = np.where(cs > 0, 1.0 / np.where(cs > 0, cs, 1.0), 1.0)
+        rows = r * (S @ c)
+        if np.all((rs == 0) | (np.abs(rows - 1.0) <= tol)):
+            break
+    return np.exp2(np.round(np.log2(r))), np.exp2(np.round(np.log2(c)))
+
+
+def solve_equilibrated(A: np.ndarray, B: np.ndarray, max_cond: float = SINGULAR_COND):
+    """``A^-1 B`` through the equilibrated ``As = diag(r) A diag(c)`` (:func:`equilibrate`):
+    ``A^-1 = diag(c) As^-1 diag(r)``. Raises ``numpy.linalg.LinAlgError`` where ``cond(As) >
+    max_cond``: singular up to the scaling of its rows and columns. The scalings are powers
+    of 2, so they add no rounding."""
+    r, c = equilibrate(A)
+    As = A * r[:, None] * c[None, :]
+    if not np.all(np.isfinite(As)) or np.linalg.cond(As) > max_cond:
+        raise np.linalg.LinAlgError("singular up to row and column scaling")
+    return c[:, None] * np.linalg.solve(As, r[:, None] * B)
+
+
 @dataclass(frozen=True)
 class DelayLink:
     """A delayed channel cut out of the model: ``block``, its delay ``T`` (s, as the channel
@@ -105,6 +149,10 @@ class Linearization:
     delay_model: str = "exact"
     #: what was left out of the model and why (sampled blocks no output depends on)
     notes: list[str] = field(default_factory=list)
+    #: how the engine steps the diagram (``solver.coupling`` resolved, and the RK4 substeps
+    #: per communication step under ``monolithic``): what the engine's step map needs
+    coupling: str = "monolithic"
+    substeps: int = 1
 
     @property
     def n_delayed(self) -> int:
@@ -519,12 +567,18 @@ def linearize(
         Ey[row, len(in_refs) + k] = 1.0
     # y_tot = C x + D u + Ey w; u = M y_tot + Eu w
     I_MD = np.eye(nu) - M @ D
-    if nu and np.linalg.cond(I_MD) > 1e12:
-        raise LinearizationError(
-            "the diagram's algebraic loops have no unique linear solution at the operating "
-            "point (I - M D is singular)"
-        )
-    K = np.linalg.solve(I_MD, np.hstack([M @ C, M @ Ey + Eu])) if nu else np.zeros((0, nx + nw))
+    rhs = np.hstack([M @ C, M @ Ey + Eu])
+    if nu:
+        try:
+            K = solve_equilibrated(I_MD, rhs)
+        except np.linalg.LinAlgError:
+            raise LinearizationError(
+                "the diagram's algebraic loops have no unique linear solution at the "
+                "operating point (I - M D is singular: its condition number, rows and columns "
+                f"equilibrated, exceeds {SINGULAR_COND:g})"
+            ) from None
+    else:
+        K = np.zeros((0, nx + nw))
     Ku_x, Ku_w = K[:, :nx], K[:, nx:]
     A_cl = A + B @ Ku_x
     B_cl = B @ Ku_w
@@ -544,5 +598,6 @@ def linearize(
     in_names = names_of(in_refs) + [f"{dl.block}.y[{j}]" for dl in delays for j in range(dl.n)]
     out_names = names_of(out_refs) + [f"{dl.block}.u[{j}]" for dl in delays for j in range(dl.n)]
     return Linearization(
-        A_cl, B_cl, C_out, D_out, in_names, out_names, state_names, t, delays, delay_model, notes
-    )
+        A_cl, B_cl, C_out, D_out, in_names, out_names, state_names, t, delays, delay_model,
+        notes, m.coupling, m.mono.substeps if m.mono is not None else 1,
+    )  # fmt: skip

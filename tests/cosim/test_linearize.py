@@ -165,3 +165,60 @@ def test_sampled_blocks_are_refused_with_the_reason():
     )
     with pytest.raises(LinearizationError, match=r"block 'n' \(noise\) is sampled"):
         api.linearize(scenario(text), inputs=["ref.y"], outputs=["plant.q"])
+
+
+STIFF_LOOP = """\
+blocks:
+  plant: {type: mass_spring_damper, params: {m: 1.0, b: 0.4, k: 2.0}}
+  s: {type: sum, params: {signs: "+-"}}
+  stiff: {type: gain, params: {k: STIFF}}
+  soft: {type: gain, params: {k: SOFT}}
+  neg: {type: gain, params: {k: -1.0}}
+connections: [plant.q -> s.u0, soft.y -> s.u1, s.y -> stiff.u, stiff.y -> soft.u,
+              stiff.y -> neg.u, neg.y -> plant.f]
+solver: {step: 0.001, stop: 1.0, loops: {mode: iterate}}
+"""
+
+
+def stiff_loop(K: float, eps: float):
+    return scenario(STIFF_LOOP.replace("STIFF", repr(K)).replace("SOFT", repr(eps)))
+
+
+@pytest.mark.parametrize("K", [1e3, 1e9, 1e13])
+def test_a_stiff_but_well_posed_algebraic_loop_linearizes_exactly(K):
+    """f = K (q - eps f), closed: f = K q / (1 + K eps), the plant m q'' = -f - b q' - k q. With
+    K eps = 10 the loop is well posed for every K, but I - M D holds K and eps = 10 / K in
+    one matrix (unscaled condition number ~K^2): the test for a singular loop must not see
+    the scaling of a stiff gain. About rest (f = 0, so the central differences are exact)."""
+    eps = 10.0 / K
+    lin = api.linearize(stiff_loop(K, eps), inputs=[], outputs=["stiff.y"])
+    kc = K / (1.0 + K * eps)
+    assert np.allclose(lin.A, [[0.0, 1.0], [-2.0 - kc, -0.4]], rtol=1e-8, atol=0)
+    assert np.allclose(lin.C, [[kc, 0.0]], rtol=1e-8, atol=0)
+
+
+def test_a_singular_algebraic_loop_is_still_refused_whatever_its_scale():
+    # K eps = -1: f = K q - f (K eps) has no unique solution (1 + K eps = 0), at any K
+    for K in (2.0**4, 2.0**30):
+        with pytest.raises(LinearizationError, match="no unique linear solution"):
+            api.linearize(stiff_loop(K, -1.0 / K), inputs=[], outputs=["stiff.y"])
+
+
+def test_equilibration_leaves_a_singular_matrix_singular_and_scales_out_diagonal_factors():
+    from cosim.analysis.linearize import equilibrate, solve_equilibrated
+
+    rng = np.random.default_rng(3)
+    A = rng.normal(size=(5, 5))
+    L, R = np.diag(10.0 ** rng.uniform(-8, 8, 5)), np.diag(10.0 ** rng.uniform(-8, 8, 5))
+    bad = L @ A @ R  # cond ~1e30, yet as well posed as A
+    r, c = equilibrate(bad)
+    scaled = bad * r[:, None] * c[None, :]
+    assert np.all(np.isin(np.log2(r), np.arange(-200, 201)))  # powers of 2: no rounding
+    assert np.linalg.cond(scaled) < 10 * np.linalg.cond(A)
+    B = rng.normal(size=(5, 2))
+    exact = np.linalg.solve(R, np.linalg.solve(A, np.linalg.solve(L, B)))  # R^-1 A^-1 L^-1 B
+    assert np.allclose(solve_equilibrated(bad, B), exact, rtol=1e-10, atol=0)
+    sing = bad.copy()
+    sing[4] = sing[0] * 1e6 + sing[1] * 3e-4  # rank 4
+    with pytest.raises(np.linalg.LinAlgError):
+        solve_equilibrated(sing, B)
