@@ -232,8 +232,9 @@ def add_stability_parser(sub) -> None:
     Z-width region."""
     p = sub.add_parser(
         "stability",
-        help="where the linearized closed loop (delays exact) loses stability and passivity "
-        "along a parameter; the Z-width region of walls rendered stably and passively",
+        help="where the linearized closed loop, delays included, loses stability (as the "
+        "engine steps it, and in continuous time) and passivity along a parameter; the "
+        "Z-width region of walls rendered stably and passively",
     )
     p.add_argument("scenarios", nargs="+", help="scenarios (a transparency: section gives the "
                    "operating point and the passivity tests)")  # fmt: skip
@@ -247,7 +248,7 @@ def add_stability_parser(sub) -> None:
         "--range",
         metavar="LO:HI",
         type=_range_arg,
-        help="the range searched (default: the current value times 1e-3 to 1e3; log-spaced "
+        help="the range searched (default: the current value times 1e-4 to 1e4; log-spaced "
         "scan where LO > 0)",
     )
     p.add_argument(
@@ -259,11 +260,13 @@ def add_stability_parser(sub) -> None:
     )
     p.add_argument(
         "--delay-model",
-        choices=("zoh", "exact", "sampled"),
-        default="zoh",
-        help="a delayed channel: with its packets' hold, exp(-sT) (1 - exp(-sh))/(sh) (zoh, the "
-        "default: what the engine runs, about h/2 more delay), exp(-sT) alone (exact), or the "
-        "engine's own step map (sampled: RK4 of h, the channels as shift registers)",
+        choices=("sampled", "zoh", "exact"),
+        default=None,
+        help="the model decided on: the engine's own step map (sampled, the default: RK4 of "
+        "h, the channels as shift registers: what a run computes; the continuous zoh model's "
+        "boundary is reported beside it; by default zoh where the step map cannot be built), the "
+        "continuous loop with each packet's hold exp(-sT) (1 - exp(-sh))/(sh) (zoh), or "
+        "exp(-sT) alone (exact)",
     )
     p.add_argument(
         "--zwidth",
@@ -297,29 +300,45 @@ def _stability_of(api, path: str, args, name: str) -> dict:
         sets = list(args.set) + [f"{k}={v!r}" for k, v in values.items()]
         return api.validate(api.load(path, sets, allow_extends=args.allow_extends))
 
-    ev = zw.Evaluator(build, delay_model=args.delay_model)
+    from cosim.analysis.linearize import LinearizationError
+    from cosim.analysis.stability import DEFAULT_DECADES, NoStepMap, StabilityError
+
     dg0 = build({})
+    model, why = args.delay_model or "sampled", ""
+    if args.delay_model is None:  # the default: the step map where it can be built
+        try:
+            zw.evaluate(dg0, delay_model=model, twoport=False)
+        except NoStepMap as e:  # the held continuous model instead, said so
+            model, why = "zoh", f"the engine's step map cannot be built here: {e}; decided on zoh"
+        except (LinearizationError, StabilityError):
+            pass  # refused below, with the reason
+    ev = zw.Evaluator(build, delay_model=model)
     here = ev({}, twoport=True)
     if here.verdict.method == "none":  # the model refused at the scenario's own values
         raise CosimError(f"{path}: no linear model to test: {here.verdict.note}")
-    out: dict = {"scenario": path, "delay_model": args.delay_model, "nominal": here.as_dict()}
+    out: dict = {"scenario": path, "delay_model": model, "nominal": here.as_dict()}
+    if why:
+        out["delay_model_note"] = why
     if args.param:
         params = [q.strip() for q in args.param.split(",") if q.strip()]
         current = [zw.parameter_value(dg0, q) for q in params]
         if args.range is not None:
             lo, hi = args.range
         elif current[0] > 0:
-            lo, hi = current[0] * 1e-3, current[0] * 1e3
+            lo, hi = current[0] * 10**-DEFAULT_DECADES, current[0] * 10**DEFAULT_DECADES
         else:
             raise CosimError(
                 f"--param {params[0]} is {current[0]:g}: give --range LO:HI (the default range, "
-                "1e-3 to 1e3 times the current value, needs a positive value)"
+                f"1e-{DEFAULT_DECADES:g} to 1e{DEFAULT_DECADES:g} times the current value, needs "
+                "a positive value)"
             )
 
         def at(v: float, twoport: bool = False):
             return ev({q: v for q in params}, twoport=twoport)
 
-        res = zw.boundaries(_OneParam(at), ",".join(params), lo, hi, direction=args.direction)
+        res = zw.boundaries(
+            _OneParam(at, model), ",".join(params), lo, hi, direction=args.direction
+        )
         out.update({"param": ",".join(params), "current": current[0], **res})
     if args.zwidth is not None:
         import numpy as np
@@ -337,8 +356,8 @@ class _OneParam:
     """A one-parameter view of an evaluator: ``({param: v}) -> Point`` with ``v`` set on
     every parameter of the list."""
 
-    def __init__(self, at):
-        self.at = at
+    def __init__(self, at, delay_model: str):
+        self.at, self.delay_model = at, delay_model
 
     def __call__(self, values: dict[str, float], twoport: bool = False):
         (v,) = values.values()
@@ -376,23 +395,33 @@ def cmd_stability(args) -> int:
         doc = entries[names[0]] if len(names) == 1 else {"scenarios": entries}
         write_json(out / "stability.json", doc)  # after each scenario: an interrupt keeps them
     if regions:
-        zw.plot(regions, out / "zwidth.png", args.delay_model)
+        models = {entries[n]["delay_model"] for n in names}
+        zw.plot(regions, out / "zwidth.png", models.pop() if len(models) == 1 else "mixed")
 
     def num(v) -> str:
         return "none" if v is None else f"{v:.6g}"
 
     w = max(len(n) for n in names)
-    print(terminal_safe(f"{'scenario':<{w}}  stable  port-passive  two-port-passive  "
-                        "param  current  boundary  passivity-boundary"))  # fmt: skip
+    # boundary: the model's (delay_model: sampled, the step map a run computes); continuous:
+    # the continuous-time loop's (zoh), where the model is the step map
+    head = "model  stable  port-passive  two-port-passive  param  current  boundary  "
+    head += "continuous-boundary  passivity-boundary"
+    print(terminal_safe(f"{'scenario':<{w}}  {head}"))
     for name in names:
         e = entries[name]
         nom = e["nominal"]
-        cells = [str(nom["stable"]), str(nom["port_passive"]), str(nom["twoport_passive"])]
+        cells = [e["delay_model"], str(nom["stable"]), str(nom["port_passive"]),
+                 str(nom["twoport_passive"])]  # fmt: skip
         if "boundary" in e:
-            cells += [e["param"], num(e["current"]), num(e["boundary"]["value"]),
+            cont = e.get("continuous_boundary", {}).get("value", e["boundary"]["value"])
+            cells += [e["param"], num(e["current"]), num(e["boundary"]["value"]), num(cont),
                       num(e["passivity_boundary"]["value"])]  # fmt: skip
         print(terminal_safe(f"{name:<{w}}  " + "  ".join(cells)))
-        for key in ("boundary", "passivity_boundary"):
+        if e.get("delay_model_note"):
+            print(terminal_safe(f"  model: {e['delay_model_note']}"))
+        if e.get("boundary", {}).get("reading"):
+            print(terminal_safe(f"  boundary: {e['boundary']['reading']}"))
+        for key in ("boundary", "continuous_boundary", "passivity_boundary"):
             note = e.get(key, {}).get("note")
             if note:
                 print(terminal_safe(f"  {key}: {note}"))

@@ -30,10 +30,13 @@ turns left to count. The grid on ``[0, w_max]`` is refined until the phase moves
 pi/4 between neighbours (and around every dip of ``|F|``): an adaptive grid with at least 8
 points per turn of the longest delay, 50 per decade, and points around every pole of A.
 
-**As the engine steps it** (:func:`sampled_verdict`): the continuous part's RK4 step with the
-packets held, each channel a shift register of whole steps, stable where the step map's
-eigenvalues lie inside the unit circle: the linearized diagram exactly as the engine runs it,
-against which the held continuous model (``hold``) is an approximation (no aliasing).
+**As the engine steps it** (:func:`sampled_verdict`): the continuous part's RK4 step (its
+substeps) with the packets held, each channel a shift register of whole steps, stable where
+the step map's eigenvalues lie inside the unit circle: the linearized diagram exactly as the
+engine runs it, against which the held continuous model (``hold``) is an approximation (no
+aliasing). It also has what the continuous loop has not: RK4's own stability limit on the
+loop's fastest mode (``omega h <= 2 sqrt 2`` for an undamped one), the limit a stiff wall
+meets first where its damping keeps the continuous loop stable at every stiffness.
 
 **Neutral loops.** A delay loop with a direct feedthrough D (an acceleration or force sent
 through a channel and straight back) is of neutral type: its high-frequency roots follow the
@@ -43,7 +46,9 @@ stands. Otherwise the answer is ``stable: None`` with the spectral radii, not a 
 for a single delay, and for several incommensurate delays an essential spectrum that can
 cross the axis when a delay moves (Hale and Verduyn Lunel 1993, ch. 9).
 
-**The boundary.** A parameter is scanned over a range (log-spaced for a positive range,
+**The boundary.** A parameter is scanned over a range (``cosim stability``: the current
+value times ``10^-DEFAULT_DECADES`` to ``10^DEFAULT_DECADES`` unless given; log-spaced for a
+positive range,
 ``SCAN_PER_DECADE`` points a decade), and every change of the verdict between neighbours is
 bisected to a relative ``REL_TOL`` (geometric bisection). ``boundary`` is the first change
 from stable to unstable in the search direction (``up``: the smallest value above which the
@@ -65,13 +70,20 @@ from cosim.errors import CosimError
 SCAN_PER_DECADE = 6  # scan points a decade (a linear range: SCAN_LINEAR points in all)
 SCAN_LINEAR = 41
 REL_TOL = 1e-6  # the bisection's relative width
-DEFAULT_DECADES = 3.0  # default range: the current value times 10^-3 .. 10^3
+DEFAULT_DECADES = 4.0  # default range: the current value times 10^-4 .. 10^4
+SAMPLED_MAX_STATES = 2000  # the step map's states at most (dense eigenvalues)
 MAX_POINTS = 400_000  # frequency points at most in one Nyquist test
 PHASE_STEP = math.pi / 4  # the largest phase move allowed between two grid points
 
 
 class StabilityError(CosimError):
     """The test cannot be done here (a bad range, a parameter that is not a number...)."""
+
+
+class NoStepMap(StabilityError):
+    """The engine's step map cannot be built for this diagram (delays not whole steps, a
+    packet period other than the step, the co-simulation coupling, too many states): the
+    ``sampled`` model does not apply, the held continuous model (``zoh``) does."""
 
 
 @dataclass
@@ -155,10 +167,14 @@ class DelayLoop:
         """``A + B (I - D)^-1 C``: the loop closed with every delay 0 (and no hold)."""
         if not self.m:
             return self.A
-        I_D = np.eye(self.m) - self.D
-        if np.linalg.cond(I_D) > 1e12:
-            raise StabilityError("the loop closed without delay has no solution (I - D singular)")
-        return self.A + self.B @ np.linalg.solve(I_D, self.C)
+        from cosim.analysis.linearize import solve_equilibrated
+
+        try:
+            return self.A + self.B @ solve_equilibrated(np.eye(self.m) - self.D, self.C)
+        except np.linalg.LinAlgError:
+            raise StabilityError(
+                "the loop closed without delay has no solution (I - D singular)"
+            ) from None
 
 
 @dataclass
@@ -174,6 +190,7 @@ class Verdict:
     points: int = 0  # frequency points of the Nyquist test
     w_max: float = 0.0  # rad/s: where the proven tail begins
     note: str = ""
+    radius: float | None = None  # 'sampled': the step map's spectral radius (stable: < 1)
 
     def as_dict(self) -> dict:
         return {
@@ -185,6 +202,7 @@ class Verdict:
             "frequency_points": self.points,
             "w_max_rad_s": self.w_max,
             "note": self.note,
+            **({} if self.radius is None else {"step_map_radius": self.radius}),
         }
 
 
@@ -352,27 +370,44 @@ def rk4_step(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.nda
     return Phi, Gam
 
 
-def sampled_verdict(loop: DelayLoop, h: float, sigma: float | None = None) -> Verdict:
-    """The loop as the engine steps it (``delay_model: sampled``): the continuous part one RK4
-    step of h with the channels' outputs held over it (the monolithic coupling: every stage
-    sees the held packet), each channel element a shift register of ``N_i = T_i / h`` samples,
+def sampled_verdict(
+    loop: DelayLoop, h: float, sigma: float | None = None, substeps: int = 1
+) -> Verdict:
+    """The loop as the engine steps it (``delay_model: sampled``): the continuous part
+    ``substeps`` RK4 steps of ``h / substeps`` with the channels' outputs held over the step
+    (the monolithic coupling: every stage sees the held packet), ``x+ = Phi^n x + sum_{j<n}
+    Phi^j Gam y``, each channel element a shift register of ``N_i = T_i / h`` samples,
     ``y_i[k] = u_i[k - N_i]``, ``u[k] = C x[k] + D y[k]``. Stable where every eigenvalue of
     the step map has modulus below ``exp(sigma h)`` (``sigma`` as for :func:`verdict`). Exact
     for the linearized diagram under the engine, RK4's own error and stability limit
-    included; the delays must be whole numbers of steps."""
+    included (for an undamped mode of ``omega``: ``omega h / substeps <= 2 sqrt 2``). Raises
+    :class:`NoStepMap` where the delays are not whole numbers of steps, a packet period is
+    not the step, or the map has more than ``SAMPLED_MAX_STATES`` states."""
     sig = default_sigma(loop) if sigma is None else float(sigma)
     N = np.rint(loop.T / h).astype(int)
     if loop.m and (np.any(np.abs(loop.T / h - N) > 1e-6) or np.any(N < 1)):
-        raise StabilityError(
+        raise NoStepMap(
             "delay model 'sampled': every delay must be a whole number (>= 1) of steps "
             f"h = {h:g} s; got {', '.join(f'{t:g}' for t in loop.T)} s (use zoh)"
         )
     if loop.m and np.any(loop.hold > 0) and np.any(np.abs(loop.hold - h) > 1e-12 * h):
-        raise StabilityError("delay model 'sampled': a channel's packet period is not the step")
+        raise NoStepMap(
+            "delay model 'sampled': a channel's packet period is not the step (use zoh)"
+        )
     n, m = loop.n, loop.m
-    A = loop.undelayed() if not m else loop.A
-    Phi, Gam = rk4_step(A, loop.B if m else np.zeros((n, 0)), h)
     total = n + int(N.sum())
+    if total > SAMPLED_MAX_STATES:
+        raise NoStepMap(
+            f"delay model 'sampled': the step map has {total} states (the delays as shift "
+            f"registers of {int(N.sum())} samples), more than {SAMPLED_MAX_STATES} (use zoh)"
+        )
+    if int(substeps) < 1:
+        raise StabilityError(f"substeps {substeps!r}: expected an integer >= 1")
+    A = loop.undelayed() if not m else loop.A
+    P1, G1 = rk4_step(A, loop.B if m else np.zeros((n, 0)), h / int(substeps))
+    Phi, Gam = P1, G1
+    for _ in range(int(substeps) - 1):  # the input held over the step: x+ = P1 x + G1 y
+        Phi, Gam = P1 @ Phi, P1 @ Gam + G1
     M = np.zeros((total, total))
     M[:n, :n] = Phi
     S = np.zeros((m, total))  # y[k] = S z[k]: each element's oldest sample
@@ -390,7 +425,8 @@ def sampled_verdict(loop: DelayLoop, h: float, sigma: float | None = None) -> Ve
         M[newest] += loop.D @ S
     lam = np.linalg.eigvals(M) if total else np.zeros(0)
     z = int(np.sum(np.abs(lam) > math.exp(sig * h)))
-    return Verdict(z == 0, z, "sampled", sig)
+    rho = float(np.max(np.abs(lam), initial=0.0))
+    return Verdict(z == 0, z, "sampled", sig, radius=rho)
 
 
 # -- the search along a parameter -------------------------------------------------------------

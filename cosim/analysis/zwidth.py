@@ -3,15 +3,20 @@ stability`` and the Z-width region (Colgate and Brown 1994) of the environments 
 
 **The model.** The diagram is linearized about its transparency section's operating point
 (``transparency.at`` and ``initial``; without a section, the blocks' initial states at the
-solver's start), delayed channels cut (:mod:`cosim.analysis.linearize`), and the delay loop's
-stability decided by :func:`cosim.analysis.stability.verdict`. ``delay_model``: ``zoh`` (the
-default here) each channel's ``exp(-sT)`` times its packet hold ``(1 - exp(-s h)) / (s h)``,
-which is what the engine runs (a packet sampled at ``t_k`` is held over the step: about h/2
-more delay; on the 20 ms DFR with an undamped wall it moves the stiffness boundary by 11 %, and
-the runs follow the held model, tests/cosim/test_stability_runs.py); ``exact`` the continuous
-delay alone; ``sampled`` decides stability on the engine's own step map
-(:func:`cosim.analysis.stability.sampled_verdict`: RK4 of h, the channels as shift registers),
-the passivity tests on the held model.
+solver's start), delayed channels cut (:mod:`cosim.analysis.linearize`). ``delay_model``:
+``sampled`` (the default) decides stability on the engine's own step map
+(:func:`cosim.analysis.stability.sampled_verdict`: RK4 of h with the blocks' substeps, the
+channels as shift registers: what a run computes), and the held continuous model's verdict
+(``zoh``) is kept beside it (:attr:`Point.continuous`), so that a boundary of the step map can
+be told from one of the loop (:func:`reading`: at a stiff wall the step map loses stability
+where the continuous loop does not, a limit of h); ``zoh`` each channel's ``exp(-sT)`` times
+its packet hold ``(1 - exp(-s h)) / (s h)`` (a packet sampled at ``t_k`` is held over the
+step: about h/2 more delay; on the 20 ms DFR with an undamped wall it moves the stiffness
+boundary by 11 %, and the runs follow it, tests/cosim/test_stability_runs.py); ``exact`` the
+continuous delay alone. The passivity tests use the held model under ``sampled`` too. The step
+map is the monolithic coupling's, with whole-step delays and packets every step; elsewhere
+:class:`~cosim.analysis.stability.NoStepMap` says why (``cosim stability`` then falls back to
+``zoh`` and says so).
 
 **Passivity.** Two notions, both over the transparency band's frequency grid:
 
@@ -44,6 +49,7 @@ import numpy as np
 from cosim.analysis.linearize import LinearizationError, linearize
 from cosim.analysis.stability import (
     DelayLoop,
+    NoStepMap,
     StabilityError,
     Verdict,
     sampled_verdict,
@@ -89,15 +95,28 @@ class Point:
     """Stability and passivity at one parameter set."""
 
     verdict: Verdict
+    #: with ``delay_model: sampled``: the held continuous model's verdict beside it (zoh),
+    #: decided when first asked for (:attr:`continuous_stable`; a Z-width grid does not ask)
+    continuous: Verdict | None = None
     port_min_eig: float | None = None  # min over the band of eig Herm(Z_t), N s/m
     port_first_hz: float | None = None  # the first frequency where it is negative
     twoport_min_eig: float | None = None
     twoport_first_hz: float | None = None
     notes: list[str] = field(default_factory=list)
+    pending: tuple | None = field(default=None, repr=False)  # (loop, sigma) for continuous
 
     @property
     def stable(self) -> bool | None:
         return self.verdict.stable
+
+    @property
+    def continuous_stable(self) -> bool | None:
+        """The continuous-time loop's verdict (the held model): the model's own where it is
+        continuous already."""
+        if self.continuous is None and self.pending is not None:
+            self.continuous = verdict(*self.pending)
+            self.pending = None
+        return self.verdict.stable if self.continuous is None else self.continuous.stable
 
     @property
     def port_passive(self) -> bool | None:
@@ -115,8 +134,10 @@ class Point:
         def num(v: float | None) -> float | None:
             return v if v is None or math.isfinite(v) else None
 
+        self.continuous_stable  # noqa: B018 (decided now: the entry has it)
         return {
             **self.verdict.as_dict(),
+            **({} if self.continuous is None else {"continuous": self.continuous.as_dict()}),
             "port_passive": self.port_passive,
             "port_min_eig": num(self.port_min_eig),
             "port_first_negative_hz": self.port_first_hz,
@@ -140,12 +161,15 @@ def _min_eig(M: np.ndarray, freqs: np.ndarray) -> tuple[float, float | None]:
 def evaluate(
     dg: Diagram,
     *,
-    delay_model: str = "zoh",
+    delay_model: str = "sampled",
     sigma: float | None = None,
     twoport: bool = True,
 ) -> Point:
     """Stability (module text) and, where the scenario has a transparency section, the port's
-    and (``twoport``, with ``environment_excitation``) the two-port's passivity over its band."""
+    and (``twoport``, with ``environment_excitation``) the two-port's passivity over its band.
+    ``sampled``: the step map's verdict, the held model's beside it (:attr:`Point.continuous`);
+    :class:`~cosim.analysis.stability.NoStepMap` where the engine's step map cannot be built
+    (the co-simulation coupling, delays not whole steps...)."""
     if delay_model not in DELAY_MODELS:
         raise StabilityError(f"delay model {delay_model!r}: expected exact, zoh or sampled")
     t, initial = operating_point(dg)
@@ -153,11 +177,18 @@ def evaluate(
     held = delay_model != "exact"  # sampled: the frequency responses with the hold
     lin = linearize(dg, ins, outs, t=t, initial=initial, delay_model="zoh" if held else "exact")
     loop = DelayLoop.of(lin, hold=held)
+    pending = None
     if delay_model == "sampled":
-        v = sampled_verdict(loop, dg.scenario.solver.step, sigma)
+        if lin.coupling != "monolithic":
+            raise NoStepMap(
+                f"delay model 'sampled' is the monolithic coupling's step map; this diagram "
+                f"runs under '{lin.coupling}' (use zoh)"
+            )
+        v = sampled_verdict(loop, dg.scenario.solver.step, sigma, lin.substeps)
+        pending = (loop, sigma)
     else:
         v = verdict(loop, sigma)
-    pt = Point(v, notes=list(getattr(lin, "notes", [])))
+    pt = Point(v, notes=list(getattr(lin, "notes", [])), pending=pending)
     spec = dg.scenario.transparency
     if spec is None or not n:
         return pt
@@ -226,7 +257,7 @@ class Evaluator:
         self,
         build: Callable[[dict[str, float]], Diagram],
         *,
-        delay_model: str = "zoh",
+        delay_model: str = "sampled",
         sigma: float | None = None,
     ):
         self.build, self.delay_model, self.sigma = build, delay_model, sigma
@@ -250,12 +281,21 @@ def boundaries(ev: Evaluator, param: str, lo: float, hi: float, *, direction: st
     """The stability, port-passivity and two-port-passivity boundaries along ``param`` over
     ``[lo, hi]`` (:func:`cosim.analysis.stability.search`), as ``stability.json`` holds them."""
     st = search(lambda v: ev({param: v}).stable, param, lo, hi, direction=direction)
+    cont = None
+    model = getattr(ev, "delay_model", "zoh")
+    if model == "sampled":
+        cont = search(lambda v: ev({param: v}).continuous_stable, param, lo, hi,
+                      direction=direction)  # fmt: skip
     port = search(lambda v: ev({param: v}).port_passive, param, lo, hi, direction=direction)
     two = search(
         lambda v: ev({param: v}, twoport=True).twoport_passive, param, lo, hi,
         direction=direction,
     )  # fmt: skip
     out = {"boundary": st.as_dict(), "passivity_boundary": port.as_dict()}
+    out["boundary"]["model"] = model
+    if cont is not None:
+        out["continuous_boundary"] = {"model": "zoh", **cont.as_dict()}
+        out["boundary"]["reading"] = reading(ev, param, st, cont)
     out["passivity_boundary"]["criterion"] = (
         "port: the loop stable and eig Herm(Z_t(jw)) >= 0 over the band (Z_t = f_h / v_m, the "
         "environment attached)"
@@ -271,6 +311,37 @@ def boundaries(ev: Evaluator, param: str, lo: float, hi: float, *, direction: st
                 " with environment_excitation" if key.startswith("twoport") else ""
             )
     return out
+
+
+def reading(ev: Evaluator, param: str, st, cont, agree: float = 0.1) -> str:
+    """What the step map's boundary ``st`` is, against the continuous-time one ``cont``: the
+    loop's own limit where a loss of stability of the continuous loop lies within ``agree``
+    (relative) of it; a limit of the integration step where the continuous loop is stable
+    just past it (the step map's instability has no continuous counterpart)."""
+    if st.value is None:
+        if cont.value is None:
+            return "neither the step map nor the continuous-time loop has a boundary in the range"
+        return (
+            f"the continuous-time loop (delays with the packets' hold) loses stability at "
+            f"{cont.value:.6g}, the engine's step map not in the range"
+        )
+    v = st.value
+    losses = [c for c, below, above in cont.changes if below != above]
+    near = min(losses, key=lambda c: abs(c - v), default=None)
+    if near is not None and abs(near - v) <= agree * max(abs(near), 1e-300):
+        return (
+            f"the step map's boundary and the continuous-time loop's ({near:.6g}) agree to "
+            f"{abs(v - near) / max(abs(near), 1e-300):.2%}: the loop's own limit"
+        )
+    past = v + (agree if st.direction == "up" else -agree) * max(abs(v), 1e-12)
+    if ev({param: past}).continuous_stable:
+        return (
+            f"the engine's step map loses stability at {v:.6g} where the continuous-time loop "
+            f"(delays with the packets' hold) is stable: a limit of the integration step (RK4 "
+            f"of solver.step h on the loop's fastest mode), not of the teleoperator; a smaller "
+            f"solver.step moves it"
+        )
+    return f"the step map and the continuous-time loop are both unstable past {v:.6g}"
 
 
 # -- Z-width ----------------------------------------------------------------------------------
@@ -394,6 +465,7 @@ def plot(results: list[ZWidth], path: Path, delay_model: str = "zoh") -> None:
         "zoh": "delays with the packets' hold",
         "exact": "delays exp(-sT)",
         "sampled": "stability on the engine's step map",
+        "mixed": "stability on the step map or the held model, per scenario",
     }.get(delay_model, delay_model)
     fig.suptitle(f"Z-width: the walls (K, B) each teleoperator renders stably and passively "
                  f"(linearized; {how})")  # fmt: skip

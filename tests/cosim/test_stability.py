@@ -11,7 +11,7 @@ from pathlib import Path
 import control
 import numpy as np
 import pytest
-from scipy.optimize import fsolve
+from scipy.optimize import brentq, fsolve
 
 from cosim import api
 from cosim.analysis import zwidth as zw
@@ -172,6 +172,63 @@ def test_the_held_delay_model_is_close_to_the_engines_step_map():
     assert exact > 1.05 * stepped
 
 
+def test_the_step_maps_stiffness_limit_is_rk4s_on_the_contact_mode_and_moves_with_h():
+    """The DFR at 20 ms with the shipped wall (10 N s/m): the continuous loop is stable at
+    every stiffness, the engine's step map is not. Its boundary is RK4's stability limit on
+    the slave's contact mode alone, ``|R(h lambda)| = 1`` with ``R(z) = 1 + z + z^2/2 + z^3/6
+    + z^4/24`` and ``m_s lambda^2 + c lambda + K_s + k = 0`` (within a fraction of a percent:
+    the delayed master barely moves at that frequency), so halving h moves it about 4x."""
+    ms, Ks, c = 0.5, 400.0, 40.0 + 2.0 + 10.0  # slave mass, PD stiffness, B_s + b_s + b
+
+    def rk4_limit(h: float) -> float:
+        def gain(k: float) -> float:
+            lam = (-c + 1j * math.sqrt(4 * ms * (Ks + k) - c * c)) / (2 * ms)
+            z = h * lam
+            return abs(1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24) - 1.0
+
+        return brentq(gain, 1e4, 1e10)
+
+    found = {}
+    for h in (1e-3, 5e-4):
+        k_rk4 = rk4_limit(h)
+        step = lambda k, h=h: sampled_verdict(dfr_by_hand(k, 10.0, 0.01, 0.01, h), h).stable
+        b = search(step, "k", k_rk4 / 1.3, 1.3 * k_rk4, points=3, rel_tol=1e-6)
+        assert b.value == pytest.approx(k_rk4, rel=5e-3)
+        assert [(lo, hi) for _, lo, hi in b.changes] == [(True, False)]
+        for k in (0.5 * b.value, 2.0 * b.value):  # the continuous loop: stable on both sides
+            assert verdict(dfr_by_hand(k, 10.0, 0.01, 0.01, h)).stable
+        found[h] = b.value
+    assert found[5e-4] / found[1e-3] == pytest.approx(4.0, rel=0.02)
+
+
+def test_substeps_split_the_rk4_step_with_the_packet_held():
+    """x' = A x + B y, y[k] = u[k - 1], u = x_1: the step map built column by column from a
+    hand-written RK4 (four substeps of h/4, y held over the step, a one-sample register) has
+    the spectral radius that ``sampled_verdict(..., substeps=4)`` reports. One RK4 step of h
+    on the 3000 rad/s mode (omega h = 3 > 2 sqrt 2) is unstable, four substeps are not."""
+    h = 1e-3
+    A, Bm = np.array([[0.0, 1.0], [-9e6, -50.0]]), np.array([0.0, 1.0])
+
+    def step(z: np.ndarray) -> np.ndarray:
+        x, y = z[:2].copy(), z[2]  # y: the register's sample, held over the step
+        f = lambda x: A @ x + Bm * y
+        dt = h / 4
+        for _ in range(4):
+            k1 = f(x)
+            k2 = f(x + dt / 2 * k1)
+            k3 = f(x + dt / 2 * k2)
+            k4 = f(x + dt * k3)
+            x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        return np.array([x[0], x[1], z[0]])  # the register takes u[k] = x_1[k]
+
+    M = np.column_stack([step(e) for e in np.eye(3)])
+    rho = float(np.max(np.abs(np.linalg.eigvals(M))))
+    loop = DelayLoop(A, Bm[:, None], [[1.0, 0.0]], [[0.0]], [h], [h])
+    v = sampled_verdict(loop, h, substeps=4)
+    assert v.radius == pytest.approx(rho, rel=1e-12) and v.stable and rho < 1.0
+    assert sampled_verdict(loop, h).stable is False
+
+
 def test_the_search_bisects_every_change_and_reports_the_first_in_its_direction():
     window = lambda v: not (2.0 < v < 30.0)  # unstable on (2, 30)
     up = search(window, "p", 0.1, 100.0)
@@ -236,14 +293,37 @@ def test_cosim_stability_writes_the_boundary(tmp_path, capsys):
     doc = json.loads((out / "stability.json").read_text())
     k_star = doc["boundary"]["value"]
     assert doc["boundary"]["param"] == "wall.k" and doc["boundary"]["range"] == [300.0, 600.0]
-    assert doc["delay_model"] == "zoh" and doc["boundary"]["holds"] == "partly"
-    # the default delay model holds each packet over the step (h = 1 ms)
-    by_hand = search(lambda k: verdict(dfr_by_hand(k, 10.0, 0.05, 0.05, 1e-3)).stable, "k",
-                     300.0, 600.0)  # fmt: skip
-    assert k_star == pytest.approx(by_hand.value, rel=2e-5)
+    assert doc["delay_model"] == "sampled" and doc["boundary"]["holds"] == "partly"
+    # the default model is the engine's step map (h = 1 ms); the continuous-time loop, each
+    # packet held over the step, beside it
+    h = 1e-3
+    stepped = search(lambda k: sampled_verdict(dfr_by_hand(k, 10.0, 0.05, 0.05, h), h).stable,
+                     "k", 300.0, 600.0)  # fmt: skip
+    held = search(lambda k: verdict(dfr_by_hand(k, 10.0, 0.05, 0.05, h)).stable, "k", 300.0,
+                  600.0)  # fmt: skip
+    assert k_star == pytest.approx(stepped.value, rel=2e-5)
+    cont = doc["continuous_boundary"]
+    assert cont["model"] == "zoh" and cont["value"] == pytest.approx(held.value, rel=2e-5)
+    assert "the loop's own limit" in doc["boundary"]["reading"]  # the two agree: the delay's
     assert doc["nominal"]["stable"] is False  # the shipped 3000 N/m: the 100 ms limit cycle
     assert "passivity_boundary" in doc and "criterion" in doc["passivity_boundary"]
     assert "wall.k" in capsys.readouterr().out
+
+
+def test_without_a_step_map_the_default_falls_back_to_the_held_model(tmp_path, capsys):
+    """Under the co-simulation coupling the engine's step map is not the monolithic RK4 one:
+    the default decides on the held continuous model and says so; asked for by name, the
+    step map is a clear refusal."""
+    base = ["stability", str(DELAY / "dfr_20ms.yaml"), "--param", "wall.k", "--range",
+            "1000:1500", "--set", "solver.coupling=cosimulation"]  # fmt: skip
+    assert main([*base, "--out", str(tmp_path / "a")]) == 0
+    doc = json.loads((tmp_path / "a" / "stability.json").read_text())
+    assert doc["delay_model"] == "zoh" and "cosimulation" in doc["delay_model_note"]
+    assert "continuous_boundary" not in doc
+    assert "decided on zoh" in capsys.readouterr().out
+    assert main([*base, "--delay-model", "sampled", "--out", str(tmp_path / "b")]) == 1
+    err = capsys.readouterr().err
+    assert "no linear model to test" in err and "monolithic coupling's step map" in err
 
 
 @pytest.mark.parametrize(
