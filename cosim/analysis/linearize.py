@@ -62,6 +62,7 @@ import numpy as np
 
 from blocks.channel import HEAD as CHANNEL_HEAD
 from blocks.channel import Channel
+from cosim.engine import rates
 from cosim.engine.block import ContinuousBlock, ExternalStateBlock
 from cosim.engine.diagram import Diagram
 from cosim.engine.master import Master
@@ -352,8 +353,18 @@ def _classify(dg: Diagram, in_refs, out_refs) -> tuple[dict[str, str], list[Dela
     kinds: dict[str, str] = {}
     delays: list[DelayLink] = []
     notes: list[str] = []
+    own_rate = rates.sampled(dg)
     for name, node in dg.nodes.items():
         blk = node.block
+        if name in own_rate and name in needed:
+            n, ts = own_rate[name]
+            raise LinearizationError(
+                f"block '{name}' ({blk.type_name}) runs at its own sample_time {ts:g} s "
+                f"({n} steps) with a zero-order hold on its outputs: a sampled-data loop has "
+                "no continuous-time linear model here (the hold is not a delay to "
+                "approximate silently); remove its sample_time for the analysis, or estimate "
+                "from a run (cosim transparency --simulate)"
+            )
         if isinstance(blk, ExternalStateBlock):
             raise LinearizationError(
                 f"block '{name}' is an FMU: its state lives in the FMU, so it has no linear "

@@ -319,3 +319,17 @@ def test_the_shipped_1khz_demo_runs_its_controller_at_10_plant_steps_in_c():
     assert m.engine_used == "c" and sampled(m.dg) == {"ctrl": (10, 0.001)}
     f = r["ctrl.f[0]"]  # recorded every 10 steps: one row per sample, each a new value
     assert len(set(f[:5])) == 5
+
+
+def test_the_analysis_refuses_a_block_at_its_own_rate_naming_it_and_the_hold():
+    """A zero-order hold has no continuous-time linear model; the analysis says so, naming
+    the block, its sample time and what to do, instead of treating it as continuous."""
+    from cosim.analysis.linearize import LinearizationError, linearize
+
+    path = ROOT / "scenarios" / "demo" / "msd_pd_1khz.yaml"
+    dg = api.validate(api.load(path))
+    sampled = next(n for n, b in dg.scenario.blocks.items() if b.sample_time)
+    with pytest.raises(LinearizationError) as e:
+        linearize(dg, ["ref.y"], ["plant.q"])
+    msg = str(e.value)
+    assert f"block '{sampled}'" in msg and "own sample_time" in msg and "zero-order hold" in msg
