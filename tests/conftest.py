@@ -2,6 +2,12 @@
 
 from __future__ import annotations
 
+import os
+
+# The tests' linear algebra is many small matrices: OpenBLAS's threads only contend for the
+# two cores (2-4x slower analysis tests under load); set before numpy is first imported.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import pytest
 
 from cosim.engine.master import Master
