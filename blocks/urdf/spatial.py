@@ -40,7 +40,9 @@ class StructuralZero(float):
     terms): the only values the helpers below drop. A run-time value that happens to be 0.0
     (a joint at rest, q = -0.0) is a plain float and is computed like any other, so the
     interpreter performs exactly the operations of the traced code, where run-time values are
-    symbols: the same bits (a signed zero, a NaN times 0) in every engine."""
+    symbols: the same bits (a signed zero, a NaN times 0) in every engine. Outside these
+    helpers it is the float 0.0: plain arithmetic with it gives plain floats, and the tracer
+    writes it as 0.0 (:meth:`cosim.compiled.program.Program.fmt` takes float subclasses)."""
 
     __slots__ = ()
 

@@ -101,6 +101,8 @@ class Program(Tracer):
         cls = v.__class__
         if cls is Sym:
             return v.text
+        if cls is not float and isinstance(v, float):  # a float subclass (a marked constant)
+            v, cls = float(v), float
         if cls is float:
             if v != v:
                 return "_nan"
