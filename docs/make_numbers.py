@@ -561,6 +561,34 @@ def architectures(ctx: dict) -> dict[str, str]:
     return {"architectures": "\n".join(rows) + "\n"}
 
 
+def transparency_runs(ctx: dict) -> dict[str, str]:
+    """The README's table of Z_t: the model against Z_e, and each run's estimate against the
+    model (`cosim transparency SCENARIO --from-run RUN`, at the scenarios' own length)."""
+    from cosim import api
+    from cosim.analysis import transparency as tr
+
+    arch = ROOT / "scenarios" / "architectures"
+    rows = [
+        "| | Z_t from the model vs Z_e: log10 RMS | phase RMS (deg) | the run's Z_t vs the "
+        "model's (log10 RMS, h = 1 ms) |",
+        "|---|---|---|---|",
+    ]
+    for n in ("peb", "dfr", "lawrence_4ch"):
+        out = ctx["work"] / "transparency" / n
+        sc = api.load(arch / f"{n}.yaml")
+        api.run(sc, out_dir=out, plots=False)
+        dg = api.validate(api.load(arch / f"{n}.yaml"))
+        r = tr.analyse(dg, n)
+        r.estimate = tr.estimate_from_run(dg, out)
+        a = tr.agreement(r)
+        rows.append(
+            f"| `{n}` | {fmt(r.metrics['transparency_log10_rms'], 3)} | "
+            f"{fmt(r.metrics['transparency_phase_rms_deg'], 3)} | "
+            f"{fmt(a.get('run_vs_model_log10_rms'), 2)} |"
+        )
+    return {"transparency": "\n".join(rows) + "\n"}
+
+
 DELAY = (
     "dfr_0ms",
     "dfr_20ms",
@@ -633,6 +661,7 @@ GROUPS: dict[str, tuple[Callable[[dict], dict[str, str]], str]] = {
     "sweeps_deadzone": (sweeps_deadzone, "RMSE against the dead-zone width (docs/sweeps.md)"),
     "architectures": (architectures, "scenarios/architectures/README.md's first table"),
     "delay": (delay, "scenarios/delay/README.md's table, README's delay sentence"),
+    "transparency": (transparency_runs, "README's table of Z_t, model and runs"),
     "paper_report": (paper_report, "docs/paper-report/ (cosim paper)"),
 }
 

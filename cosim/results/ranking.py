@@ -13,7 +13,7 @@ Choices:
 - **Units.** A metric's ``unit:`` in the scenario; blank where none is given. Runs whose
   scenarios give different units are ranked with a caution (the values are then not
   comparable as printed).
-- **Order.** Best first; values that print the same (:func:`fmt_value`) share a rank. A run
+- **Order.** Best first; values equal to 4 significant digits share a rank. A run
   whose value is null (not finite) is placed last, and a run without the metric is listed
   as absent. Beside each run after the first, how far it is from the best, relative to the
   best's magnitude (left out where that is over 100 times: near a best of 0 a percentage
@@ -93,7 +93,9 @@ def fmt_value(v: float | None) -> str:
 
 
 def _fmt(v: float | None) -> str:
-    return "null" if v is None else fmt_value(v)
+    """A ranked value: 4 significant digits (so 0.0031713 and 0.0031792 do not tie as the
+    table's 4 decimals would print them); equal texts share a rank."""
+    return "null" if v is None else f"{v:.4g}"
 
 
 def _direction(name: str, infos: list[MetricInfo | None], labels: list[str]) -> str | None:
@@ -208,10 +210,32 @@ def ranking_section(
         return ["", "(one run: nothing to rank)"]
     labels = [c for c, _ in cols]
     metrics = [m for _, m in cols]
-    return [
-        "",
-        *rank_lines(labels, metrics, [metric_info(d) for d in dirs], rank, markdown=markdown),
-    ]
+    lines = rank_lines(labels, metrics, [metric_info(d) for d in dirs], rank, markdown=markdown)
+    return ["", *lines, *span_cautions(dirs, labels)]
+
+
+def span_cautions(dirs: list[Path], labels: list[str]) -> list[str]:
+    """A caution where the ranked runs cover different spans (a run that did not complete,
+    or runs that end at different times): their metrics are then over different parts of a
+    run, and the ranking compares unlike things."""
+    import json
+
+    spans = []
+    for d in dirs:
+        try:
+            run = json.loads((d / "run.json").read_text())
+        except (OSError, ValueError):
+            run = {}
+        spans.append((run.get("status"), run.get("t_end")))
+    out = []
+    bad = [f"{lab} ({st})" for lab, (st, _) in zip(labels, spans) if st != "complete"]
+    if bad:
+        out.append(f"caution: not complete, ranked on what they computed: {', '.join(bad)}")
+    ends = {t for _, t in spans if isinstance(t, int | float)}
+    if len(ends) > 1:
+        said = ", ".join(f"{lab} {t:g} s" for lab, (_, t) in zip(labels, spans) if t is not None)
+        out.append(f"caution: the runs end at different times ({said}): unlike spans")
+    return out
 
 
 def units_of(dirs: list[Path], names: list[str]) -> dict[str, str]:

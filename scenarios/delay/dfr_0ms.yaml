@@ -25,8 +25,8 @@ connections:
   - wall_power.y -> energy.f2
   - slave.qd -> energy.v2
 metrics:
-  energy_min: {min: energy.E}             # J: below 0, the teleoperator generated energy
-  position_peak: {max_abs: slave.q}       # m: bounded runs stay near the wall (5 cm)
+  energy_min: {min: energy.E, unit: J, better: higher}  # below 0: the teleoperator generated energy
+  position_peak: {max_abs: slave.q, unit: m}  # bounded runs stay near the wall (5 cm)
 plots:
   energy: {signals: [energy.E], ylabel: J}
 # transparency: the base's section (architectures/base.yaml): the channels are exp(-s T) in the

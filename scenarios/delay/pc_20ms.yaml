@@ -13,6 +13,6 @@ connections:
   - master.qd -> pc.v
   - "pc.f_out -> channels.u[7]"           # tau_m = -f_out = -(f_r + alpha v_m)
 metrics:
-  pc_energy_min: {min: pc.E}              # J: the master's port, with the damper: >= 0
+  pc_energy_min: {min: pc.E, unit: J, better: higher}  # the master's port, with the damper: >= 0
 plots:
   damping: {signals: [pc.alpha], ylabel: N s/m}

@@ -33,7 +33,7 @@ connections:
   - pc_s.f_out -> tau_s_out.u
   - tau_s_out.y -> slave_force.u0
 metrics:
-  alpha_peak_m: {max: pc_m.alpha}         # N s/m: the dampers' largest values
-  alpha_peak_s: {max: pc_s.alpha}
+  alpha_peak_m: {max: pc_m.alpha, unit: N s/m}  # the dampers' largest values
+  alpha_peak_s: {max: pc_s.alpha, unit: N s/m}
 plots:
   damping: {signals: [pc_m.alpha, pc_s.alpha], ylabel: N s/m}

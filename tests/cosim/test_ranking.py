@@ -46,8 +46,8 @@ def test_runs_are_ranked_best_first_with_the_unit_and_ties_share_a_rank(tmp_path
     text = report([a, b, c], rank=["rmse_x"])
     line = ranking(text)["rmse_x"]
     assert " m " in line and "lower is better" in line
-    # dfr and wave print the same (4 decimals): both first; peb third, +200 % from the best
-    assert line.index("1. dfr") < line.index("1. wave") < line.index("3. peb 0.3000 (+200%)")
+    # dfr and wave agree to 4 significant digits: both first; peb third, +200 % from the best
+    assert line.index("1. dfr") < line.index("1. wave") < line.index("3. peb 0.3 (+200%)")
     assert any(ln.startswith("rmse_x (m) ") for ln in text.splitlines())  # the table's row
 
 
@@ -90,7 +90,7 @@ def test_the_paper_pair_is_not_ranked_unless_asked(tmp_path):
     a = fake_run(tmp_path, "p", {"rmse_x": 1.0}, scenario="scenarios/paper/proposed.yaml")
     b = fake_run(tmp_path, "c", {"rmse_x": 2.0}, scenario="scenarios/paper/conventional.yaml")
     assert "ranked, best first" not in report([a, b])
-    assert "1. proposed 1.0000" in report([a, b], rank=["rmse_x"])
+    assert "1. proposed 1; 2. conventional 2" in report([a, b], rank=["rmse_x"])
 
 
 def test_the_cli_ranks_and_explains_a_bad_metric(tmp_path, capsys):
@@ -98,7 +98,7 @@ def test_the_cli_ranks_and_explains_a_bad_metric(tmp_path, capsys):
     b = fake_run(tmp_path, "b", {"rmse_x": 0.5})
     assert main(["report", str(a), str(b), "--rank", "rmse_x", "--markdown"]) == 0
     out = capsys.readouterr().out
-    assert "| rmse_x | m | lower is better | 1. b 0.5000; 2. a 1.0000 (+100%) |" in out
+    assert "| rmse_x | m | lower is better | 1. b 0.5; 2. a 1 (+100%) |" in out
     assert main(["report", str(a), str(b), "--rank", "nope"]) == 1
     assert "no run has this metric" in capsys.readouterr().err
 
@@ -123,3 +123,18 @@ def test_bad_unit_or_better_is_an_error_at_its_line(tmp_path, option, message):
         api.load(path)
     line = next(i for i, ln in enumerate(text.splitlines(), 1) if option in ln)
     assert f"s.yaml:{line}" in str(e.value) and message in str(e.value)
+
+
+def test_close_values_are_told_apart_and_unlike_spans_are_cautioned(tmp_path):
+    """Ranks are decided at 4 significant digits, not the table's 4 decimals (0.0031713 and
+    0.0031792 print alike there); runs of different lengths, or not complete, get a caution."""
+    a = fake_run(tmp_path, "a", {"rmse_x": 0.0031792})
+    b = fake_run(tmp_path, "b", {"rmse_x": 0.0031713})
+    text = report([a, b], rank=["rmse_x"])
+    assert "1. b 0.003171; 2. a 0.003179 (+0.249%)" in text
+    assert "caution" not in text
+    run = json.loads((a / "run.json").read_text())
+    (a / "run.json").write_text(json.dumps({**run, "status": "failed", "t_end": 0.4}))
+    text = report([a, b], rank=["rmse_x"])
+    assert "caution: not complete, ranked on what they computed: a (failed)" in text
+    assert "caution: the runs end at different times (a 0.4 s, b 1 s)" in text
