@@ -45,7 +45,7 @@ from blocks.urdf.spatial import (
     structural,
 )
 
-AXIS_TOL = 1e-6  # how far from unit length an axis may be before it is refused
+AXIS_TOL = 1e-3  # how far from unit length an axis may be (CAD rounding), divided out
 
 
 @dataclass(frozen=True)
@@ -139,10 +139,10 @@ def _axis(j: Joint) -> Vec3:
     norm = math.sqrt(sum(a * a for a in j.axis))
     if norm == 0.0:
         raise UrdfError(f"{j.axis_where}: <axis> of joint '{j.name}' is zero")
-    if abs(norm - 1.0) > AXIS_TOL:
+    if abs(norm - 1.0) > AXIS_TOL:  # rounding in a CAD export (0 0.70711 -0.70711) is not
         raise UrdfError(
             f"{j.axis_where}: <axis xyz> of joint '{j.name}' has length {norm:.9g}, expected "
-            "a unit vector: divide it by its length"
+            f"a unit vector (within {AXIS_TOL:g}, which is divided out): divide it by its length"
         )
     return tuple(a / norm for a in j.axis)  # type: ignore[return-value]
 
@@ -176,7 +176,16 @@ def build_model(urdf: Urdf, sha256: str = "") -> RobotModel:
             + "; connect them into one tree"
         )
     if not roots:
-        raise UrdfError(f"{urdf.path}: every link has a parent: the joints form a loop")
+        j = urdf.joints[0]
+        cycle, link = [j.name], j.parent
+        while link in parent_joint and parent_joint[link].name not in cycle:
+            cycle.append(parent_joint[link].name)
+            link = parent_joint[link].parent
+        raise UrdfError(
+            f"{j.where}: every link has a parent: the joints form a loop (through "
+            + ", ".join(repr(n) for n in cycle)
+            + "); a URDF is a tree: make one link the root"
+        )
     root = roots[0]
     for name, link in links.items():
         if link.inertial is not None:
@@ -220,14 +229,19 @@ def build_model(urdf: Urdf, sha256: str = "") -> RobotModel:
             I = inertia_to_parent(pose, _link_inertia(link.inertial))
             inertias[b] = add_inertia(inertias[b], I) if b in inertias else I
     out = []
+    carried = [inertias[i][2][0][0] if i in inertias else 0.0 for i in range(len(bodies))]
+    for i in reversed(range(len(bodies))):  # depth first: a body's children come after it
+        if bodies[i]["parent"] >= 0:
+            carried[bodies[i]["parent"]] += carried[i]
     for i, d in enumerate(bodies):
         j: Joint = d["joint"]
         I = inertias.get(i, (ZERO33, ZERO33, ZERO33))
         mass = I[2][0][0]
-        if mass <= 0.0:
+        if carried[i] <= 0.0:  # a massless link that carries a mass is fine (a wrist's)
             raise UrdfError(
                 f"{links[j.child].where}: link '{j.child}', moved by joint '{j.name}', has no "
-                "mass: give it an <inertial> (the dynamics divide by its inertia)"
+                "mass and carries none: give it an <inertial> (the forward dynamics divide by "
+                "the inertia a joint moves)"
             )
         out.append(
             Body(

@@ -181,7 +181,8 @@ def table() -> str:
             merged = [k for k, (i, _) in m.frames.items() if i == m.bodies.index(b)]
             inr = text.split(f'<link name="{b.link}">')[1].split("</link>")[0]
             I = [inr.split(f'{k}="')[1].split('"')[0] for k in ("ixx", "iyy", "izz")]
-            rows.append(f"| {name} | {b.joint} ({b.kind}) | {' + '.join(merged)} | "
+            kind = "continuous" if b.continuous else b.kind
+            rows.append(f"| {name} | {b.joint} ({kind}) | {' + '.join(merged)} | "
                         f"{b.mass:.4g} | {', '.join(f'{float(v):.4g}' for v in I)} |")  # fmt: skip
     return "\n".join(rows)
 

@@ -92,7 +92,33 @@ def slider(damping: float = 0.0, friction: float = 0.0) -> str:
     return SLIDER.replace("DAMPING", repr(damping)).replace("FRICTION", repr(friction))
 
 
-CASES = {"branchy": BRANCHY, "prp": PRP}
+# a wrist of successive revolute joints through a massless link (common in real URDFs), and
+# an axis as a CAD export rounds it (length 1.0000045, divided out)
+WRIST = robot(
+    link("base"),
+    joint(
+        "j1",
+        "revolute",
+        "base",
+        "a",
+        xyz="0 0 0.3",
+        axis="0 0.70711 -0.70711",
+        extra='<limit lower="-2" upper="2" effort="10" velocity="1"/>',
+    ),
+    link("a"),
+    joint(
+        "j2",
+        "revolute",
+        "a",
+        "b",
+        xyz="0.1 0 0",
+        axis="1 0 0",
+        extra='<limit lower="-2" upper="2" effort="10" velocity="1"/>',
+    ),
+    link("b", inertial(m=1.5, xyz="0.05 0.02 0.1")),
+)
+
+CASES = {"branchy": BRANCHY, "prp": PRP, "wrist": WRIST}
 
 GOOD = robot(
     link("base"),
