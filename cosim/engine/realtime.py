@@ -11,21 +11,27 @@ loop sleeps (``time.sleep`` here, ``clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTI
 compiled C loop, :data:`C_SOURCE`) to ``d_k - spin``, then spins on the clock to ``d_k``: a
 sleep alone wakes some 50-100 us late, the spin gives the last tens of microseconds.
 
-An *overrun* (a *miss*) is a step that finished after its deadline: the work of point
-``k - 1`` (output pass, record, step, device I/O) still running at ``d_k``. Its lateness
-``now - d_k`` is recorded and the loop goes on at once, without sleeping; the later deadlines
-are **not** shifted (absolute deadlines: one slow step does not delay every later one, and the
-run catches up if it can). The alternative, restarting the clock after an overrun
-(``w0 += lateness``), would hide a persistent drift; docs/paper-notes.md says why not.
+The *lateness* of point ``k`` is how late its computation starts: ``l_k = max(0, s_k - d_k)``
+with ``s_k`` the clock when the wait returns, after the sleep-and-spin (its wake-up overshoot
+included) or at once where the work of point ``k - 1`` (output pass, record, step, device I/O)
+was still running at ``d_k``. A *miss* (an *overrun*) is a point with ``l_k > tol``, the
+tolerance ``tol = min(LATE_TOL_S, LATE_TOL_FRACTION h / FACTOR)`` (:func:`tolerance`: the spin
+itself returns a fraction of a microsecond past ``d_k``, which is no miss). Past its deadline
+the loop goes on at once, without sleeping; the later deadlines are **not** shifted (absolute
+deadlines: one slow step does not delay every later one, and the run catches up if it can).
+The alternative, restarting the clock after an overrun (``w0 += lateness``), would hide a
+persistent drift; docs/paper-notes.md says why not. A wake-up that comes late counts as a
+late start of that point (not, as before, only the remainder charged to the next point).
 
 What a run reports (``run.json`` ``real_time``, :meth:`Pacer.stats`):
 
-* ``factor``; ``steps``: the deadlines checked (points 1..N);
-* ``misses``: steps that overran; ``late_max_s``, ``late_p99_s``, ``late_mean_s``: the lateness
-  over all checked steps (0 for a step on time), so ``late_p99_s`` is 0 while fewer than 1 %
-  of the steps miss;
-* ``wake_max_s``: the worst time past a deadline at which a step on time started (the
-  sleep-and-spin's own error);
+* ``factor``; ``steps``: the deadlines checked (points 1..N); ``tolerance_s``: ``tol``;
+* ``misses``: points that started more than ``tol`` late; ``late_max_s``, ``late_mean_s``:
+  the largest and mean ``l_k`` over all checked points; ``late_p99_s``: the 99th percentile
+  (nearest rank) of ``l_k`` with the points within ``tol`` counted as 0, so it is 0 while
+  fewer than 1 % of the points miss;
+* ``wake_max_s``: the worst wake-up past a deadline of a point that waited (the
+  sleep-and-spin's own error; part of that point's lateness, so ``late_max_s >= wake_max_s``);
 * ``loop_time_s``: wall-clock seconds from point 0 to the end of the loop (for N steps at
   least ``N h / FACTOR``);
 * ``scheduler``: ``fifo 10`` where the loop's thread ran under SCHED_FIFO
@@ -51,6 +57,10 @@ SPIN_C_S = 50e-6
 #: s of wall time between two hand-overs of rows (signals.csv) in a real-time run: short, so
 #: that writing them fits in the slack before the next deadline
 FLUSH_S = 0.01
+#: s: a point that starts at most this (or :data:`LATE_TOL_FRACTION` of the wall period, the
+#: smaller) past its deadline is on time (:func:`tolerance`)
+LATE_TOL_S = 50e-6
+LATE_TOL_FRACTION = 0.1
 #: the most lateness values kept for the percentile (a miss each; beyond, p99 is of these)
 MAX_KEPT = 1 << 20
 #: the fields of the C loop's pacing array (:data:`C_SOURCE`), then the kept latenesses
@@ -66,8 +76,16 @@ RT_FIELDS = (
     "wake_max",
     "kept",
     "cap",
+    "tol",
 )
 RT_HEAD = 16  # doubles before the kept latenesses
+
+
+def tolerance(factor: float, h: float) -> float:
+    """s: the lateness up to which a point is on time, ``min(LATE_TOL_S, LATE_TOL_FRACTION h /
+    factor)`` (50 us, or a tenth of the wall-clock period where that is shorter)."""
+    return min(LATE_TOL_S, LATE_TOL_FRACTION * h / factor)
+
 
 #: ``solver.real_time_priority``: how the loop's thread is scheduled. auto: SCHED_FIFO where
 #: the system allows it (root, CAP_SYS_NICE), else as it was; fifo: SCHED_FIFO or the run
@@ -94,6 +112,7 @@ class Pacer:
         self.factor = factor
         self.h = h
         self.spin_s = spin_s
+        self.tol = tolerance(factor, h)
         self.wall0: float | None = None
         self.end: float | None = None
         self.steps = 0
@@ -132,31 +151,31 @@ class Pacer:
         self.scheduler = f"fifo {FIFO_PRIORITY}"
 
     def wait(self, k: int) -> None:
-        """Block until the deadline of point ``k`` (s of CLOCK_MONOTONIC); count a miss if
-        it has passed."""
+        """Block until the deadline of point ``k`` (s of CLOCK_MONOTONIC), then charge the
+        point its lateness ``l_k = max(0, start - d_k)``, a miss where ``l_k > tol``."""
         now = time.monotonic()
         if self.wall0 is None:
             self.wall0 = now  # point 0 starts the clock
             return
         deadline = self.wall0 + k * self.h / self.factor  # d_k = w0 + (t_k - t0) / FACTOR
         self.steps += 1
-        if now > deadline:  # the previous step overran: count it, do not shift the clock
-            late = now - deadline
+        if now <= deadline:  # on time so far: sleep, then spin, to the deadline
+            rest = deadline - now - self.spin_s
+            if rest > 0.0:
+                time.sleep(rest)
+            now = time.monotonic()
+            while now < deadline:  # the last microseconds: spin
+                now = time.monotonic()
+            if now - deadline > self.wake_max:
+                self.wake_max = now - deadline
+        late = now - deadline  # point k starts now: its wake-up or the overrun before it
+        self.late_sum += late
+        if late > self.late_max:
+            self.late_max = late
+        if late > self.tol:  # a miss; the deadlines are not shifted
             self.misses += 1
-            self.late_sum += late
-            if late > self.late_max:
-                self.late_max = late
             if len(self.lates) < MAX_KEPT:
                 self.lates.append(late)
-            return
-        rest = deadline - now - self.spin_s
-        if rest > 0.0:
-            time.sleep(rest)
-        now = time.monotonic()
-        while now < deadline:  # the last microseconds: spin
-            now = time.monotonic()
-        if now - deadline > self.wake_max:
-            self.wake_max = now - deadline
 
     def finish(self) -> None:
         """The loop has ended (its last point computed, or a failure): stop the clock; the
@@ -184,6 +203,7 @@ class Pacer:
         return {
             "factor": self.factor,
             "steps": n,
+            "tolerance_s": self.tol,
             "misses": self.misses,
             "late_max_s": self.late_max,
             "late_p99_s": percentile_with_zeros(self.lates, n, 0.99),
@@ -222,7 +242,7 @@ class Pacer:
 
         cap = max(1, min(n_steps, MAX_KEPT))
         a = (ctypes.c_double * (RT_HEAD + cap))()
-        a[0], a[1], a[3], a[10] = self.factor, self.h, SPIN_C_S, float(cap)
+        a[0], a[1], a[3], a[10], a[11] = self.factor, self.h, SPIN_C_S, float(cap), self.tol
         self.spin_s = SPIN_C_S
         self.c_array = a
         return a
@@ -264,28 +284,31 @@ static double rt_now(void) {
     struct timespec ts; clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
-/* the deadline of point k: d_k = w0 + k h / factor (cosim/engine/realtime.py) */
+/* the deadline of point k: d_k = w0 + k h / factor; its lateness l_k = start - d_k, the
+   wake-up included; a miss where l_k > tol = r[11] (cosim/engine/realtime.py) */
 static void cosim_pace(long k) {
     double *r = rt_;
     double now = rt_now();
     if (r[2] <= 0.0) { r[2] = now; return; }
     double d = r[2] + (double)k * r[1] / r[0];
     r[7] += 1.0;
-    if (now > d) {
-        double late = now - d;
-        r[4] += 1.0; r[6] += late;
-        if (late > r[5]) r[5] = late;
+    if (now <= d) {
+        double w = d - r[3];
+        if (w > now) {
+            struct timespec ts;
+            ts.tv_sec = (time_t)w; ts.tv_nsec = (long)((w - (double)ts.tv_sec) * 1e9);
+            if (ts.tv_nsec >= 1000000000L) { ts.tv_sec += 1; ts.tv_nsec -= 1000000000L; }
+            while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, 0) == EINTR) {}
+        }
+        do { now = rt_now(); } while (now < d);
+        if (now - d > r[8]) r[8] = now - d;
+    }
+    double late = now - d;
+    r[6] += late;
+    if (late > r[5]) r[5] = late;
+    if (late > r[11]) {
+        r[4] += 1.0;
         if (r[9] < r[10]) { r[16 + (long)r[9]] = late; r[9] += 1.0; }
-        return;
     }
-    double w = d - r[3];
-    if (w > now) {
-        struct timespec ts;
-        ts.tv_sec = (time_t)w; ts.tv_nsec = (long)((w - (double)ts.tv_sec) * 1e9);
-        if (ts.tv_nsec >= 1000000000L) { ts.tv_sec += 1; ts.tv_nsec -= 1000000000L; }
-        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, 0) == EINTR) {}
-    }
-    do { now = rt_now(); } while (now < d);
-    if (now - d > r[8]) r[8] = now - d;
 }
 """

@@ -75,6 +75,114 @@ def test_overrun_counted_and_later_deadlines_not_shifted():
     assert s["loop_time_s"] >= 5 * h
 
 
+class _FakeClock:
+    """``time`` for :mod:`cosim.engine.realtime`: ``monotonic`` reads a clock that moves only by
+    ``sleep``, which oversleeps by ``overshoot[i]`` s on its i-th call (a loaded machine's
+    late wake-up); ``work(dt)`` is a point's computation."""
+
+    def __init__(self, overshoot):
+        self.now, self.overshoot, self.calls = 100.0, list(overshoot), 0
+
+    def monotonic(self):
+        self.now += 1e-9  # each read costs a nanosecond: the spin ends
+        return self.now
+
+    def sleep(self, dt):
+        extra = self.overshoot[self.calls] if self.calls < len(self.overshoot) else 0.0
+        self.calls += 1
+        self.now += dt + extra
+
+    def work(self, dt):
+        self.now += dt
+
+
+def test_late_wake_up_is_a_miss_of_its_own_point(monkeypatch):
+    """The reviewer's case: the work of each point takes 0.1 h, but the sleep before point 1
+    wakes 1.7 h late. Point 1 starts l_1 = start - d_1 (about 1.7 h - spin) late: a miss of
+    point 1 with that lateness (not 'on time', with only the remainder charged to point 2);
+    point 2, reached at once after 0.1 h of work, is past d_2 too, by l_1 - 0.9 h; point 3 is
+    on time. So late_max = l_1 >= wake_max, misses 2, late_mean (l_1 + l_2 + l_3) / 3."""
+    h = 1e-3
+    clock = _FakeClock([1.7 * h])
+    monkeypatch.setattr(realtime, "time", clock)
+    p = realtime.Pacer(1.0, h)
+    p.wait(0)
+    w0, starts = p.wall0, []
+    for k in (1, 2, 3):
+        clock.work(0.1 * h)
+        p.wait(k)
+        starts.append(clock.now)
+    lates = [max(0.0, s - (w0 + k * h)) for k, s in zip((1, 2, 3), starts)]
+    assert lates[0] > 1.7 * h - realtime.SPIN_PY_S - 1e-6 and lates[1] > 0.5 * h
+    assert p.misses == 2 and p.late_max == pytest.approx(lates[0], abs=1e-8)
+    assert lates[2] < p.tol
+    assert p.late_max >= p.wake_max > 0.0
+    assert p.late_sum == pytest.approx(sum(lates), abs=1e-8)
+    assert list(p.lates) == pytest.approx(lates[:2], abs=1e-8)
+
+
+def test_spin_overshoot_within_tolerance_is_no_miss(monkeypatch):
+    """A wake-up within the tolerance (the spin's nanoseconds) is lateness, not a miss;
+    tol = min(50 us, h / (10 factor))."""
+    clock = _FakeClock([])
+    monkeypatch.setattr(realtime, "time", clock)
+    p = realtime.Pacer(1.0, 1e-3)
+    p.wait(0)
+    for k in range(1, 5):
+        clock.work(1e-4)
+        p.wait(k)
+    assert p.misses == 0 and 0.0 < p.late_max < p.tol
+    assert realtime.tolerance(1.0, 1e-3) == 50e-6
+    assert realtime.tolerance(100.0, 1e-3) == pytest.approx(1e-6)
+
+
+_FAKE_SLEEP_C = r"""
+#include <time.h>
+#include <errno.h>
+/* clock_nanosleep that wakes 3 ms late (a loaded machine), for the pacing test */
+static int late_sleep(clockid_t c, int f, const struct timespec *ts, struct timespec *r) {
+    struct timespec t = *ts;
+    t.tv_nsec += 3000000L;
+    if (t.tv_nsec >= 1000000000L) { t.tv_sec += 1; t.tv_nsec -= 1000000000L; }
+    return clock_nanosleep(c, f, &t, r);
+}
+#define clock_nanosleep late_sleep
+"""
+
+
+def test_c_pacing_charges_a_late_wake_up_to_its_point(tmp_path):
+    """The C loop's pacing (realtime.C_SOURCE) built with a clock_nanosleep that wakes 3 ms
+    late: point 1 (h = 10 ms, nothing to compute) starts >= 3 ms - spin past d_1, a miss of
+    that lateness, late_max >= wake_max (the old rule counted it on time, late_max 0).
+    Lower bounds only: a loaded machine makes it later, never earlier."""
+    import ctypes
+    import shutil
+
+    gcc = shutil.which("gcc") or shutil.which("cc")
+    if gcc is None:
+        pytest.skip("no C compiler")
+    src = tmp_path / "pace.c"
+    src.write_text(_FAKE_SLEEP_C + realtime.C_SOURCE + "void pace(long k) { cosim_pace(k); }\n")
+    lib = tmp_path / "pace.so"
+    subprocess.run([gcc, "-O2", "-shared", "-fPIC", str(src), "-o", str(lib)], check=True)
+    so = ctypes.CDLL(str(lib))
+    h = 0.01
+    p = realtime.Pacer(1.0, h)
+    buf = p.c_buffer(4)
+    so.cosim_rt_set(buf)
+    so.pace.argtypes = [ctypes.c_long]
+    for k in range(3):
+        so.pace(k)
+    so.cosim_rt_set(None)
+    p.finish()
+    s = p.stats()
+    assert s["steps"] == 2 and s["misses"] >= 2  # both wake-ups came 3 ms late
+    assert s["late_max_s"] >= 3e-3 - realtime.SPIN_C_S
+    assert s["late_max_s"] >= s["wake_max_s"] >= 3e-3 - realtime.SPIN_C_S
+    assert s["late_mean_s"] >= 3e-3 - realtime.SPIN_C_S
+    assert min(p.lates) >= 3e-3 - realtime.SPIN_C_S
+
+
 @pytest.mark.parametrize("factor", [0.0, -1.0, float("inf"), float("nan")])
 def test_bad_factor_refused(factor):
     with pytest.raises(ValueError, match="positive, finite"):
@@ -105,7 +213,8 @@ def test_paced_run_in_every_engine(engine, ran, tmp_path):
     assert rt["factor"] == factor and rt["steps"] == n
     assert rt["loop_time_s"] >= n * 0.001 / factor
     assert 0 <= rt["misses"] <= n and rt["late_max_s"] >= rt["late_p99_s"] >= 0.0
-    assert (rt["misses"] == 0) == (rt["late_max_s"] == 0.0)
+    assert rt["late_max_s"] >= rt["wake_max_s"] >= 0.0  # a late wake-up is lateness too
+    assert (rt["misses"] == 0) == (rt["late_max_s"] <= rt["tolerance_s"])
     assert np.array_equal(res.data, free.data)  # pacing changes no number
     csv = np.loadtxt(tmp_path / "run" / "signals.csv", delimiter=",", skiprows=1)
     assert np.array_equal(csv, free.data)  # every row handed over, in ~10 ms blocks
