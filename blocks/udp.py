@@ -22,10 +22,24 @@ until a newer one comes, ``stamp`` its time stamp (s), ``age`` the steps since i
 it arrived during the last step; counted from the start before the first), ``lost`` the
 sequence numbers skipped (a gap from ``seq`` to ``seq' > seq + 1`` loses ``seq' - seq - 1``)
 and ``bad`` the datagrams dropped: of the wrong size, with a sequence number not above the
-newest (old or repeated) or of 2^53 and more, or with a value that is not finite. Neither
-bad nor lost data stops the run. After ``timeout`` s of simulated time without a datagram
-(``age h > timeout``) the data is stale and ``stale`` says what ``y`` is: ``hold`` the last
-values, ``zero`` zeros, ``error`` fail the run naming the block and port.
+newest (old or repeated), more than ``max_gap`` above it (default 10^6: a stray datagram,
+not the peer) or of 2^53 and more, or with a value that is not finite. Neither bad nor lost
+data stops the run. Two guards keep one stray datagram from locking the peer out:
+
+* a jump ahead by more than ``max_gap`` is dropped, not adopted (the first datagram of a run
+  has no newest to jump from: any ``seq`` in 1..2^53-1 is taken);
+* *re-synchronisation*: ``resync`` datagrams in a row (default 10) that are each older than
+  the newest but in increasing order among themselves (a peer restarted from 1, or a real
+  peer behind a stray first datagram) make the last of them the newest: ``y`` follows it,
+  ``lost`` counts the gaps inside that run, and the ``resync - 1`` before it stay counted
+  in ``bad``. A datagram taken in the ordinary way, or one not above the last of the run,
+  ends the run, so a late or repeated datagram on a live link does not re-synchronise; only
+  ``resync`` datagrams delivered in order but behind a newer one would (a reordering that
+  long is taken for a restart: raise ``resync`` on such a network).
+
+After ``timeout`` s of simulated time without a datagram (``age h > timeout``) the data is
+stale and ``stale`` says what ``y`` is: ``hold`` the last values, ``zero`` zeros, ``error``
+fail the run naming the block and port.
 
 Sockets are opened in ``setup`` and closed in ``terminate`` (also after a failure). These
 blocks run under every engine: the compiled engine calls their step as a Python method, so a
@@ -36,6 +50,7 @@ computes and a peer sees a burst.
 
 from __future__ import annotations
 
+import errno
 import math
 import socket
 import struct
@@ -47,6 +62,8 @@ from cosim.errors import BlockRuntimeError, CosimError
 
 HEADER = struct.Struct("<Qd")  # seq, time
 MAX_SEQ = 2**53  # a sequence number a float state holds exactly
+MAX_GAP = 1_000_000  # udp_in max_gap: sequence numbers a datagram may skip ahead
+RESYNC = 10  # udp_in resync: older datagrams, in increasing order, that re-synchronise
 MAX_DRAIN = 10_000  # datagrams read per step at most (a flood cannot stall the loop)
 STALE = ("hold", "zero", "error")
 
@@ -59,6 +76,27 @@ def datagram_format(n: int) -> struct.Struct:
 def pack(seq: int, t: float, values) -> bytes:
     """One datagram: sequence number ``seq``, time stamp ``t`` (s), the ``values``."""
     return datagram_format(len(values)).pack(seq, t, *values)
+
+
+def _bind_advice(e: OSError, p: Params) -> str:
+    """What to do about a failed ``bind`` to ``params.bind:params.port``, after its error."""
+    if isinstance(e, socket.gaierror) or e.errno in (errno.EADDRNOTAVAIL, errno.EINVAL):
+        return (
+            f"params.bind {p.bind!r} is not an address of this machine: use 127.0.0.1, "
+            "0.0.0.0 (every interface) or one of its interfaces' addresses"
+        )
+    if e.errno == errno.EACCES:
+        return "ports below 1024 need privileges: choose params.port of 1024 or more"
+    if e.errno == errno.EADDRINUSE:
+        return "choose another params.port (or stop what uses it)"
+    return "check params.bind and params.port"
+
+
+def _send_advice(e: OSError, p: Params) -> str:
+    """What to do about a peer address ``params.host:params.port`` that cannot be used."""
+    if isinstance(e, socket.gaierror):
+        return f"params.host {p.host!r} is not a known host name or IPv4 address"
+    return "check params.host and params.port"
 
 
 def _check_port(p: Params, what: str) -> list[str]:
@@ -128,8 +166,8 @@ class UdpOut(_SampledIO):
             self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         except OSError as e:
             raise CosimError(
-                f"block '{name}' (udp_out): cannot send to {p.host}:{p.port}: {e}; check "
-                "params.host and params.port"
+                f"block '{name}' (udp_out): cannot send to {p.host}:{p.port}: {e}; "
+                + _send_advice(e, p)
             ) from None
         self.sock.setblocking(False)
 
@@ -164,6 +202,20 @@ class UdpIn(_SampledIO):
         Param("timeout", 0.1, "s of simulated time without a datagram before y is stale"),
         Param("stale", "hold", "y once stale: hold | zero | error", "choice", choices=STALE),
         Param("initial", 0.0, "y before the first datagram", "vector", size="n"),
+        Param(
+            "max_gap",
+            MAX_GAP,
+            "sequence numbers a datagram may skip ahead of the newest; further: bad",
+            "int",
+            minimum=1,
+        ),
+        Param(
+            "resync",
+            RESYNC,
+            "older datagrams in increasing order in a row that become the newest (a restart)",
+            "int",
+            minimum=2,
+        ),
         Param("sample_time", 0.0, "must be 0: every communication step", minimum=0.0),
     )
     outputs = (
@@ -181,6 +233,9 @@ class UdpIn(_SampledIO):
         State("age", 1, 0.0, "steps since it arrived"),
         State("lost", 1, 0.0, "sequence numbers skipped"),
         State("bad", 1, 0.0, "datagrams dropped"),
+        State("run_seq", 1, 0.0, "the last of a run of older datagrams (0: no run)"),
+        State("run", 1, 0.0, "older datagrams in increasing order in a row"),
+        State("run_lost", 1, 0.0, "sequence numbers skipped inside that run"),
     )
 
     def check_params(self, p: Params) -> list[str]:
@@ -203,8 +258,8 @@ class UdpIn(_SampledIO):
             self.sock.close()
             self.sock = None
             raise CosimError(
-                f"block '{name}' (udp_in): cannot listen on {p.bind}:{p.port}: {e}; choose "
-                "another params.port (or stop what uses it)"
+                f"block '{name}' (udp_in): cannot listen on {p.bind}:{p.port}: {e}; "
+                + _bind_advice(e, p)
             ) from None
         self.sock.setblocking(False)
 
@@ -221,7 +276,7 @@ class UdpIn(_SampledIO):
     def update(self, t, x, u, p):
         n = p.n
         held = x[n : 2 * n]
-        seq, stamp, age, lost, bad = x[2 * n :]
+        seq, stamp, age, lost, bad, run_seq, run, run_lost = x[2 * n :]
         fresh = False
         size, unpack, recv = self.size, self.fmt.unpack, self.sock.recv
         for _ in range(MAX_DRAIN):  # every datagram pending, oldest first
@@ -236,12 +291,26 @@ class UdpIn(_SampledIO):
                 continue
             vals = unpack(data)
             s = vals[0]
-            if not seq < s < MAX_SEQ or not all(map(math.isfinite, vals[1:])):
-                bad += 1.0  # old, repeated, out of range or not finite
+            if not 0 < s < MAX_SEQ or not all(map(math.isfinite, vals[1:])):
+                bad += 1.0  # out of range or not finite
                 continue
-            if seq > 0.0 and s > seq + 1:
+            if s <= seq:  # old or repeated: part of a run of them (a restarted peer)?
+                if run > 0.0 and s > run_seq:
+                    run, run_lost = run + 1.0, run_lost + (s - run_seq - 1)
+                else:
+                    run, run_lost = 1.0, 0.0
+                run_seq = float(s)
+                if run < p.resync:
+                    bad += 1.0
+                    continue
+                lost += run_lost  # re-synchronised: the run's last is the newest
+            elif seq > 0.0 and s > seq + p.max_gap:
+                bad += 1.0  # a jump far ahead: a stray datagram, not adopted
+                continue
+            elif seq > 0.0 and s > seq + 1:
                 lost += s - seq - 1  # a gap in the sequence
             seq, stamp, held = float(s), vals[1], list(vals[2:])
+            run, run_seq, run_lost = 0.0, 0.0, 0.0
             fresh = True
         age = 0.0 if fresh else age + 1.0  # as seen at the next point, t + h
         y = held
@@ -256,4 +325,4 @@ class UdpIn(_SampledIO):
                     f"udp_in: no datagram on port {p.port} for {age * self._h:.6g} s "
                     f"(params.timeout {p.timeout:g} s, stale: error); is the peer running?",
                 )
-        return [*y, *held, seq, stamp, age, lost, bad]
+        return [*y, *held, seq, stamp, age, lost, bad, run_seq, run, run_lost]

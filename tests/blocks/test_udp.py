@@ -93,6 +93,62 @@ def test_udp_in_newest_held_gaps_and_bad_datagrams(receiver):
     assert _outs(blk, x, p) == ([5.0, 6.0], 0.0, 3.0, 6.0, 0.006)
 
 
+def _feed(blk, p, send, seqs, x, h=0.001):
+    """Send datagrams ``seqs`` (values ``[s, -s]``), one step per datagram; the outputs after
+    each step."""
+    out = []
+    for i, s in enumerate(seqs):
+        send(pack(s, 0.001 * s, [float(s), -float(s)]))
+        x = blk.step(i * h, h, x, [], p)
+        out.append(_outs(blk, x, p))
+    return x, out
+
+
+def test_udp_in_stray_huge_sequence_number_does_not_lock_the_peer_out(receiver):
+    """The reviewer's case: a stray datagram numbered 2^52 among the peer's 1, 2, 3, ...: it
+    is more than max_gap ahead of the newest, so it is bad and dropped, and the peer's next
+    datagram is taken (lost 0: nothing of the peer's was skipped)."""
+    blk, p, send = receiver
+    x = blk.initial_state(p, {})
+    x, out = _feed(blk, p, send, [1, 2, 2**52, 3, 4], x)
+    assert [o[0][0] for o in out] == [1.0, 2.0, 2.0, 3.0, 4.0]
+    assert out[-1][2:4] == (0.0, 1.0)  # lost 0, bad 1
+    x, out = _feed(blk, p, send, [4 + p.max_gap], x)  # a jump of exactly max_gap: taken
+    assert out[-1][0][0] == 4.0 + p.max_gap and out[-1][2] == p.max_gap - 1
+
+
+@pytest.mark.parametrize("first", [2**52, 10**9])
+def test_udp_in_resynchronises_behind_a_stray_first_datagram(receiver, first):
+    """A stray first datagram (nothing to jump from, so taken) and then the peer from 1:
+    the first resync - 1 of the peer's are bad, the resync-th is the newest, y follows."""
+    blk, p, send = receiver
+    r = getattr(p, "resync", 10)  # the default
+    x = blk.initial_state(p, {})
+    x, out = _feed(blk, p, send, [first, *range(1, r + 3)], x)
+    assert [o[0][0] for o in out[:r]] == [float(first)] * r  # held while the run grows
+    assert [o[0][0] for o in out[r:]] == [float(r), float(r + 1), float(r + 2)]
+    assert out[-1][0] == [r + 2.0, -(r + 2.0)] and out[-1][3] == r - 1  # bad: the run's first
+    assert out[-1][2] == 0.0
+
+
+def test_udp_in_picks_up_a_restarted_peer(receiver):
+    """A peer at 500 restarts from 1 (with a gap at 4 inside the run): after resync datagrams
+    in increasing order, all older than 500, the newest is the run's last; lost counts the gap
+    inside the run; a single old or repeated datagram in between does not re-synchronise."""
+    blk, p, send = receiver
+    r = getattr(p, "resync", 10)  # the default
+    x = blk.initial_state(p, {})
+    x, out = _feed(blk, p, send, [498, 499, 500, 3, 500, 2], x)  # stray old ones: held
+    assert out[-1][0][0] == 500.0 and out[-1][3] == 3.0
+    restart = [1, 2, 3, *range(5, r + 2)]  # r datagrams, 4 missing
+    x, out = _feed(blk, p, send, restart, x)
+    assert [o[0][0] for o in out[:-1]] == [500.0] * (r - 1)
+    assert out[-1][0][0] == float(r + 1) and out[-1][2] == 1.0  # the gap at 4
+    assert out[-1][3] == 3.0 + (r - 1)
+    x, out = _feed(blk, p, send, [r + 2, r + 3], x)  # and on from there
+    assert out[-1][0][0] == float(r + 3) and out[-1][2] == 1.0
+
+
 @pytest.mark.parametrize("stale,expect", [("hold", [5.0, 6.0]), ("zero", [0.0, 0.0])])
 def test_udp_in_stale_policies(receiver, stale, expect):
     blk, p, send = receiver
@@ -229,6 +285,41 @@ def test_port_in_use_fails_the_run_with_a_clear_error():
         busy.close()
     assert res.run["status"] == "failed"
     assert f"block 'rx' (udp_in): cannot listen on 127.0.0.1:{port}" in res.run["error"]
+    assert "choose another params.port" in res.run["error"]
+
+
+@pytest.mark.parametrize(
+    "bind,advice",
+    [("10.255.255.1", "params.bind '10.255.255.1' is not an address of this machine"),
+     ("no-such-host.invalid", "is not an address of this machine")],
+)  # fmt: skip
+def test_bad_bind_address_gets_advice_about_the_address(bind, advice):
+    """A bind address not of this machine: the advice names params.bind, not the port."""
+    sc = _load(
+        f"""
+        blocks:
+          rx: {{type: udp_in, params: {{port: {free_port()}, bind: "{bind}"}}}}
+        solver: {{step: 0.001, stop: 0.01, engine: interpreted}}
+        """
+    )
+    res = api.simulate(api.validate(sc))[1]
+    assert res.run["status"] == "failed" and advice in res.run["error"]
+    assert "choose another params.port" not in res.run["error"]
+
+
+def test_bad_host_gets_advice_about_the_host():
+    sc = _load(
+        """
+        blocks:
+          src: {type: constant, params: {value: 1.0}}
+          tx: {type: udp_out, params: {host: "no-such-host.invalid"}}
+        connections: [src.y -> tx.u]
+        solver: {step: 0.001, stop: 0.01, engine: interpreted}
+        """
+    )
+    res = api.simulate(api.validate(sc))[1]
+    assert res.run["status"] == "failed"
+    assert "params.host 'no-such-host.invalid' is not a known host name" in res.run["error"]
 
 
 def _echo(port_in: int, port_out: int, gain: float, stop: threading.Event) -> None:
