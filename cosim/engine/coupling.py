@@ -101,13 +101,18 @@ def steps_alone(block: Any, p: Any) -> bool:
 
 def held_in_loop(dg) -> list[str]:
     """Names of the FMUs inside algebraic loops of diagram ``dg`` (monolithic cannot hold
-    them), the Model Exchange FMUs that step alone included."""
+    them), the Model Exchange FMUs that step alone included. A native block at its own
+    ``sample_time`` (``kind == "sampled"``, not an FMU) is not one: holding its outputs over
+    the stages is its zero-order hold, and the loop is solved at each communication point."""
     out = []
     for loop in dg.loops:
         for name, _ in loop:
             node = dg.nodes[name]
-            held = isinstance(node.block, ExternalStateBlock) or steps_alone(
-                node.block, node.params
+            native_sampled = getattr(node.block, "kind", "") == "sampled" and not isinstance(
+                node.block, ExternalStateBlock
+            )
+            held = isinstance(node.block, ExternalStateBlock) or (
+                steps_alone(node.block, node.params) and not native_sampled
             )
             if held and name not in out:
                 out.append(name)

@@ -176,7 +176,7 @@ def parse(raw: YMap, path: Path | None = None) -> Scenario:
                 problems.append(
                     Problem("structure", f"{msg}, got {ts!r}", spec.where("sample_time"))
                 )
-                ok = False
+                ts = None  # the block stays (its wiring is checked), without the key
             if not ok:
                 continue
             blocks[name] = BlockSpec(
@@ -200,7 +200,7 @@ def parse(raw: YMap, path: Path | None = None) -> Scenario:
     sc = Scenario(
         path, raw, desc, blocks, connections, solver, record, metrics, plots, transparency
     )
-    sc.notes = fmu_notes(sc)
+    sc.notes = fmu_notes(sc) + sample_notes(sc)
     if "solver" in raw and isinstance(raw["solver"], YMap) and "stop" in raw["solver"]:
         _check_windows(sc, problems)  # times the file gives (an FMU's come later: api)
     if solver.tolerance is not None:  # the default of every co-simulation FMU's tolerance
@@ -546,6 +546,23 @@ def _check_times(s: SolverSpec, node: YMap, problems: list[Problem]) -> None:
 
 #: block types that load native code from their ``path`` parameter
 FMU_TYPES = ("fmu", "fmu_model_exchange")
+
+
+def sample_notes(sc: Scenario) -> list[str]:
+    """A note for each block whose ``sample_time`` ``Ts`` (s) is longer than the run the file
+    gives, ``Ts > stop - start``: it samples once, at ``t0``, and holds that output to the end
+    (the sample instants are ``t0 + k Ts``, :mod:`cosim.engine.rates`)."""
+    solver = sc.raw.get("solver") if isinstance(sc.raw, dict) else None
+    if not (isinstance(solver, dict) and "stop" in solver):
+        return []  # the stop comes later (an FMU's default experiment): not known here
+    span = sc.solver.stop - sc.solver.start
+    return [
+        f"block '{name}': sample_time {b.sample_time:g} s is longer than the run "
+        f"(solver.stop - solver.start = {span:g} s): it samples once, at t = "
+        f"{sc.solver.start:g} s, and holds that output to the end ({b.sample_loc or b.loc})"
+        for name, b in sc.blocks.items()
+        if b.sample_time is not None and span > 0 and b.sample_time > span
+    ]
 
 
 def fmu_notes(sc: Scenario) -> list[str]:

@@ -1,6 +1,11 @@
 """``--set`` overrides: ``block.param=value``, ``block.initial.state=value``,
 ``solver.key=value`` and ``transparency.key=value`` applied to a merged scenario tree, each
 value read with the scenario files' own YAML schema, each problem with what was expected.
+
+``block.sample_time=Ts`` sets the block-level key ``sample_time`` (the block at its own
+rate, :mod:`cosim.engine.rates`) where the block's type has no parameter of that name, so a
+controller's rate can be swept; for a type that has one (a discrete block's own
+``params.sample_time``) the parameter is set, as before: the parameter wins.
 """
 
 from __future__ import annotations
@@ -37,6 +42,15 @@ class _Own:
             v = self.node(v)
             parent[key] = v
         return v
+
+
+def _has_param(btype: object, name: str) -> bool:
+    """Whether block type ``btype`` (a registered type name) has a parameter ``name``; an
+    unknown type is taken to have it (the override stays a parameter, refused later)."""
+    from cosim.engine.registry import lookup
+
+    cls = lookup(btype) if isinstance(btype, str) else None
+    return cls is None or any(p.name == name for p in cls.params)
 
 
 def apply_overrides(raw: YMap, sets: list[str]) -> YMap:
@@ -102,6 +116,10 @@ def apply_overrides(raw: YMap, sets: list[str]) -> YMap:
             )
             continue
         blk = own.child(own.child(raw, "blocks", cl), parts[0], cl)
+        if parts[1:] == ["sample_time"] and not _has_param(blk.get("type"), "sample_time"):
+            blk["sample_time"] = value  # the block-level key: the block at its own rate
+            blk.key_loc["sample_time"] = cl
+            continue
         section, key = (
             ("initial", parts[2])
             if (len(parts) == 3 and parts[1] == "initial")

@@ -298,19 +298,64 @@ def test_a_discrete_blocks_own_sample_time_must_agree_with_the_key():
     api.validate(load(text.replace("0.003", "0.002")))  # the same period twice: fine
 
 
-def test_monolithic_refuses_a_sampled_block_inside_an_algebraic_loop():
-    text = """\
-    blocks:
-      a: {type: gain, params: {k: 0.5}, sample_time: 0.002}
-      b: {type: sum, params: {signs: "++"}}
-      one: {type: constant, params: {value: 1.0}}
-    connections: [one.y -> b.u0, a.y -> b.u1, b.y -> a.u]
-    solver: {step: 0.001, stop: 0.01, coupling: monolithic, loops: {mode: iterate}}
-    """
-    with pytest.raises(ScenarioError, match=r"a sampled block's\) outputs over the step.*'a'"):
+LOOP = """\
+blocks:
+  a: {type: gain, params: {k: 0.5}, sample_time: 0.002}
+  b: {type: sum, params: {signs: "++"}}
+  one: {type: expression, params: {expr: "1 + t"}}
+connections: [one.y -> b.u0, a.y -> b.u1, b.y -> a.u]
+solver: {step: 0.001, stop: 0.01, loops: {mode: iterate}}
+"""
+
+
+@pytest.mark.parametrize("coupling", ["monolithic", "auto", "cosimulation"])
+def test_a_sampled_block_inside_an_algebraic_loop_runs_under_every_coupling(coupling):
+    """y = 0.5 (1 + t_k + y) solved at each sample instant t_k = 2 k ms, y = 1 + t_k, and
+    held between: the zero-order hold breaks the loop over the RK4 stages, so monolithic
+    (asked for, or chosen by auto: no FMU) runs it, with cosimulation's numbers."""
+    m, r = run(load(LOOP, f"solver.coupling={coupling}"))
+    t = r["time"]
+    tk = np.floor(t / 0.002 + 1e-9) * 0.002  # the last sample instant
+    assert np.allclose(r["a.y[0]"], 1.0 + tk, atol=1e-9, rtol=0)
+    assert m.coupling == ("cosimulation" if coupling == "cosimulation" else
+                                        "monolithic")  # fmt: skip
+
+
+def test_a_bad_sample_time_is_the_only_problem_reported():
+    """A bad sample_time is one problem: the block's connections (to a block that exists)
+    are not also reported as to 'no block'."""
+    text = STAIRS.replace("sample_time: 0.01}\n  d", "sample_time: fast}\n  d")
+    with pytest.raises(ScenarioError) as e:
         api.validate(load(text))
-    _, r = run(load(text, "solver.coupling=cosimulation"))  # iterated at the samples
-    assert r["a.y[0]"][0] == pytest.approx(1.0, abs=1e-9)  # y = 0.5 (1 + y)
+    assert len(e.value.problems) == 1, e.value.problems
+    assert "'sample_time' must be a positive number of seconds, got 'fast'" in str(e.value)
+
+
+def test_a_sample_time_longer_than_the_run_is_noted_and_samples_once():
+    text = STAIRS.replace("g: {type: gain, params: {k: 2.5}, sample_time: 0.01}",
+                          "g: {type: gain, params: {k: 2.5}, sample_time: 1.0e+9}")  # fmt: skip
+    sc = load(text)
+    assert any("block 'g': sample_time 1e+09 s is longer than the run" in n and
+               "samples once, at t = 0 s" in n for n in sc.notes)  # fmt: skip
+    _, r = run(sc)
+    assert np.all(r["g.y[0]"] == r["g.y[0]"][0]) and r["g.y[0]"][0] == 2.5 * r["src.y[0]"][0]
+    assert not any("longer than the run" in n for n in load(STAIRS).notes)
+
+
+def test_set_sample_time_sets_the_block_key_or_a_discrete_blocks_parameter():
+    """--set g.sample_time=0.005 gives the gain (no such parameter) the block-level key: the
+    same bits as the key in the file; for unit_delay, whose type has the parameter, --set sets
+    the parameter (it wins), which then must agree with the key."""
+    in_file = STAIRS.replace("sample_time: 0.01}\n  d", "sample_time: 0.005}\n  d")
+    sc = load(STAIRS, "g.sample_time=0.005")
+    assert sc.blocks["g"].sample_time == 0.005 and "sample_time" not in sc.blocks["g"].params
+    assert same_bits(run(sc)[1], run(load(in_file))[1])
+    sc = load(STAIRS, "d.sample_time=0.01")
+    assert sc.blocks["d"].params["sample_time"] == 0.01 and sc.blocks["d"].sample_time == 0.01
+    with pytest.raises(ScenarioError, match=r"contradicts its parameter sample_time = 0.02"):
+        api.validate(load(STAIRS, "d.sample_time=0.02"))
+    with pytest.raises(ScenarioError, match=r"<command line>.*'sample_time' must be a positive"):
+        load(STAIRS, "g.sample_time=-1")
 
 
 def test_the_shipped_1khz_demo_runs_its_controller_at_10_plant_steps_in_c():
