@@ -446,6 +446,8 @@ class Boundary:
     changes: list[tuple[float, bool | None, bool | None]]
     scan: list[tuple[float, bool | None]]
     note: str = ""
+    #: changes whose bisection met an undecided value: (lo, hi, below, above, reason)
+    undecided: list[tuple[float, float, bool, bool, str]] = field(default_factory=list)
 
     @property
     def holds(self) -> str:
@@ -464,6 +466,10 @@ class Boundary:
             "direction": self.direction,
             "changes": [{"value": v, "below": a, "above": b} for v, a, b in self.changes],
             "scan": [{"value": v, "ok": ok} for v, ok in self.scan],
+            "undecided_brackets": [
+                {"low": a, "high": b, "below": x, "above": y, "reason": r}
+                for a, b, x, y, r in self.undecided
+            ],
             "note": self.note,
         }
 
@@ -487,42 +493,62 @@ def search(
     direction: str = "up",
     points: int | None = None,
     rel_tol: float = REL_TOL,
+    reason: Callable[[float], str] | None = None,
 ) -> Boundary:
     """Scan ``predicate`` (True: stable or passive) over ``[lo, hi]`` and bisect every change
     between neighbours to ``rel_tol`` (relative to the value; absolute near 0). ``None``
-    verdicts (the test could not say) are skipped: a change is bisected between decided
-    neighbours only, and the undecided values are in the note."""
+    verdicts (the test could not say) are skipped in the scan: a change is bisected between
+    decided neighbours only. A bisection whose midpoint is undecided stops there: that change
+    is an undecided bracket (:attr:`Boundary.undecided`, with ``reason(mid)``), never a
+    boundary; where the first change in the search direction is undecided, ``value`` is None
+    and the note gives the bracket and the reason."""
     if direction not in ("up", "down"):
         raise StabilityError(f"direction {direction!r}: expected up or down")
     vals = scan_values(lo, hi, points)
     got = [(float(v), predicate(float(v))) for v in vals]
     changes: list[tuple[float, bool | None, bool | None]] = []
+    brackets: list[tuple[float, float, bool, bool, str]] = []
+    found: list[tuple[float, bool, bool, bool]] = []  # (value, below, above, decided)
     undecided = [v for v, ok in got if ok is None]
     decided = [(v, ok) for v, ok in got if ok is not None]
+    why = reason or (lambda v: "")
     for (a, fa), (b, fb) in zip(decided[:-1], decided[1:]):
         if fa == fb:
             continue
+        stuck = None
         while b - a > rel_tol * max(abs(a), abs(b), 1e-300):
             mid = math.sqrt(a * b) if a > 0 else (a + b) / 2
             fm = predicate(mid)
-            if fm is None:  # keep the bracket as found
+            if fm is None:  # the change lies in [a, b], but the test cannot go on
                 undecided.append(mid)
+                stuck = mid
                 break
             if fm == fa:
                 a = mid
             else:
                 b = mid
-        changes.append(((a + b) / 2, fa, fb))
-    if direction == "up":
-        hits = [v for v, below, above in changes if below and not above]
-        value = hits[0] if hits else None
-    else:
-        hits = [v for v, below, above in changes if above and not below]
-        value = hits[-1] if hits else None
-    note = ""
+        if stuck is None:
+            changes.append(((a + b) / 2, fa, fb))
+            found.append(((a + b) / 2, bool(fa), bool(fb), True))
+        else:
+            brackets.append((a, b, bool(fa), bool(fb), why(stuck) or "the test could not say"))
+            found.append(((a + b) / 2, bool(fa), bool(fb), False))
+    want = [f for f in found if (f[1] and not f[2]) == (direction == "up") and f[1] != f[2]]
+    first = (want[0] if direction == "up" else want[-1]) if want else None
+    value = first[0] if first is not None and first[3] else None
+    notes = []
+    if first is not None and not first[3]:
+        a, b, *_, r = next(br for br in brackets if br[0] <= first[0] <= br[1])
+        notes.append(
+            f"undecided: the change lies between {a:.6g} and {b:.6g}, but the test cannot "
+            f"decide inside it ({r}); no boundary reported"
+        )
     if undecided:
-        note = (
+        rs = sorted({why(v) for v in undecided} - {""})
+        notes.append(
             f"undecided at {len(undecided)} value(s), {min(undecided):.6g} to "
             f"{max(undecided):.6g}: skipped (see the scan)"
+            + (f"; because: {'; '.join(rs[:3])}" if rs else "")
         )
-    return Boundary(param, value, (float(lo), float(hi)), direction, changes, got, note)
+    rng = (float(lo), float(hi))
+    return Boundary(param, value, rng, direction, changes, got, "; ".join(notes), brackets)

@@ -251,7 +251,10 @@ class Evaluator:
     the stability and passivity searches share the scan). A value the model refuses (the
     linearization's error, e.g. an ill-conditioned algebraic loop at an extreme stiffness) is
     undecided there (``stable: None``, the reason in the note), not the end of the search;
-    an error of the scenario itself (a bad ``--set``) is raised."""
+    an error of the scenario itself (a bad ``--set``) is raised. A value where the engine's
+    step map cannot be built (``sampled``: a delay that is not a whole number of steps) is
+    recorded in :attr:`no_step_map` (value key -> reason): :func:`boundaries` then decides the
+    whole search on the held continuous model instead, and says so."""
 
     def __init__(
         self,
@@ -262,6 +265,7 @@ class Evaluator:
     ):
         self.build, self.delay_model, self.sigma = build, delay_model, sigma
         self.memo: dict[tuple, Point] = {}
+        self.no_step_map: dict[tuple, str] = {}
 
     def __call__(self, values: dict[str, float], twoport: bool = False) -> Point:
         key = (tuple(sorted(values.items())), twoport)
@@ -272,27 +276,64 @@ class Evaluator:
                 pt = evaluate(dg, delay_model=self.delay_model, sigma=self.sigma,
                               twoport=twoport)  # fmt: skip
             except (LinearizationError, StabilityError) as e:
+                if isinstance(e, NoStepMap):
+                    self.no_step_map[key[0]] = str(e)
                 pt = Point(Verdict(None, None, "none", 0.0, note=str(e)), notes=[str(e)])
             self.memo[key] = pt
         return pt
 
+    def held(self) -> Evaluator:
+        """The same evaluator on the held continuous model (``zoh``)."""
+        return Evaluator(self.build, delay_model="zoh", sigma=self.sigma)
+
+
+def _why(ev: Evaluator, param: str, twoport: bool = False) -> Callable[[float], str]:
+    """The reason a value is undecided: the verdict's note, else the point's notes."""
+
+    def why(v: float) -> str:
+        pt = ev({param: v}, twoport=twoport)
+        return pt.verdict.note or "; ".join(pt.notes) or "the test could not say"
+
+    return why
+
 
 def boundaries(ev: Evaluator, param: str, lo: float, hi: float, *, direction: str = "up") -> dict:
     """The stability, port-passivity and two-port-passivity boundaries along ``param`` over
-    ``[lo, hi]`` (:func:`cosim.analysis.stability.search`), as ``stability.json`` holds them."""
-    st = search(lambda v: ev({param: v}).stable, param, lo, hi, direction=direction)
+    ``[lo, hi]`` (:func:`cosim.analysis.stability.search`), as ``stability.json`` holds them.
+    Under ``sampled``, where the step map cannot be built at some value the search meets (a
+    delay searched: its bisection's values are not whole steps), the whole search is decided
+    on the held continuous model (``zoh``) instead, with ``model_note`` saying at which values
+    and why: one model along the search, so that no change is an artefact of two models."""
+    st = search(lambda v: ev({param: v}).stable, param, lo, hi, direction=direction,
+                reason=_why(ev, param))  # fmt: skip
+    model_note = ""
+    if ev.delay_model == "sampled" and ev.no_step_map:
+        where = sorted(float(dict(k)[param]) for k in ev.no_step_map if param in dict(k))
+        first = next(iter(ev.no_step_map.values()))
+        model_note = (
+            f"the engine's step map cannot be built at {len(where)} value(s) of {param} met "
+            f"by the search ({', '.join(f'{v:.6g}' for v in where[:4])}"
+            f"{', ...' if len(where) > 4 else ''}: {first}): the whole search is decided on the "
+            "held continuous model (zoh) instead"
+        )
+        ev = ev.held()
+        st = search(lambda v: ev({param: v}).stable, param, lo, hi, direction=direction,
+                    reason=_why(ev, param))  # fmt: skip
     cont = None
     model = getattr(ev, "delay_model", "zoh")
     if model == "sampled":
         cont = search(lambda v: ev({param: v}).continuous_stable, param, lo, hi,
-                      direction=direction)  # fmt: skip
-    port = search(lambda v: ev({param: v}).port_passive, param, lo, hi, direction=direction)
+                      direction=direction, reason=_why(ev, param))  # fmt: skip
+    port = search(lambda v: ev({param: v}).port_passive, param, lo, hi, direction=direction,
+                  reason=_why(ev, param))  # fmt: skip
     two = search(
         lambda v: ev({param: v}, twoport=True).twoport_passive, param, lo, hi,
-        direction=direction,
+        direction=direction, reason=_why(ev, param, twoport=True),
     )  # fmt: skip
     out = {"boundary": st.as_dict(), "passivity_boundary": port.as_dict()}
     out["boundary"]["model"] = model
+    if model_note:
+        out["boundary"]["model_note"] = model_note
     if cont is not None:
         out["continuous_boundary"] = {"model": "zoh", **cont.as_dict()}
         out["boundary"]["reading"] = reading(ev, param, st, cont)
@@ -305,7 +346,7 @@ def boundaries(ev: Evaluator, param: str, lo: float, hi: float, *, direction: st
         "two-port: eig Herm(diag(1, -1) H(jw)) >= 0 over the band, [f_h; v_s] = H [v_m; f_e]"
     )
     for key, b in (("passivity_boundary", port), ("twoport_passivity_boundary", two)):
-        if all(ok is None for _, ok in b.scan):
+        if all(ok is None for _, ok in b.scan) and st.holds != "undecided":
             out[key]["value"] = None
             out[key]["note"] = "not computed: the scenario has no transparency section" + (
                 " with environment_excitation" if key.startswith("twoport") else ""
@@ -425,10 +466,27 @@ def _edges(v: np.ndarray, log: bool) -> np.ndarray:
 
 
 def plot(results: list[ZWidth], path: Path, delay_model: str = "zoh") -> None:
+    """``zwidth.png``: :func:`figure` written to ``path``."""
+    fig = figure(results, delay_model)  # first: it picks the Agg backend
+    import matplotlib.pyplot as plt
+
+    from cosim.results.rundir import write_atomic
+
+    buf = io.BytesIO()
+    try:
+        fig.savefig(buf, dpi=110, format="png")
+    finally:
+        plt.close(fig)
+    write_atomic(path, buf.getvalue())
+
+
+def figure(results: list[ZWidth], delay_model: str = "zoh"):
     """One panel per scenario over K (log axis, N/m) and B (N s/m): every grid point unstable,
     stable but not passive, or stable and passive (the Z-width), the scenario's own wall
-    starred; one legend; ``delay_model`` named in the title."""
+    starred; the ticks at the grid's values (each cell centred on its tick); one legend;
+    ``delay_model`` named in the title. A matplotlib figure (close it)."""
     import matplotlib
+    import matplotlib.ticker
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -436,13 +494,11 @@ def plot(results: list[ZWidth], path: Path, delay_model: str = "zoh") -> None:
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    from cosim.results.rundir import write_atomic
-
     n = len(results)
     cols = min(n, 3)
     rows = (n + cols - 1) // cols
-    fig, axes = plt.subplots(rows, cols, figsize=(4.6 * cols, 3.9 * rows + 0.7), squeeze=False,
-                             sharey=True)  # fmt: skip
+    size = (max(4.6 * cols, 8.0), 3.9 * rows + 0.9)
+    fig, axes = plt.subplots(rows, cols, figsize=size, squeeze=False, sharey=True)
     cmap = ListedColormap([c for _, c in CLASSES])
     for ax, r in zip(axes.flat, results):
         ax.pcolormesh(_edges(r.K, True), _edges(r.B, False), classes(r), cmap=cmap, vmin=-0.5,
@@ -450,32 +506,34 @@ def plot(results: list[ZWidth], path: Path, delay_model: str = "zoh") -> None:
         if r.nominal is not None:
             ax.plot(*r.nominal, marker="*", ms=14, color="white", mec="k", ls="")
         ax.set_xscale("log")
+        # ticks at the grid's own values, so each cell reads as the (K, B) it was decided at
+        ax.set_yticks(r.B)
+        ax.set_yticklabels([f"{b:.3g}" for b in r.B], fontsize=7)
+        ax.set_xticks(r.K)
+        ax.set_xticklabels([f"{k:.3g}" if j % max(1, len(r.K) // 6) == 0 else ""
+                            for j, k in enumerate(r.K)], fontsize=7, rotation=45)  # fmt: skip
+        ax.xaxis.set_minor_locator(matplotlib.ticker.NullLocator())
         ax.set_title(r.name)
-        ax.set_xlabel(f"stiffness K = {r.params[0]} (N/m)")
+        ax.set_xlabel(f"stiffness K = {r.params[0]} (N/m, log; ticks at the grid)")
     for ax in axes[:, 0]:
-        ax.set_ylabel(f"damping B = {results[0].params[1]} (N s/m)")
+        ax.set_ylabel(f"damping B = {results[0].params[1]} (N s/m; ticks at the grid)")
     for ax in list(axes.flat)[n:]:
         ax.set_visible(False)
     handles = [Patch(facecolor=c, edgecolor="grey", label=name) for name, c in CLASSES]
     handles.append(Line2D([], [], marker="*", ms=12, color="white", mec="k", ls="",
                           label="the scenario's own wall"))  # fmt: skip
-    fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=9,
-               frameon=False)  # fmt: skip
+    ncol = len(handles) if cols > 1 else 3
+    fig.legend(handles=handles, loc="lower center", ncol=ncol, fontsize=9, frameon=False)
     how = {
         "zoh": "delays with the packets' hold",
         "exact": "delays exp(-sT)",
         "sampled": "stability on the engine's step map",
         "mixed": "stability on the step map or the held model, per scenario",
     }.get(delay_model, delay_model)
-    fig.suptitle(f"Z-width: the walls (K, B) each teleoperator renders stably and passively "
-                 f"(linearized; {how})")  # fmt: skip
-    fig.tight_layout(rect=(0, 0.07, 1, 1))
-    buf = io.BytesIO()
-    try:
-        fig.savefig(buf, dpi=110, format="png")
-    finally:
-        plt.close(fig)
-    write_atomic(path, buf.getvalue())
+    fig.suptitle(f"Z-width: the walls (K, B) each teleoperator renders stably and passively\n"
+                 f"(linearized; {how})", fontsize=10 if n == 1 else 12)  # fmt: skip
+    fig.tight_layout(rect=(0, 0.07 if cols > 1 else 0.1, 1, 1))
+    return fig
 
 
 __all__ = [

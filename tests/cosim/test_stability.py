@@ -373,3 +373,68 @@ def test_a_loop_the_model_refuses_is_a_clear_error(tmp_path, capsys):
     assert main(argv) == 1
     err = capsys.readouterr().err
     assert "no linear model to test" in err and "sampled" in err
+
+
+def test_an_undecided_bisection_is_never_a_boundary():
+    """The change from stable to unstable lies at 0.37, but the test can decide only on the
+    scan grid: the bracket the scan found is reported as undecided, with the reason, and no
+    boundary (the bracket's middle is not a change the test saw)."""
+    grid = {float(v) for v in np.linspace(0.0, 1.0, 41)}
+    b = search(lambda v: (v < 0.37) if v in grid else None, "p", 0.0, 1.0,
+               reason=lambda v: "no model here")  # fmt: skip
+    assert b.value is None and b.changes == []
+    ((lo, hi, below, above, _),) = b.undecided
+    assert (lo, hi) == pytest.approx((0.35, 0.375)) and (below, above) == (True, False)
+    assert "between 0.35 and 0.375" in b.note and "no model here" in b.note
+    assert b.as_dict()["undecided_brackets"][0]["reason"] == "no model here"
+    # a decided change after an undecided first one is not the first change either
+    two = search(lambda v: (v < 0.37 or v > 0.8) if v in grid or v > 0.5 else None, "p",
+                 0.0, 1.0, direction="down")  # fmt: skip
+    assert two.value == pytest.approx(0.8, abs=1e-6)  # down: the last change, decided
+
+
+@pytest.mark.slow
+def test_a_delay_searched_off_the_step_grid_is_decided_on_the_held_model(tmp_path, capsys):
+    """The delays searched (interpolated off whole steps): the step map cannot be built at the
+    bisection's values, so the whole search is decided on the held model, said so; the
+    boundary is the hand-derived 1-DOF DFR's (dfr_by_hand, b = 10 N s/m, each packet held
+    over h), not the bracket's middle."""
+    argv = ["stability", str(DELAY / "dfr_20ms.yaml"), "--param",
+            "forward.delay,backward.delay", "--range", "0.005:0.02",
+            "--set", "forward.fractional=interpolate",
+            "--set", "backward.fractional=interpolate"]  # fmt: skip
+    assert main([*argv, "--out", str(tmp_path / "a")]) == 0
+    doc = json.loads((tmp_path / "a" / "stability.json").read_text())
+    h = 1e-3
+    ref = search(lambda T: verdict(dfr_by_hand(3000.0, 10.0, T, T, h)).stable, "T", 0.005,
+                 0.02).value  # fmt: skip
+    assert doc["boundary"]["model"] == "zoh" and "whole search" in doc["boundary"]["model_note"]
+    assert doc["boundary"]["value"] == pytest.approx(ref, rel=1e-4)
+    assert "search: zoh" in capsys.readouterr().out
+
+
+def test_the_zwidth_ticks_are_the_grid_values():
+    """Each cell of zwidth.png is centred on a tick of its own (K, B): the scenario's wall at
+    B = 10 sits on a row, not between two."""
+    import matplotlib.pyplot as plt
+
+    K, B = np.geomspace(100.0, 1e5, 7), np.linspace(0.0, 40.0, 9)
+    ones = np.ones((len(B), len(K)))
+    fig = zw.figure([zw.ZWidth("x", ("wall.k", "wall.b"), K, B, ones, ones, (3000.0, 10.0))])
+    try:
+        ax = fig.axes[0]
+        assert np.allclose(ax.get_yticks(), B) and np.allclose(ax.get_xticks(), K)
+        assert 10.0 in ax.get_yticks()
+    finally:
+        plt.close(fig)
+
+
+@pytest.mark.slow
+def test_a_stability_batch_goes_on_past_a_refusal(tmp_path, capsys):
+    argv = ["stability", str(DELAY / "pc_100ms.yaml"), str(DELAY / "dfr_20ms.yaml"), "--param",
+            "wall.k", "--range", "1000:1500", "--out", str(tmp_path / "s")]  # fmt: skip
+    assert main(argv) == 1
+    err = capsys.readouterr().err
+    assert f"refused: {DELAY / 'pc_100ms.yaml'}: {DELAY / 'pc_20ms.yaml'}:" in err
+    doc = json.loads((tmp_path / "s" / "stability.json").read_text())
+    assert set(doc["scenarios"]) == {"dfr_20ms"}
