@@ -3,17 +3,17 @@ from runs) and ``cosim stability`` (stability and passivity boundaries, Z-width)
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from cosim.cli_common import (
     add_set,
     band_arg,
     not_a_run_folder,
-    run_of,
     terminal_safe,
     unique_names,
 )
-from cosim.errors import CosimError
+from cosim.errors import CosimError, ScenarioError
 
 
 def add_analysis_parsers(sub) -> None:
@@ -99,13 +99,7 @@ def cmd_transparency(args) -> int:
     ``--out``. A scenario the model refuses (a sampled controller in the loop) is estimated
     from runs alone, with the reason noted; without runs its refusal is the error."""
     from cosim import api
-    from cosim.analysis import estimate as es
-    from cosim.analysis import transparency as tr
-    from cosim.analysis import twoport
-    from cosim.analysis.linearize import LinearizationError
-    from cosim.results.records import write_json
 
-    band = args.band
     out = Path(args.out)
     not_a_run_folder(out, "--out")
     for opt, given in (("--from-run", args.from_run), ("--from-env-run", args.from_env_run)):
@@ -118,38 +112,179 @@ def cmd_transparency(args) -> int:
         raise CosimError("--from-env-run: give the operator-excited runs too (--from-run)")
     if args.simulate and args.from_run:
         raise CosimError("--simulate runs the experiments itself: leave out --from-run")
-    for k, path in enumerate(args.scenarios if args.from_run else ()):
-        run_of(Path(args.from_run[k]), path)
-        if args.from_env_run:
-            run_of(Path(args.from_env_run[k]), path)
     results = []
+    refused: list[tuple[str, str]] = []
     names = unique_names(args.scenarios)
     for k, path in enumerate(args.scenarios):
-        sc = api.load(path, args.set, allow_extends=args.allow_extends)
-        dg = api.validate(sc)
+        dg = None
         try:
-            r = tr.analyse(dg, names[k], band)
-        except LinearizationError as e:
-            if not (args.from_run or args.simulate):
-                raise
-            r = tr.without_model(dg, names[k], str(e))
-        run_op = Path(args.from_run[k]) if args.from_run else None
-        run_env = Path(args.from_env_run[k]) if args.from_env_run else None
-        dg_op = dg_env = dg
-        if args.simulate:
-            run_op, run_env, dg_op, dg_env = _simulate(api, sc, out, names[k])
-        if run_op is not None:
-            r.estimate = tr.estimate_from_run(dg_op, run_op, band)
-            _, ezt, eze = r.estimate
-            r.metrics.update(tr.metrics_of(ezt, eze, prefix="run_"))
-            if len(r.freqs):
-                r.metrics.update(tr.agreement(r))
-        if run_op is not None and run_env is not None:
-            est = es.estimate_h(dg_op, run_op, dg_env, run_env, band)
-            r.run_h = est
-            r.twoport.update(twoport.summary(est.freqs[est.kept], est.H[est.kept], "run_"))
-            r.metrics["run_h_points_kept"] = float(est.kept.sum())
-        results.append(r)
+            sc = api.load(path, args.set, allow_extends=args.allow_extends)
+            dg = api.validate(sc)
+            results.append(_transparency_of(api, args, k, path, names[k], sc, dg, out))
+        except CosimError as e:
+            if len(args.scenarios) == 1:  # one scenario: its refusal is the error
+                if isinstance(e, ScenarioError):
+                    raise
+                raise CosimError(refusal(path, dg, e)) from None
+            refused.append((path, refusal(path, dg, e)))
+    if results:
+        _write_transparency(results, out)
+    for _, why in refused:
+        print(terminal_safe(f"refused: {why}"), file=sys.stderr)
+    if refused:
+        print(terminal_safe(f"error: {len(refused)} of {len(args.scenarios)} scenario(s) "
+                            "refused (above); the others' results are written"
+                            if results else "error: every scenario refused (above)"),
+              file=sys.stderr)  # fmt: skip
+        return 1
+    return 0
+
+
+def refusal(path: str, dg, e: Exception) -> str:
+    """``e``'s message beginning with the scenario file, and the line of the block it names
+    (``block 'pc'``) where the diagram knows it."""
+    import re
+
+    msg = str(e)
+    m = re.search(r"block '([^']+)'", msg)
+    loc = None
+    if m and dg is not None and m.group(1) in getattr(dg, "nodes", {}):
+        loc = dg.nodes[m.group(1)].loc
+    if loc is not None and getattr(loc, "line", 0):
+        head = f"{loc.file}:{loc.line}"
+        if Path(str(loc.file)).resolve() != Path(path).resolve():  # the block from an extends
+            head = f"{path}: {head} (via extends)"
+        return msg if msg.startswith(head) else f"{head}: {msg}"
+    if msg.startswith(str(path)) or isinstance(e, ScenarioError):
+        return msg  # a scenario's own problems name their file and line already
+    return f"{path}: {msg}"
+
+
+def _set_notes(args, dg) -> list[str]:
+    """A note for each ``--set BLOCK.initial...`` that the transparency section's ``initial``
+    overrides at the operating point (the section's wins: it is the point analysed)."""
+    spec = dg.scenario.transparency
+    notes = []
+    for item in args.set or []:
+        key = item.partition("=")[0].strip()
+        parts = key.split(".")
+        block = parts[1] if parts[0] == "blocks" and len(parts) > 2 else parts[0]
+        rest = parts[2:] if parts[0] == "blocks" else parts[1:]
+        if spec is not None and rest[:1] == ["initial"] and block in spec.initial:
+            notes.append(
+                f"--set {key}: the operating point takes transparency.initial.{block} "
+                f"({spec.initial[block]}) instead (the section's point wins; to move it, "
+                f"--set transparency.initial.{block}.{'.'.join(rest[1:]) or 'q'}=...)"
+            )
+    return notes
+
+
+def _unstable_note(dg) -> str:
+    """A note where the model's closed loop is unstable at the operating point: its Z_t is a
+    formal frequency response, not one a run can measure."""
+    from cosim.analysis import zwidth as zw
+    from cosim.analysis.linearize import LinearizationError
+    from cosim.analysis.stability import NoStepMap, StabilityError
+
+    try:
+        try:
+            v = zw.evaluate(dg, twoport=False).verdict
+        except NoStepMap:
+            v = zw.evaluate(dg, delay_model="zoh", twoport=False).verdict
+    except (LinearizationError, StabilityError):
+        return ""
+    if v.stable is False:
+        return (
+            f"the model's closed loop is unstable at the operating point ({v.unstable_roots} "
+            f"root(s) right of the axis, {v.method}): its Z_t is a formal frequency response, "
+            "not one a run can measure (a run grows or settles into a limit cycle; see cosim "
+            "stability)"
+        )
+    return ""
+
+
+def _transparency_of(api, args, k: int, path: str, name: str, sc, dg, out: Path):
+    """One scenario's :class:`~cosim.analysis.transparency.Transparency`, runs included."""
+    from cosim.analysis import estimate as es
+    from cosim.analysis import transparency as tr
+    from cosim.analysis import twoport
+    from cosim.analysis.linearize import LinearizationError
+
+    band = args.band
+    run_op = Path(args.from_run[k]) if args.from_run else None
+    run_env = Path(args.from_env_run[k]) if args.from_env_run else None
+    if run_op is not None:
+        same_run(run_op, path, "--from-run")
+        es.check_run(sc, dg, run_op, "operator")
+    if run_env is not None:
+        same_run(run_env, path, "--from-env-run")
+        if run_env.resolve() == run_op.resolve():
+            raise CosimError(
+                f"--from-run and --from-env-run are the same folder ({run_op}): H needs the "
+                "run excited at the operator and the one excited at the environment"
+            )
+        es.check_run(sc, dg, run_env, "environment")
+    try:
+        r = tr.analyse(dg, name, band)
+    except LinearizationError as e:
+        if not (args.from_run or args.simulate):
+            raise
+        r = tr.without_model(dg, name, refusal(path, dg, e))
+    else:
+        note = _unstable_note(dg)
+        if note:
+            r.notes.append(note)
+    r.notes += _set_notes(args, dg)
+    dg_op = dg_env = dg
+    if args.simulate:
+        run_op, run_env, dg_op, dg_env = _simulate(api, sc, out, name)
+    if run_op is not None:
+        r.estimate = tr.estimate_from_run(dg_op, run_op, band, r.notes)
+        _, ezt, eze = r.estimate
+        r.metrics.update(tr.metrics_of(ezt, eze, prefix="run_", notes=r.notes))
+        if len(r.freqs):
+            r.metrics.update(tr.agreement(r))
+    if run_op is not None and run_env is not None:
+        est = es.estimate_h(dg_op, run_op, dg_env, run_env, band, notes=r.notes)
+        r.run_h = est
+        r.twoport.update(twoport.summary(est.freqs[est.kept], est.H[est.kept], "run_"))
+        r.metrics["run_h_points_kept"] = float(est.kept.sum())
+    r.notes = list(dict.fromkeys(r.notes))
+    return r
+
+
+def same_run(run_dir: Path, scenario: str, opt: str) -> None:
+    """``run_dir`` is a run (``run.json``) of ``scenario``, the paths compared resolved: the
+    recorded path resolved from here, or (a run made from another folder) a relative one that
+    the scenario's resolved path ends with; the content is compared by
+    :func:`cosim.analysis.estimate.check_run`."""
+    from cosim.results.rundir import read_run_json
+
+    run = read_run_json(run_dir / "run.json")
+    if run is None or "scenario" not in run:
+        raise CosimError(
+            f"{opt} {run_dir}: not a run folder (no readable run.json); give the --out folder "
+            "of `cosim run`"
+        )
+    recorded = Path(str(run["scenario"]))
+    want = Path(scenario).resolve()
+    if recorded.resolve() == want:
+        return
+    if not recorded.is_absolute() and want.parts[-len(recorded.parts) :] == recorded.parts:
+        return  # made from another folder: the content check decides
+    raise CosimError(
+        f"{opt} {run_dir} is a run of {recorded}, not of {scenario}: give the runs in the "
+        "scenarios' order"
+    )
+
+
+def _write_transparency(results: list, out: Path) -> None:
+    """The files and tables of ``cosim transparency`` for the scenarios analysed."""
+    from cosim.analysis import estimate as es
+    from cosim.analysis import transparency as tr
+    from cosim.analysis import twoport
+    from cosim.results.records import write_json
+
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
@@ -181,7 +316,6 @@ def cmd_transparency(args) -> int:
         for note in r.notes:
             print(terminal_safe(f"note: {r.name}: {note}"))
     print(terminal_safe(f"wrote {out}: {', '.join(written)}"))
-    return 0
 
 
 # -- cosim stability ---------------------------------------------------------------------------
@@ -315,7 +449,8 @@ def _stability_of(api, path: str, args, name: str) -> dict:
     ev = zw.Evaluator(build, delay_model=model)
     here = ev({}, twoport=True)
     if here.verdict.method == "none":  # the model refused at the scenario's own values
-        raise CosimError(f"{path}: no linear model to test: {here.verdict.note}")
+        why = CosimError(f"no linear model to test: {here.verdict.note}")
+        raise CosimError(refusal(path, dg0, why))
     out: dict = {"scenario": path, "delay_model": model, "nominal": here.as_dict()}
     if why:
         out["delay_model_note"] = why
@@ -333,12 +468,8 @@ def _stability_of(api, path: str, args, name: str) -> dict:
                 "a positive value)"
             )
 
-        def at(v: float, twoport: bool = False):
-            return ev({q: v for q in params}, twoport=twoport)
-
-        res = zw.boundaries(
-            _OneParam(at, model), ",".join(params), lo, hi, direction=args.direction
-        )
+        res = zw.boundaries(_OneParam(ev, params), ",".join(params), lo, hi,
+                            direction=args.direction)  # fmt: skip
         out.update({"param": ",".join(params), "current": current[0], **res})
     if args.zwidth is not None:
         import numpy as np
@@ -353,15 +484,25 @@ def _stability_of(api, path: str, args, name: str) -> dict:
 
 
 class _OneParam:
-    """A one-parameter view of an evaluator: ``({param: v}) -> Point`` with ``v`` set on
-    every parameter of the list."""
+    """A one-parameter view of an evaluator: ``({name: v}) -> Point`` with ``v`` set on every
+    parameter of the list (``name`` their comma-joined list)."""
 
-    def __init__(self, at, delay_model: str):
-        self.at, self.delay_model = at, delay_model
+    def __init__(self, ev, params: list[str]):
+        self.ev, self.params = ev, params
+        self.delay_model = ev.delay_model
 
     def __call__(self, values: dict[str, float], twoport: bool = False):
         (v,) = values.values()
-        return self.at(v, twoport)
+        return self.ev({q: v for q in self.params}, twoport)
+
+    @property
+    def no_step_map(self) -> dict[tuple, str]:
+        name = ",".join(self.params)
+        return {((name, dict(k)[self.params[0]]),): why for k, why in self.ev.no_step_map.items()
+                if self.params[0] in dict(k)}  # fmt: skip
+
+    def held(self) -> _OneParam:
+        return _OneParam(self.ev.held(), self.params)
 
 
 def cmd_stability(args) -> int:
@@ -385,8 +526,17 @@ def cmd_stability(args) -> int:
     names = unique_names(args.scenarios)
     entries: dict[str, dict] = {}
     regions = []
+    refused: list[str] = []
     for name, path in zip(names, args.scenarios):
-        entry = _stability_of(api, path, args, name)
+        try:
+            entry = _stability_of(api, path, args, name)
+        except CosimError as e:  # a batch goes on: the refusals are listed at the end
+            if len(names) == 1:
+                if isinstance(e, ScenarioError):
+                    raise
+                raise CosimError(refusal(path, None, e)) from None
+            refused.append(refusal(path, None, e))
+            continue
         if "zwidth_result" in entry:
             z = entry.pop("zwidth_result")
             regions.append(z)
@@ -394,6 +544,7 @@ def cmd_stability(args) -> int:
         entries[name] = entry
         doc = entries[names[0]] if len(names) == 1 else {"scenarios": entries}
         write_json(out / "stability.json", doc)  # after each scenario: an interrupt keeps them
+    names = [n for n in names if n in entries]
     if regions:
         models = {entries[n]["delay_model"] for n in names}
         zw.plot(regions, out / "zwidth.png", models.pop() if len(models) == 1 else "mixed")
@@ -401,7 +552,7 @@ def cmd_stability(args) -> int:
     def num(v) -> str:
         return "none" if v is None else f"{v:.6g}"
 
-    w = max(len(n) for n in names)
+    w = max([len(n) for n in names] + [8])
     # boundary: the model's (delay_model: sampled, the step map a run computes); continuous:
     # the continuous-time loop's (zoh), where the model is the step map
     head = "model  stable  port-passive  two-port-passive  param  current  boundary  "
@@ -410,7 +561,10 @@ def cmd_stability(args) -> int:
     for name in names:
         e = entries[name]
         nom = e["nominal"]
-        cells = [e["delay_model"], str(nom["stable"]), str(nom["port_passive"]),
+        model = e["delay_model"]
+        if e.get("boundary", {}).get("model", model) != model:
+            model += f" (search: {e['boundary']['model']})"
+        cells = [model, str(nom["stable"]), str(nom["port_passive"]),
                  str(nom["twoport_passive"])]  # fmt: skip
         if "boundary" in e:
             cont = e.get("continuous_boundary", {}).get("value", e["boundary"]["value"])
@@ -419,6 +573,8 @@ def cmd_stability(args) -> int:
         print(terminal_safe(f"{name:<{w}}  " + "  ".join(cells)))
         if e.get("delay_model_note"):
             print(terminal_safe(f"  model: {e['delay_model_note']}"))
+        if e.get("boundary", {}).get("model_note"):
+            print(terminal_safe(f"  boundary model: {e['boundary']['model_note']}"))
         if e.get("boundary", {}).get("reading"):
             print(terminal_safe(f"  boundary: {e['boundary']['reading']}"))
         for key in ("boundary", "continuous_boundary", "passivity_boundary"):
@@ -427,5 +583,14 @@ def cmd_stability(args) -> int:
                 print(terminal_safe(f"  {key}: {note}"))
         if nom["note"]:
             print(terminal_safe(f"  nominal: {nom['note']}"))
-    print(terminal_safe(f"wrote {out / 'stability.json'}" + (", zwidth.png" if regions else "")))
+    if entries:
+        print(
+            terminal_safe(f"wrote {out / 'stability.json'}" + (", zwidth.png" if regions else ""))
+        )
+    for why in refused:
+        print(terminal_safe(f"refused: {why}"), file=sys.stderr)
+    if refused:
+        print(f"error: {len(refused)} of {len(args.scenarios)} scenario(s) refused (above)",
+              file=sys.stderr)  # fmt: skip
+        return 1
     return 0

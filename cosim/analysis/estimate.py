@@ -41,6 +41,7 @@ import numpy as np
 from cosim.analysis.linearize import LinearizationError
 from cosim.engine.diagram import Diagram
 from cosim.engine.spec import Scenario
+from cosim.errors import CosimError
 from cosim.scenario.loader import parse
 from cosim.scenario.yamlio import copy_node, ymap
 
@@ -109,33 +110,93 @@ def experiments(sc: Scenario, amplitude: float | None = None) -> tuple[Scenario,
     return sc, parse(raw, sc.path)
 
 
-def _read(dg: Diagram, run_dir: Path, keys) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """(time, {key: (samples, n)}) of the spec's signals from ``run_dir``/signals.csv, within
-    the spec's window."""
-    from cosim.analysis.transparency import _names, spec_of
+def plain_tree(v):
+    """A scenario tree as plain dicts and lists (the file positions dropped), as
+    ``scenario.resolved.yaml`` holds it."""
+    if isinstance(v, dict):
+        return {str(k): plain_tree(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [plain_tree(x) for x in v]
+    return v
 
-    spec = spec_of(dg)
-    path = Path(run_dir) / "signals.csv"
+
+def _first_difference(a, b, at: str = "") -> str | None:
+    """The first key (dotted) where two plain YAML trees differ, None where they are equal."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in list(a) + [k for k in b if k not in a]:
+            if k not in a or k not in b:
+                return f"{at}{k}"
+            d = _first_difference(a[k], b[k], f"{at}{k}.")
+            if d is not None:
+                return d
+        return None
+    if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+        for i, (x, y) in enumerate(zip(a, b)):
+            d = _first_difference(x, y, f"{at}{i}.")
+            if d is not None:
+                return d
+        return None
+    return None if a == b else at.rstrip(".") or "(the whole scenario)"
+
+
+#: keys of a run's scenario that may differ from the scenario analysed (besides the excitation
+#: blocks): what is written and how long it runs, not what the teleoperator is
+FREE_KEYS = ("description", "record", "plots", "metrics", "transparency", "solver.stop",
+             "solver.engine")  # fmt: skip
+
+
+def check_run(sc: Scenario, dg: Diagram, run_dir: Path, side: str) -> None:
+    """Refuse ``run_dir`` as the experiment excited at ``side`` ('operator' or 'environment')
+    of the scenario ``sc`` as analysed (its ``--set`` applied): its ``scenario.resolved.yaml``
+    must equal ``sc`` in everything but the excitation blocks (``transparency.excitation`` and
+    ``environment_excitation``) and :data:`FREE_KEYS` (the first differing key is named), and
+    the side's excitation signal must move within the window (a run excited at the other
+    side, or not at all, is refused)."""
+    import yaml
+
+    from cosim.analysis import transparency as tr
+    from cosim.scenario.yamlio import load_yaml_file
+
+    opt = "--from-run" if side == "operator" else "--from-env-run"
+    spec = tr.spec_of(dg)
     try:
-        with open(path, encoding="utf-8") as f:
-            header = f.readline().strip().split(",")
-        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    except (OSError, ValueError) as e:
-        raise LinearizationError(f"cannot read {path}: {e}") from None
-    col = {c: i for i, c in enumerate(header)}
-    sig = {k: _names(dg, getattr(spec, k)) for k in keys}
-    missing = [s for names in sig.values() for s in names if s not in col]
-    if missing:
+        ran = plain_tree(load_yaml_file(Path(run_dir) / "scenario.resolved.yaml"))
+    except (OSError, CosimError) as e:  # a missing or unreadable file
         raise LinearizationError(
-            f"{path}: the run did not record {', '.join(missing)} (add them to record:)"
+            f"{opt} {run_dir}: cannot read its scenario.resolved.yaml ({e}): give the --out "
+            "folder of `cosim run`"
+        ) from None
+    here = yaml.safe_load(yaml.safe_dump(plain_tree(sc.raw), sort_keys=False))
+    free = {r.block for r in spec.excitation + spec.environment_excitation}
+    for tree in (ran, here):
+        if isinstance(tree, dict):
+            for key in FREE_KEYS:
+                head, _, tail = key.partition(".")
+                node = tree.get(head) if tail else tree
+                if isinstance(node, dict):
+                    node.pop(tail or head, None)
+            for name in free:
+                if isinstance(tree.get("blocks"), dict):
+                    tree["blocks"].pop(name, None)
+    diff = _first_difference(here, ran)
+    if diff is not None:
+        raise LinearizationError(
+            f"{opt} {run_dir}: the run's scenario differs from {sc.path} as analysed (with its "
+            f"--set) at '{diff}': an estimate from it would be of another teleoperator; rerun "
+            "it with the same scenario and --set (only the excitation blocks, record, plots, "
+            "metrics and solver.stop may differ)"
         )
-    t = data[:, 0]
-    if spec.window is not None:
-        keep = (t >= spec.window[0]) & (t <= spec.window[1])
-        data, t = data[keep], t[keep]
-    if len(t) < 64:
-        raise LinearizationError(f"{path}: too few samples in the window for a spectrum")
-    return t, {k: data[:, [col[s] for s in names]] for k, names in sig.items()}
+    key = "excitation" if side == "operator" else "environment_excitation"
+    _, sig = tr.read_window(dg, run_dir, (key,))
+    x = sig[key]
+    moves = np.ptp(x, axis=0) > 1e-9 * (1.0 + np.max(np.abs(x), axis=0))
+    if not moves.all():
+        other = "the environment" if side == "operator" else "the operator"
+        raise LinearizationError(
+            f"{opt} {run_dir}: the run does not excite the {side} side: its {key} "
+            f"({', '.join(str(r) for r in getattr(spec, key))}) is constant in the window; is "
+            f"it the run excited at {other} (swapped), or unexcited? (--simulate runs both)"
+        )
 
 
 def estimate_h(
@@ -145,6 +206,7 @@ def estimate_h(
     run_env: Path,
     band: tuple[float, float] | None = None,
     segments: int = SEGMENTS,
+    notes: list[str] | None = None,
 ) -> RunH:
     """H1 from the operator-excited run ``run_op`` (of ``dg_op``) and the environment-excited
     ``run_env`` (of ``dg_env``), within the band (default the spec's) and window."""
@@ -155,8 +217,10 @@ def estimate_h(
     keys = ("f_h", "v_m", "f_e", "v_s")
     spec = spec_of(dg_op)
     f0, f1 = band or spec.band
-    t1, s1 = _read(dg_op, run_op, ("excitation", *keys))
-    t2, s2 = _read(dg_env, run_env, ("environment_excitation", *keys))
+    from cosim.analysis.transparency import read_window
+
+    t1, s1 = read_window(dg_op, run_op, ("excitation", *keys), notes)
+    t2, s2 = read_window(dg_env, run_env, ("environment_excitation", *keys), notes)
     n_samples = min(len(t1), len(t2))
     fs = 1.0 / float(np.median(np.diff(t1)))
     fs2 = 1.0 / float(np.median(np.diff(t2)))

@@ -287,17 +287,34 @@ def json_of(r: Transparency) -> dict:
     return out
 
 
-def metrics_of(zt: np.ndarray, ze: np.ndarray, prefix: str = "") -> dict[str, float]:
+def metrics_of(
+    zt: np.ndarray, ze: np.ndarray, prefix: str = "", notes: list[str] | None = None
+) -> dict[str, float]:
     """RMS of log10|Z_t/Z_e| and of the phase difference (degrees), per joint, from the
-    diagonals ``zt``, ``ze`` (shape: frequencies, n)."""
+    diagonals ``zt``, ``ze`` (shape: frequencies, n), over the frequencies where both are
+    finite and non-zero. A joint with no such frequency has no metric (absent, not NaN), and
+    ``notes`` says why."""
     out: dict[str, float] = {}
     n = zt.shape[1]
     for i in range(n):
-        ratio = zt[:, i] / ze[:, i]
         with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = zt[:, i] / ze[:, i]
             lg = np.log10(np.abs(ratio))
         ph = np.degrees(np.angle(ratio))
         suffix = "" if n == 1 else f"[{i}]"
+        ok = np.isfinite(lg) & np.isfinite(ph)
+        if not ok.any():
+            if notes is not None:
+                why = (
+                    "no frequency of the band kept: the excitation's power and its coherence "
+                    f"with v_m (>= {MIN_COHERENCE:g}) are too low everywhere in the window "
+                    "(an unstable, saturating or unexcited run?)"
+                    if not len(lg)
+                    else "Z_t or Z_e is zero or not finite at every frequency"
+                )
+                notes.append(f"{prefix}transparency_*{suffix}: not computed: {why}")
+            continue
+        lg, ph = lg[ok], ph[ok]
         out[f"{prefix}transparency_log10_rms{suffix}"] = float(np.sqrt(np.mean(lg * lg)))
         out[f"{prefix}transparency_phase_rms_deg{suffix}"] = float(np.sqrt(np.mean(ph * ph)))
     return out
@@ -330,13 +347,13 @@ def agreement(res: Transparency) -> dict[str, float]:
     return out
 
 
-def estimate_from_run(
-    dg: Diagram, run_dir: Path, band: tuple[float, float] | None = None
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(freqs, Z_t diagonal, Z_e diagonal) estimated from ``run_dir``'s ``signals.csv`` by
-    Welch cross-spectra with the excitation, within the band and the spec's time window."""
-    from scipy.signal import coherence, csd, welch
-
+def read_window(
+    dg: Diagram, run_dir: Path, keys, notes: list[str] | None = None
+) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """(time, {key: (samples, n)}) of the spec's signals from ``run_dir``/signals.csv, within
+    the spec's window. A run that ends inside the window is estimated on the part it has, with
+    a note in ``notes``; one with fewer than 64 samples there is refused, naming the window and
+    the run's time span."""
     spec = spec_of(dg)
     path = Path(run_dir) / "signals.csv"
     try:
@@ -346,34 +363,62 @@ def estimate_from_run(
     except (OSError, ValueError) as e:
         raise LinearizationError(f"cannot read {path}: {e}") from None
     col = {c: i for i, c in enumerate(header)}
-    sig = {k: _names(dg, getattr(spec, k)) for k in ("excitation", "f_h", "v_m", "f_e", "v_s")}
+    sig = {k: _names(dg, getattr(spec, k)) for k in keys}
     missing = [s for names in sig.values() for s in names if s not in col]
     if missing:
         raise LinearizationError(
             f"{path}: the run did not record {', '.join(missing)} (add them to record:)"
         )
     t = data[:, 0]
+    span = f"{t[0]:g} to {t[-1]:g} s" if len(t) else "no samples"
     if spec.window is not None:
-        keep = (t >= spec.window[0]) & (t <= spec.window[1])
+        w0, w1 = spec.window
+        keep = (t >= w0) & (t <= w1)
         data, t = data[keep], t[keep]
+        where = f"the window [{w0:g}, {w1:g}] s (transparency.window; the run spans {span})"
+        if len(t) >= 64 and notes is not None and (t[-1] < w1 - 1e-9 or t[0] > w0 + 1e-9):
+            notes.append(
+                f"{run_dir}: the run ends inside {where}: estimated on [{t[0]:g}, {t[-1]:g}] s "
+                "only (coarser frequency resolution; a longer run, or a narrower window)"
+            )
+    else:
+        where = f"the run ({span})"
     if len(t) < 64:
-        raise LinearizationError(f"{path}: too few samples in the window for a spectrum")
+        raise LinearizationError(
+            f"{path}: too few samples in {where} for a spectrum: {len(t)}, at least 64 needed "
+            "(a longer run, or a transparency.window within it)"
+        )
+    return t, {k: data[:, [col[s] for s in names]] for k, names in sig.items()}
+
+
+def estimate_from_run(
+    dg: Diagram,
+    run_dir: Path,
+    band: tuple[float, float] | None = None,
+    notes: list[str] | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(freqs, Z_t diagonal, Z_e diagonal) estimated from ``run_dir``'s ``signals.csv`` by
+    Welch cross-spectra with the excitation, within the band and the spec's time window."""
+    from scipy.signal import coherence, csd, welch
+
+    spec = spec_of(dg)
+    t, sig = read_window(dg, run_dir, ("excitation", "f_h", "v_m", "f_e", "v_s"), notes)
     fs = 1.0 / float(np.median(np.diff(t)))
     nper = min(len(t), max(256, 2 ** int(math.log2(len(t) / 8))))
     f0, f1 = band or spec.band
-    n = len(sig["f_h"])
+    n = sig["f_h"].shape[1]
     zt, ze = [], []
     freqs = None
     sel = None
     for i in range(n):
-        e = data[:, col[sig["excitation"][i]]]
+        e = sig["excitation"][:, i]
         spectra = {}
         for k in ("f_h", "v_m", "f_e", "v_s"):
-            freqs, s = csd(e, data[:, col[sig[k][i]]], fs=fs, nperseg=nper)
+            freqs, s = csd(e, sig[k][:, i], fs=fs, nperseg=nper)
             spectra[k] = s
         # only where the excitation has power (a chirp: the frequencies it swept within the
         # window; a noise-free run has coherence 1 wherever anything moves) and drives v_m
-        _, coh = coherence(e, data[:, col[sig["v_m"][i]]], fs=fs, nperseg=nper)
+        _, coh = coherence(e, sig["v_m"][:, i], fs=fs, nperseg=nper)
         _, pee = welch(e, fs=fs, nperseg=nper)
         inband = (freqs >= f0) & (freqs <= f1)
         strong = pee >= MIN_EXCITATION * (pee[inband].max() if inband.any() else 0.0)

@@ -111,18 +111,37 @@ def summary(freqs: np.ndarray, H: np.ndarray, prefix: str = "") -> dict[str, flo
     return out
 
 
+ETA_LINTHRESH = 1.0  # twoport.png's eta axis: linear in |eta| < 1, log beyond
+EIG_LINTHRESH = 0.1  # ... and the passivity eigenvalue's: linear in |.| < 0.1
+
+
 def plot(series: list[tuple[str, np.ndarray, np.ndarray]], path) -> None:
-    """``twoport.png``: Llewellyn's eta and the passivity eigenvalue over frequency, one line
-    per scenario and joint (``series``: (label, freqs, H)), with the boundaries eta = 1 and
-    min eig = 0, and the frequencies where absolute stability fails shaded per line."""
+    """``twoport.png``: :func:`figure` written to ``path``."""
     import io
 
+    fig = figure(series)  # first: it picks the Agg backend
+    import matplotlib.pyplot as plt
+
+    from cosim.results.rundir import write_atomic
+
+    buf = io.BytesIO()
+    try:
+        fig.savefig(buf, dpi=110, format="png")
+    finally:
+        plt.close(fig)
+    write_atomic(path, buf.getvalue())
+
+
+def figure(series: list[tuple[str, np.ndarray, np.ndarray]]):
+    """``twoport.png``: Llewellyn's eta and the passivity eigenvalue over frequency, one line
+    per scenario and joint (``series``: (label, freqs, H)), with the boundaries eta = 1 and
+    min eig = 0, and the frequencies where absolute stability fails shaded per line. Both
+    vertical axes are symlog (linear within ``linthresh``, log beyond: :data:`ETA_LINTHRESH`,
+    :data:`EIG_LINTHRESH`), and their labels say so. A matplotlib figure (close it)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from cosim.results.rundir import write_atomic
 
     fig, (ax_eta, ax_eig) = plt.subplots(2, 1, figsize=(8.0, 7.0), sharex=True)
     colors: dict[str, str] = {}  # a scenario's run drawn in its model's colour
@@ -142,25 +161,22 @@ def plot(series: list[tuple[str, np.ndarray, np.ndarray]], path) -> None:
             ax_eig.semilogx(f, c["passivity_min_eig"], color=color, label=name, **style)
     ax_eta.axhline(1.0, color="k", lw=1, ls="--", label="eta = 1 (boundary)")
     ax_eig.axhline(0.0, color="k", lw=1, ls="--", label="0 (lossless)")
-    ax_eta.set_yscale("symlog", linthresh=1.0)
+    ax_eta.set_yscale("symlog", linthresh=ETA_LINTHRESH)
     lo, hi = ax_eta.get_ylim()
     ax_eta.set_ylim(min(lo, -0.2), max(hi, 2.0))  # 0 and 1 both marked on the axis
     ax_eta.set_yticks(sorted({t for t in (-10.0, -1.0, 0.0, 0.5, 1.0, 10.0, 100.0)
                               if min(lo, -0.2) <= t <= max(hi, 2.0)}))  # fmt: skip
     ax_eta.yaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
-    ax_eig.set_yscale("symlog", linthresh=0.1)
+    ax_eig.set_yscale("symlog", linthresh=EIG_LINTHRESH)
     ax_eta.set_title("absolute stability: Llewellyn's eta (>= 1 with Re h11 >= 0, Re h22 <= 0)")
-    ax_eta.set_ylabel("eta (1)")
+    ax_eta.set_ylabel(f"eta (1; symlog axis:\nlinear in |eta| < {ETA_LINTHRESH:g}, log beyond)")
     ax_eig.set_title("passivity: min eig of Herm(diag(1,-1) H) (>= 0: passive)")
-    ax_eig.set_ylabel("min eig (N s/m, 1, m/(N s): mixed units of H)")
+    ax_eig.set_ylabel(
+        f"min eig (mixed units of H; symlog axis:\nlinear in |.| < {EIG_LINTHRESH:g}, log beyond)"
+    )
     ax_eig.set_xlabel("frequency (Hz)")
     for ax in (ax_eta, ax_eig):
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7)
     fig.tight_layout()
-    buf = io.BytesIO()
-    try:
-        fig.savefig(buf, dpi=110, format="png")
-    finally:
-        plt.close(fig)
-    write_atomic(path, buf.getvalue())
+    return fig

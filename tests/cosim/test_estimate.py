@@ -125,3 +125,64 @@ def test_the_run_options_are_checked_before_any_work(extra, pattern, tmp_path, c
     assert main([*argv, "--out", str(tmp_path / "t")]) == 1
     err = capsys.readouterr().err
     assert pattern in err and "Traceback" not in err and not (tmp_path / "t").exists()
+
+
+@pytest.fixture(scope="module")
+def dfr_runs(tmp_path_factory):
+    """Short runs of architectures/dfr (4 s: the window [2, 12] s cut to [2, 4]): excited at
+    the operator, at the environment, with another wall, and too short (1.5 s)."""
+    d = tmp_path_factory.mktemp("dfr_runs")
+    path = SCEN / "architectures" / "dfr.yaml"
+    short = ["solver.stop=4"]
+    sc_op, sc_env = es.experiments(api.load(path, short))
+    for name, sc in (("op", sc_op), ("env", sc_env)):
+        assert api.run(sc, out_dir=d / name, plots=False).status == "complete"
+    for name, sets in (("k300", [*short, "wall.k=300"]), ("short", ["solver.stop=1.5"])):
+        assert api.run(path, out_dir=d / name, plots=False, overrides=sets).status == "complete"
+    return path, d
+
+
+def test_runs_of_the_wrong_experiment_are_refused(dfr_runs, tmp_path, capsys):
+    """The same folder twice, the runs swapped, a run of another wall: each refused with the
+    reason (before any estimate); the right pair is accepted, the window's truncation
+    noted."""
+    path, d = dfr_runs
+    base = ["transparency", str(path), "--out", str(tmp_path / "t")]
+    cases = [
+        (["--from-run", d / "op", "--from-env-run", d / "op"], "the same folder"),
+        (["--from-run", d / "env", "--from-env-run", d / "op"], "does not excite the operator"),
+        (["--from-run", d / "op", "--from-env-run", d / "k300"], "blocks.wall.params.k"),
+        (["--from-run", d / "k300"], "blocks.wall.params.k"),
+    ]
+    for extra, pattern in cases:
+        capsys.readouterr()
+        assert main([*base, *map(str, extra)]) == 1
+        err = capsys.readouterr().err
+        assert pattern in err and err.startswith(f"error: {path}") and "Traceback" not in err
+    assert main([*base, "--from-run", str(d / "op"), "--from-env-run", str(d / "env")]) == 0
+    out = capsys.readouterr().out
+    assert "the run ends inside the window [2, 12] s" in out and "estimated on [2, 4] s" in out
+
+
+@pytest.mark.slow
+def test_a_run_made_from_another_folder_is_the_same_scenario(dfr_runs, tmp_path, monkeypatch):
+    """run.json records the path as typed (relative to where `cosim run` ran): the scenario
+    named by its absolute path elsewhere is the same file, and its content decides."""
+    import shutil
+
+    _, d = dfr_runs
+    (tmp_path / "sub").mkdir()
+    for f in ("dfr.yaml", "base.yaml"):
+        shutil.copy(SCEN / "architectures" / f, tmp_path / "sub" / f)
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "sub/dfr.yaml", "--set", "solver.stop=3", "--out", "r", "--no-plots"]) == 0
+    monkeypatch.chdir(d)
+    argv = ["transparency", str(tmp_path / "sub" / "dfr.yaml"), "--from-run", str(tmp_path / "r")]
+    assert main([*argv, "--out", str(tmp_path / "t")]) == 0
+
+
+def test_a_run_too_short_for_the_window_names_both(dfr_runs):
+    path, d = dfr_runs
+    dg = api.validate(api.load(path))
+    with pytest.raises(es.LinearizationError, match=r"window \[2, 12\] s .*spans 0 to 1.5 s"):
+        tr.estimate_from_run(dg, d / "short")

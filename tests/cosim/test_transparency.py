@@ -170,3 +170,45 @@ def test_the_transparency_section_takes_overrides(tmp_path):
     r = tr.analyse(api.validate(sc), "peb")
     assert r.freqs[0] == pytest.approx(1.0) and r.freqs[-1] == pytest.approx(10.0)
     assert len(r.freqs) == 20
+
+
+def test_a_batch_analyses_what_it_can_and_names_each_refusal(tmp_path, capsys):
+    """base.yaml has no teleoperator (Z_e undefined), pc_100ms a sampled controller from
+    pc_20ms.yaml (extends): both refused, each message beginning with its scenario file (and
+    the block's file:line), after the good one's results are written; exit 1."""
+    delay = ARCH.parent / "delay"
+    out = tmp_path / "t"
+    argv = ["transparency", str(ARCH / "base.yaml"), str(ARCH / "peb.yaml"),
+            str(delay / "pc_100ms.yaml"), "--out", str(out)]  # fmt: skip
+    assert main(argv) == 1
+    printed = capsys.readouterr()
+    err = printed.err
+    assert "unstable" not in printed.out  # peb's loop is stable: no such note
+    assert f"refused: {ARCH / 'base.yaml'}: transparency: Z_e" in err
+    pc = f"refused: {delay / 'pc_100ms.yaml'}: {delay / 'pc_20ms.yaml'}:"
+    assert pc in err and "block 'pc'" in err and "Traceback" not in err
+    assert set(json.loads((out / "transparency.json").read_text())) == {"peb"}
+
+
+def test_a_metric_with_no_frequency_is_absent_with_the_reason(recwarn):
+    notes: list[str] = []
+    empty = np.zeros((0, 1), complex)
+    assert tr.metrics_of(empty, empty, prefix="run_", notes=notes) == {}
+    assert "not computed" in notes[0] and "no frequency of the band kept" in notes[0]
+    assert not [w for w in recwarn if issubclass(w.category, RuntimeWarning)]
+    # a zero Z_e at one frequency is left out of the RMS, not a NaN
+    zt, ze = np.array([[2.0], [5.0]], complex), np.array([[2.0], [0.0]], complex)
+    assert tr.metrics_of(zt, ze) == {"transparency_log10_rms": 0.0,
+                                     "transparency_phase_rms_deg": 0.0}  # fmt: skip
+
+
+def test_an_unstable_loop_and_an_overridden_initial_state_are_noted(tmp_path, capsys):
+    """dfr_100ms with the shipped 3000 N/m wall is unstable (tests/cosim/test_stability.py):
+    its Z_t is noted as a formal response; a --set of an initial state that
+    transparency.initial overrides is noted, not silently dropped."""
+    delay = ARCH.parent / "delay"
+    argv = ["transparency", str(delay / "dfr_100ms.yaml"), "--set", "slave.initial.q=0.0"]
+    assert main([*argv, "--out", str(tmp_path / "t")]) == 0
+    out = capsys.readouterr().out
+    assert "closed loop is unstable at the operating point" in out
+    assert "--set slave.initial.q: the operating point takes transparency.initial.slave" in out

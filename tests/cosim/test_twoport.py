@@ -162,3 +162,14 @@ def test_the_csv_columns_are_the_formulas_of_its_own_h(tmp_path):
         ok = h["h11"].real >= -1e-9 * scale and h["h22"].real <= 1e-9 * scale and eta >= 1 - 1e-9
         assert row["absolutely_stable"] == str(int(ok))
     assert (out / "twoport.png").stat().st_size > 10_000
+
+
+def test_the_plot_says_its_axes_are_symlog():
+    import matplotlib.pyplot as plt
+
+    fig = twoport.figure([("x", W / (2 * math.pi), stack(1.0 + 0 * W, 0 * W, 0 * W, -1.0 + 0 * W))])
+    try:
+        for ax in fig.axes:
+            assert ax.get_yscale() == "symlog" and "symlog" in ax.get_ylabel()
+    finally:
+        plt.close(fig)
