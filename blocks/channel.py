@@ -29,16 +29,29 @@ lost with probability ``loss_good`` / ``loss_bad`` in each state), from a counte
 generator (``seed``, packet index): a seed gives the same pattern in every engine.
 
 State (so the master can hold it, and every engine runs it): the next packet index, the last
-packet read, the loss chain's state, the held value, and a ring of ``buffer`` packets in
-flight (index, send time, arrival time, value). More than ``buffer`` packets in flight is an
-error that says so.
+packet read (kept only where packets can overtake each other: with jitter or an input delay),
+the loss chain's state, the held value, and a shift register of the ``buffer`` packets sent
+last, newest first, each its arrival time (``fractional: interpolate``: its send time) and its
+value. More than ``buffer`` packets in flight is an error that says so.
+
+The register, not a ring indexed by the packet number, so that the compiled engine traces the
+channel (no indexing by a value): each step moves ``buffer`` slots and the receiver selects
+among them, ``O(buffer)`` operations per step (``benchmarks/bench_delay.py`` measures them).
+Without jitter or an input delay the arrival times grow with the packet index, so the newest
+packet arrived is the first arrived slot and no read index is needed; with them a slot counts
+only if its packet is newer than the last one read (out of order: dropped). Every slot is
+compared and selected (``a if c else b``, one code path for floats and the tracer), oldest
+first, so the newest arrived packet is the one kept.
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 from blocks.discrete import splitmix64, standard_normal
 from cosim.engine.block import DiscreteBlock, Param, Params, Port, State
 from cosim.engine.registry import register
+from cosim.engine.symbolic import apply, select
 
 _MASK64 = (1 << 64) - 1
 _TWO_POW_M53 = 2.0**-53
@@ -53,6 +66,39 @@ def uniform(seed: int, index: int, stream: int) -> float:
     """A uniform sample on [0, 1) determined by ``(seed, index, stream)``."""
     h = splitmix64(splitmix64(splitmix64(seed & _MASK64) ^ (index & _MASK64)) ^ stream)
     return (h >> 11) * _TWO_POW_M53
+
+
+def packet_uniform(seed_hash: int, k: float, stream: int) -> float:
+    """:func:`uniform` of packet ``k`` (a float counter): the draw the compiled engine calls
+    (C: ``c_packet_uniform``, the same 64-bit integer operations)."""
+    return uniform(seed_hash, int(k), stream)
+
+
+def packet_normal(seed_hash: int, k: float, element: int) -> float:
+    """:func:`blocks.discrete.standard_normal` of packet ``k`` (C: ``c_packet_normal``)."""
+    return standard_normal(seed_hash, int(k), element)
+
+
+def packets_in_flight(full: Any, old: float, buffer: float) -> float:
+    """0.0, or (``full`` true: packet ``old`` leaves the register before it arrived) the
+    error that the buffer is too small (C: ``c_in_flight``)."""
+    if full:
+        N = int(buffer)
+        raise ValueError(
+            f"more than {N} packets in flight (packet {int(old)} not yet arrived when "
+            f"packet {int(old) + N} is sent): raise the channel's buffer"
+        )
+    return 0.0
+
+
+def _larger(a: Any, b: Any) -> Any:
+    """Python's ``max(a, b)`` (``a`` unless ``b > a``: its NaN and signed zeros), traced."""
+    return select(b > a, b, a)
+
+
+def _above(t: Any) -> Any:
+    """``t + 1e-9 max(1, |t|)`` (s): the latest arrival time seen at ``t``."""
+    return t + 1e-9 * _larger(1.0, abs(t))
 
 
 @register("channel")
@@ -105,13 +151,16 @@ class Channel(DiscreteBlock):
         passthrough = (
             p.delay == 0.0 and p.jitter == 0.0 and p.loss_model == "none" and not p.delay_input
         )
-        slot = 3 + p.n
+        slot = 1 + p.n  # arrival (interpolate: send) time, value
         return (
             p.replace(
                 passthrough=passthrough,
                 slot=slot,
                 n_state=HEAD + p.n + (0 if passthrough else p.buffer) * slot,
                 seed_hash=p.seed & _MASK64,
+                # structure, not numbers: what the generated code branches on
+                jittered=p.jitter > 0.0,
+                monotone=not (p.jitter > 0.0 or p.delay_input),
             ),
             problems,
         )
@@ -125,55 +174,63 @@ class Channel(DiscreteBlock):
         self.outputs = (Port("y", "n", "the signal received", feedthrough=ft),)
         return []
 
-    def traceable(self, p: Params) -> bool:
-        """A direct connection traces; the packet ring (data-dependent indexing) is called."""
-        return p.passthrough
-
     def default_initial(self, s, p):
         x = [0.0] * p.n_state
         x[1] = -1.0  # nothing read yet
         x[HEAD : HEAD + p.n] = list(p.initial)
-        for i in range(0 if p.passthrough else p.buffer):  # empty: index -1, never arriving
-            base = HEAD + p.n + i * p.slot
-            x[base] = -1.0
-            x[base + 2] = NEVER
+        for j in range(0 if p.passthrough else p.buffer):  # empty: never arriving
+            x[HEAD + p.n + j * p.slot] = NEVER
         return x
 
     # -- the receiver ------------------------------------------------------------------------
-    def _newest(self, t: float, x, p: Params) -> tuple[float, list[float]]:
-        """(index, value) of the newest packet arrived by ``t``, or the held one."""
-        n, slot, N = p.n, p.slot, p.buffer
-        last = x[1]
-        k_next = int(x[0])
-        ring = HEAD + n
-        tol = 1e-9 * max(1.0, abs(t))
-        for k in range(k_next - 1, max(int(last), k_next - N - 1), -1):  # newest first
-            base = ring + (k % N) * slot
-            if x[base] == k and x[base + 2] <= t + tol:
-                return float(k), list(x[base + 3 : base + 3 + n])
-        return last, list(x[HEAD : HEAD + n])
+    def _arrival(self, x, b: int, p: Params) -> Any:
+        """The arrival time (s) of the packet in the slot at ``b``."""
+        return x[b] + p.delay if p.fractional == "interpolate" else x[b]
 
-    def _interpolated(self, t: float, x, p: Params) -> list[float]:
-        """``u(t - delay)`` from the samples sent, linear between the two around it."""
+    def _newest(self, t: Any, x, p: Params) -> tuple[Any, list[Any]]:
+        """(index, value) of the newest packet arrived by ``t`` (s) and not older than the
+        last one read, or (``x[1]``, the held value): every slot compared, oldest first, the
+        newest arrived selected (one code path for floats and the tracer)."""
         n, slot, N = p.n, p.slot, p.buffer
-        k_next = int(x[0])
+        ring = HEAD + n
+        seen = _above(t)
+        last = x[1]
+        held = list(x[HEAD : HEAD + n])
+        for j in range(N - 1, -1, -1):
+            b = ring + j * slot
+            got = self._arrival(x, b, p) <= seen
+            if not p.monotone:  # packets overtake each other: only one newer than the last
+                idx = x[0] - float(j + 1)
+                got = select(got, idx > last, got)
+                last = select(got, idx, last)
+            held = [select(got, v, w) for v, w in zip(x[b + 1 : b + 1 + n], held)]
+        return last, held
+
+    def _interpolated(self, t: Any, x, p: Params) -> list[Any]:
+        """``u(t - delay)`` from the samples sent, linear between the two around it: the
+        newest sample sent by ``t - delay`` and the one after it, selected oldest first, then
+        one division."""
+        n, slot, N = p.n, p.slot, p.buffer
         ring = HEAD + n
         target = t - p.delay
-        later = None
-        for k in range(k_next - 1, max(-1, k_next - N - 1), -1):
-            base = ring + (k % N) * slot
-            if x[base] != k:
-                break
-            s = x[base + 1]
-            vals = x[base + 3 : base + 3 + n]
-            if s <= target + 1e-9 * max(1.0, abs(target)):
-                if later is None:  # the newest sample is older than t - delay: hold it
-                    return list(vals)
-                s1, v1 = later
-                w = (target - s) / (s1 - s)
-                return [a + w * (b - a) for a, b in zip(vals, v1)]
-            later = (s, vals)
-        return list(x[HEAD : HEAD + n])  # t - delay before the first sample
+        seen = _above(target)
+        held = list(x[HEAD : HEAD + n])  # t - delay before the first sample
+        s, s1, lo, hi, pair = 0.0, 1.0, held, held, 0.0
+        for j in range(N - 1, 0, -1):
+            b = ring + j * slot
+            got = x[b] <= seen
+            s, s1 = select(got, x[b], s), select(got, x[b - slot], s1)
+            lo = [select(got, v, w) for v, w in zip(x[b + 1 : b + 1 + n], lo)]
+            hi = [select(got, v, w) for v, w in zip(x[b - slot + 1 : b - slot + 1 + n], hi)]
+            pair = select(got, 1.0, pair)
+        newest = x[ring] <= seen  # the newest sample is older than t - delay: hold it
+        use = select(newest, 0.0, pair)
+        w = (target - s) / select(use > 0.5, s1 - s, 1.0)
+        mixed = [a + w * (c - a) for a, c in zip(lo, hi)]
+        return [
+            select(newest, v, select(use > 0.5, m, h))
+            for v, m, h in zip(x[ring + 1 : ring + 1 + n], mixed, held)
+        ]
 
     def output(self, t, x, u, p):
         if p.passthrough:
@@ -187,36 +244,41 @@ class Channel(DiscreteBlock):
         if p.passthrough:
             return x
         n, slot, N = p.n, p.slot, p.buffer
-        x = list(x)
+        ring = HEAD + n
         last, held = self._newest(t, x, p)  # what the receiver holds from now on
-        x[1] = last
-        x[HEAD : HEAD + n] = held
-        k = int(x[0])
-        d = max(0.0, u[1][0]) if p.delay_input else p.delay
-        if p.jitter > 0.0:
+        k = x[0]
+        d = _larger(0.0, u[1][0]) if p.delay_input else p.delay
+        if p.jittered:
             if p.jitter_distribution == "uniform":
-                d += p.jitter * uniform(p.seed_hash, k, 3)
+                d = d + p.jitter * apply(packet_uniform, p.seed_hash, k, 3)
             else:
-                d += p.jitter * abs(standard_normal(p.seed_hash, k, 0))
-        lost = False
+                d = d + p.jitter * abs(apply(packet_normal, p.seed_hash, k, 0))
+        lost: Any = False
+        bad = x[2]
         if p.loss_model == "bernoulli":
-            lost = uniform(p.seed_hash, k, 1) < p.loss
+            lost = apply(packet_uniform, p.seed_hash, k, 1) < p.loss
         elif p.loss_model == "gilbert_elliott":
-            bad = x[2] != 0.0
-            flip = uniform(p.seed_hash, k, 2) < (p.p_bg if bad else p.p_gb)
-            bad = bad != flip
-            x[2] = 1.0 if bad else 0.0
-            lost = uniform(p.seed_hash, k, 1) < (p.loss_bad if bad else p.loss_good)
-        base = HEAD + n + (k % N) * slot
-        old = x[base]
-        if old > last and x[base + 2] < NEVER:
-            raise ValueError(
-                f"more than {N} packets in flight (packet {int(old)} not yet arrived when "
-                f"packet {k} is sent): raise the channel's buffer"
+            now = select(x[2] > 0.0, 1.0, select(x[2] < 0.0, 1.0, 0.0))  # x[2] != 0 (finite)
+            flip = apply(packet_uniform, p.seed_hash, k, 2) < select(now > 0.5, p.p_bg, p.p_gb)
+            bad = select(flip, 1.0 - now, now)  # bad != flip
+            lost = apply(packet_uniform, p.seed_hash, k, 1) < select(
+                bad > 0.5, p.loss_bad, p.loss_good
             )
-        x[base] = float(k)
-        x[base + 1] = t
-        x[base + 2] = NEVER if lost else t + d
-        x[base + 3 : base + 3 + n] = list(u[0])
-        x[0] = float(k + 1)
-        return x
+        # the packet leaving the register: an error if it has not arrived (and is not lost)
+        b = ring + (N - 1) * slot
+        a_old = self._arrival(x, b, p)
+        if p.monotone:  # not arrived by t means not read
+            late = a_old > _above(t)
+        else:
+            late = (k - float(N)) > last
+        apply(packets_in_flight, select(late, a_old < NEVER, late), k - float(N), float(N))
+        key = t if p.fractional == "interpolate" else select(lost, NEVER, t + d)  # send, arrival
+        return [
+            k + 1.0,
+            last,
+            bad,
+            *held,
+            key,
+            *u[0],
+            *x[ring : ring + (N - 1) * slot],
+        ]

@@ -26,8 +26,10 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from blocks.channel import packet_normal, packet_uniform, packets_in_flight
 from blocks.discrete import noise_values, sample_index
 from cosim.compiled import fmu_code, me_code
+from cosim.compiled.c_header import HEADER
 from cosim.engine.block import only_instant
 from cosim.engine.realtime import C_SOURCE as PACING_C
 
@@ -43,124 +45,16 @@ BIG_INT = 2**31
 
 
 class NotTranslatable(Exception):
-    """The generated code uses something C does not compute identically."""
+    """The generated code uses something C does not compute identically.
 
+    ``owner``: the (block, phase) of the statement at fault, where one is (the generator
+    then names the block in ``run.json``'s ``engine_note``); ``method``: that statement
+    calls the block's method (the block was not traced)."""
 
-HEADER = r"""
-#include <math.h>
-#include <stdint.h>
-#include <string.h>
-
-/* per thread: runs of one library in several threads do not share their failure */
-static __thread int err_kind;
-static __thread long err_id;
-static __thread double err_args[4];
-
-static double py_div(double a, double b, long id) {
-    if (b == 0.0) { err_kind = 1; err_id = id; err_args[0] = a; err_args[1] = b; return 0.0; }
-    return a / b;
-}
-#define PY_MATH1(name, fn, bad)                                              \
-    static double name(double x, long id) {                                  \
-        if (bad) { err_kind = 1; err_id = id; err_args[0] = x; return 0.0; } \
-        return fn(x);                                                        \
-    }
-PY_MATH1(py_sin, sin, isinf(x))
-PY_MATH1(py_cos, cos, isinf(x))
-PY_MATH1(py_tan, tan, isinf(x))
-static double py_max2(double a, double b) { return b > a ? b : a; }
-
-/* blocks.discrete.sample_index */
-static double c_sample_index(double t, double ts, double k_last, long id) {
-    if (ts > 0.0) {
-        double q = t / ts;
-        if (!isfinite(q)) { err_kind = 1; err_id = id; err_args[0] = t; err_args[1] = ts;
-                            err_args[2] = k_last; return 0.0; }
-        return nearbyint(q) + 0.0; /* round() gives an int: never -0 */
-    }
-    if (!isfinite(k_last)) { err_kind = 1; err_id = id; err_args[0] = t; err_args[1] = ts;
-                             err_args[2] = k_last; return 0.0; }
-    return (double)((int64_t)k_last + 1);
-}
-
-/* cosim.engine.block.only_instant */
-static double c_only_instant(double t, double h, double ts, long id) {
-    double eps = 1e-9 * (ts > h ? ts : h);
-    double q = (t - eps) / ts;
-    double end = t + h - eps;
-    double k0 = isfinite(q) ? ceil(q) + 0.0 : NAN; /* + 0.0: Python's int has no -0 */
-    if (!(isfinite(q) && k0 * ts < end && end <= (k0 + 1) * ts)) {
-        err_kind = 1; err_id = id; err_args[0] = t; err_args[1] = h; err_args[2] = ts;
-        return 0.0;
-    }
-    return k0 * ts;
-}
-
-/* blocks.discrete.noise_values */
-static void c_noise_values(uint64_t seed_hash, double k, const double *mean,
-                           const double *sigma, int n, double *out, long id) {
-    if (!isfinite(k)) { err_kind = 1; err_id = id; err_args[0] = k; return; }
-    uint64_t z = (seed_hash ^ (uint64_t)(int64_t)k) + 0x9E3779B97F4A7C15ULL;
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-    uint64_t hk = z ^ (z >> 31);
-    for (int i = 0; i < n; i++) {
-        z = (hk ^ (uint64_t)i) + 0x9E3779B97F4A7C15ULL;
-        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-        z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-        uint64_t h = z ^ (z >> 31);
-        z = h + 0x9E3779B97F4A7C15ULL;
-        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-        z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-        double u1 = (double)((h >> 11) + 1) * 0x1p-53;
-        double u2 = (double)((z ^ (z >> 31)) >> 11) * 0x1p-53;
-        double w = sqrt(-2.0 * log(u1)) * cos(TWO_PI * u2);
-        out[i] = mean[i] + sigma[i] * w;
-    }
-}
-
-/* cosim.engine.linalg.solve_inverse: Gauss-Jordan with partial pivoting, the same operations;
-   cols[j][i] is J[i][j]. Returns 1 if singular. */
-static int c_inverse(int n, const double *cols, double *Ji) {
-    double A[16][32];
-    double scale = 0.0;
-    int first = 1;
-    for (int i = 0; i < n; i++)
-        for (int j = 0; j < n; j++) {
-            double v = fabs(cols[j * n + i]);
-            if (first || v > scale) { scale = v; first = 0; }
-        }
-    if (scale == 0.0) scale = 1.0;
-    for (int i = 0; i < n; i++)
-        for (int j = 0; j < 2 * n; j++)
-            A[i][j] = j < n ? cols[j * n + i] : (j - n == i ? 1.0 : 0.0);
-    for (int c = 0; c < n; c++) {
-        int p = c;
-        double best = fabs(A[c][c]);
-        for (int r = c + 1; r < n; r++) {
-            double v = fabs(A[r][c]);
-            if (v > best) { best = v; p = r; }
-        }
-        if (fabs(A[p][c]) <= 1e-14 * scale) return 1;
-        if (p != c)
-            for (int j = 0; j < 2 * n; j++) { double s = A[c][j]; A[c][j] = A[p][j]; A[p][j] = s; }
-        double piv = A[c][c];
-        for (int j = 0; j < 2 * n; j++) A[c][j] = A[c][j] / piv;
-        for (int r = 0; r < n; r++) {
-            if (r != c && A[r][c] != 0.0) {
-                double f = A[r][c];
-                for (int j = 0; j < 2 * n; j++) A[r][j] = A[r][j] - f * A[c][j];
-            }
-        }
-    }
-    for (int i = 0; i < n; i++)
-        for (int j = 0; j < n; j++) Ji[i * n + j] = A[i][n + j];
-    return 0;
-}
-"""
-
-# Python's pi, as Python prints it (the C literal then holds the same double)
-HEADER = HEADER.replace("TWO_PI", f"(2.0 * {math.pi!r})")
+    def __init__(self, message: str, owner: tuple[str, str] | None = None, method: bool = False):
+        super().__init__(message)
+        self.owner = owner
+        self.method = method
 
 
 # Python functions C computes identically (the same libm), by identity: a user's own "tanh"
@@ -173,7 +67,35 @@ def _divide(a: float, b: float) -> float:
     return a / b
 
 
-_FALLIBLE = ("py_div(", "py_sin(", "py_cos(", "py_tan(", "c_sample_index(", "c_only_instant(")
+def _power(a: float, b: float) -> float:
+    return a**b
+
+
+_FALLIBLE = (
+    "py_div(",
+    "py_pow(",
+    "py_sin(",
+    "py_cos(",
+    "py_tan(",
+    "c_sample_index(",
+    "c_only_instant(",
+    "c_packet_uniform(",
+    "c_packet_normal(",
+    "c_in_flight(",
+)
+
+
+def repeat_draw(k: float) -> int:
+    """What a packet's draw does with its counter ``k`` that can raise: ``int(k)``."""
+    return int(k)
+
+
+#: the channel's helpers in C: (C function, the Python that repeats a failure, its arguments)
+_C_HELPERS = {
+    id(packet_uniform): ("c_packet_uniform", repeat_draw, 1),
+    id(packet_normal): ("c_packet_normal", repeat_draw, 1),
+    id(packets_in_flight): ("c_in_flight", packets_in_flight, 3),
+}
 
 
 def _is_long(name: str) -> bool:
@@ -236,14 +158,14 @@ class _Translator:
                 # every float a run-time constant: a parameter's value, an initial state, the
                 # step, a tolerance; KD[i] holds the literal's double (its sign bit too)
                 return f"KD[{self._constant(self.kd, v)}]"
-            raise NotTranslatable(f"constant {v!r}")
+            raise NotTranslatable(f"the constant {v!r}")
         if isinstance(node, ast.Name):
             if node.id == "_inf":
                 return "INFINITY"
             if node.id == "_nan":
                 return "NAN"
             if node.id in self.glb and node.id not in self.names:
-                raise NotTranslatable(f"global {node.id}")
+                raise NotTranslatable(f"the Python global {node.id}")
             self.names.add(node.id)
             return node.id
         if isinstance(node, ast.BinOp):
@@ -258,16 +180,20 @@ class _Translator:
                 if owned is None:
                     return f"({a} / {b})"
                 return f"py_div({a}, {b}, {self.op_id(owned, _divide, 2)}L)"
+            if isinstance(node.op, ast.Pow):
+                if owned is None:
+                    raise NotTranslatable("a power outside a block's code")
+                return f"py_pow({a}, {b}, {self.op_id(owned, _power, 2)}L)"
             if isinstance(node.op, ast.Mod) and self._is_int_expr(node):
                 return f"({a} % {b})"
-            raise NotTranslatable(f"operator {type(node.op).__name__}")
+            raise NotTranslatable(f"the operator {type(node.op).__name__}")
         if isinstance(node, ast.UnaryOp):
             a = e(node.operand, owned)
             if isinstance(node.op, ast.USub):
                 return f"(-{a})"
             if isinstance(node.op, ast.Not):
                 return f"(!{a})"
-            raise NotTranslatable("unary operator")
+            raise NotTranslatable("a unary operator")
         if isinstance(node, ast.BoolOp):
             op = " && " if isinstance(node.op, ast.And) else " || "
             return "(" + op.join(e(v, owned) for v in node.values) + ")"
@@ -276,17 +202,19 @@ class _Translator:
                    ast.NotEq: "!="}  # fmt: skip
             op = ops.get(type(node.ops[0]))
             if op is None:
-                raise NotTranslatable("comparison")
+                raise NotTranslatable("a chained comparison")
             return f"({e(node.left, owned)} {op} {e(node.comparators[0], owned)})"
         if isinstance(node, ast.IfExp):
             return f"({e(node.test, owned)} ? {e(node.body, owned)} : {e(node.orelse, owned)})"
         if isinstance(node, ast.Subscript) and isinstance(node.value, ast.Name):
             if node.value.id not in self.arrays:
-                raise NotTranslatable("subscript")
+                raise NotTranslatable("a subscript")
             return f"{node.value.id}[{e(node.slice, owned)}]"
         if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and not node.keywords:
             return self.call(node, owned)
-        raise NotTranslatable(f"expression {ast.dump(node)[:60]}")
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute):
+            raise NotTranslatable(f"a call of the Python method {node.func.attr}()", method=True)
+        raise NotTranslatable(f"a Python {type(node).__name__.lower()} expression")
 
     @staticmethod
     def _constant(values: list, v) -> int:
@@ -329,10 +257,15 @@ class _Translator:
         if fn is sample_index and owned is not None:
             a = ", ".join(self.expr(x, owned) for x in args)
             return f"c_sample_index({a}, {self.op_id(owned, sample_index, 3)}L)"
+        helper = _C_HELPERS.get(id(fn)) if fn is not None else None
+        if helper is not None and owned is not None:
+            cname, again, nargs = helper
+            a = ", ".join(self.expr(x, owned) for x in args)
+            return f"{cname}({a}, {self.op_id(owned, again, nargs)}L)"
         if fn is only_instant and owned is not None:
             a = ", ".join(self.expr(x, owned) for x in args)
             return f"c_only_instant({a}, {self.op_id(owned, only_instant, 3)}L)"
-        raise NotTranslatable(f"call {name}")
+        raise NotTranslatable(f"a call of the Python function {name}()")
 
     # -- statements ---------------------------------------------------------------------------
     def emit(self, text: str, depth: int) -> None:
@@ -370,6 +303,14 @@ class _Translator:
         self.emit("goto fail;", depth)
 
     def stmt(self, st: ast.stmt, depth: int) -> None:
+        try:
+            self._stmt(st, depth)
+        except NotTranslatable as e:
+            if e.owner is None:  # the innermost statement that a block owns names it
+                e.owner = self.owners.get(getattr(st, "lineno", -1))
+            raise
+
+    def _stmt(self, st: ast.stmt, depth: int) -> None:
         E = self.emit
         own = self.owned(st)
         if isinstance(st, ast.Assign) and len(st.targets) == 1:
@@ -432,7 +373,7 @@ class _Translator:
             if isinstance(tgt, ast.Tuple):
                 vals = self._tuple_parts(val)
                 if len(vals) != len(tgt.elts):
-                    raise NotTranslatable("tuple assignment")
+                    raise NotTranslatable("a tuple assignment")
                 temps = []
                 for v in vals:
                     self.tmp += 1
@@ -450,7 +391,7 @@ class _Translator:
                 if own is not None and any(f in self.lines[-1] for f in _FALLIBLE):
                     E("if (err_kind) goto fail;", depth)
                 return
-            raise NotTranslatable("assignment")
+            raise NotTranslatable("an assignment")
         if isinstance(st, ast.Assign):  # a = b = c = 0.0
             v = self.expr(st.value, own)
             for tg in st.targets:
@@ -504,7 +445,7 @@ class _Translator:
             if name == "_loop_singular":
                 self.fail(ERR_LOOP_SINGULAR, list(c.args), depth)
                 return
-            raise NotTranslatable(f"call {name}")
+            raise NotTranslatable(f"a call of {name}()")
         if isinstance(st, ast.If):
             test = st.test
             text = ast.unparse(test)
@@ -558,7 +499,7 @@ class _Translator:
         if isinstance(st, ast.Continue):
             E("continue;", depth)
             return
-        raise NotTranslatable(f"statement {type(st).__name__}")
+        raise NotTranslatable(f"a Python {type(st).__name__} statement")
 
 
 def translate(source: str, glb: dict, owners: dict, ncol: int, loop_sizes: dict) -> tuple:

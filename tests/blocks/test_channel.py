@@ -46,8 +46,8 @@ solver: {{step: {H}, stop: 1.0, algorithm: {algorithm}}}
     ref = np.frombuffer(runs["interpreted"][1].data)
     for engine in ("python", "compiled"):
         assert same_bits(ref, np.frombuffer(runs[engine][1].data)), engine
-    # the packet ring (2000+ states) is called from generated code, not interpreted
-    assert runs["compiled"][0].engine_used == "python", runs["compiled"][0].engine_note
+    # the packet register (3000 states) is traced: the run is C
+    assert runs["compiled"][0].engine_used == "c", runs["compiled"][0].engine_note
     res = api.run(scenario(text))
     u, y = res["mon.y[0]"], res["ch.y[0]"]
     assert np.array_equal(y[steps:], u[:-steps]) and np.all(y[:steps] == -4.0)

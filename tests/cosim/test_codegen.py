@@ -71,19 +71,12 @@ def test_every_shipped_scenario_compiles_to_the_interpreters_bits(path, quick):
         a, b = np.frombuffer(ri.data), np.frombuffer(rc.data)
         assert a.shape == b.shape and np.array_equal(a.view(np.int64), b.view(np.int64)), engine
         assert ri.loop_stats == rc.loop_stats
-    # every block is inlined except the FMUs and the packet channels (their ring of packets
-    # is indexed by data), which are called; C makes the FMUs' calls itself
-    # (cosim.compiled.fmu_code), not a channel's
-    called = {
-        n
-        for n, nd in mc.dg.nodes.items()
-        if nd.block.type_name == "fmu"
-        or (nd.block.type_name == "channel" and not nd.params.passthrough)
-    }
+    # every block is inlined except the FMUs, which are called; C makes the FMUs' calls
+    # itself (cosim.compiled.fmu_code); the packet channels are traced (their shift register)
+    called = {n for n, nd in mc.dg.nodes.items() if nd.block.type_name == "fmu"}
     assert {c.split(".")[0] for c in mc.compiled.called} == called
     assert runs["python"][0].engine_used == "python"
-    channels = {n for n in called if mc.dg.nodes[n].block.type_name == "channel"}
-    assert mc.engine_used == ("python" if channels else "c"), mc.engine_note
+    assert mc.engine_used == "c", mc.engine_note
 
 
 def test_the_loops_invariant_work_is_hoisted_out_of_the_iteration():
