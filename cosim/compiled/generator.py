@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from cosim.compiled import fmu_code, me_code
-from cosim.compiled.loop_code import emit_loop
+from cosim.compiled.loop_code import emit_loop, emit_loop_state_load, emit_loop_state_store
 from cosim.compiled.program import IDENT_RE, Program, Stmt
 from cosim.compiled.reuse import keep, lookup, structure_key, symbolic_params
 from cosim.compiled.rk4_code import emit_monolithic_step
@@ -95,6 +95,7 @@ class Generator:
         self.P = Program()
         self.traced: set[str] = set()
         self.called: set[str] = set()
+        self.untraced: dict[str, str] = {}  # "block.output" -> why it is not traced
         dg = master.dg
         bidx = {n: i for i, n in enumerate(c.names)}
         self.in_sizes = [[len(u) for u in c.U[b]] for b in range(len(c.names))]
@@ -129,6 +130,7 @@ class Generator:
         self.psym, self.slots = symbolic_params(c.blocks, c.params, self.P)
         self.concrete: set[int] = set()
         self._t1_from = 0  # P.undo's entries from here on may name the stage time t1
+        self.t1_text = ""  # what t1 holds where the code is now (rk4_code)
 
     # -- small helpers ------------------------------------------------------------------------
     def sym(self, name: str, region: int = 0) -> Sym:
@@ -180,8 +182,9 @@ class Generator:
             vals = fn()
             if not valid(vals):
                 raise TracingError(f"{what} of the wrong shape")
-        except Exception:
+        except Exception as e:
             P.rollback(mark)
+            self.untraced[f"{name}.{what}"] = str(e) or type(e).__name__
             return None
         self.traced.add(f"{name}.{what}")
         return vals
@@ -321,6 +324,61 @@ class Generator:
         P.line(f"if len(_chunks) >= {self.flush_rows}:")
         P.line("_flush()", P.indent + 1)
 
+    def c_note(self, e) -> str:
+        """Why the run is generated Python, not C, in one sentence naming the block (a
+        :class:`cosim.compiled.c_translate.NotTranslatable` ``e``)."""
+        if e.owner is None:
+            return str(e)
+        name, phase = e.owner
+        b = self.c.names.index(name) if name in self.c.names else None
+        kind = (
+            ""
+            if b is None
+            else f" ({self.c.blocks[b].type_name or type(self.c.blocks[b]).__name__})"
+        )
+        if e.method:
+            what = "output" if phase == "output" else "step"
+            why = self.untraced.get(f"{name}.{what}") or self.untraced.get(f"{name}.derivative")
+            why = why or "its code is not traced"
+            return f"block '{name}'{kind}: its {what} runs as a Python method, not traced: {why}"
+        return f"block '{name}'{kind}, {phase}: {e} has no C form"
+
+    def _sum(self, terms: list[str], var: str) -> str:
+        """``terms`` added left to right, as text; a long sum in chunks of CHUNK terms into
+        ``var`` (a chain of thousands nests too deep for compile())."""
+        if len(terms) <= CHUNK:
+            return " + ".join(terms)
+        L = self.P.line
+        L(f"{var} = {' + '.join(terms[:CHUNK])}")
+        for a in range(CHUNK, len(terms), CHUNK):
+            L(f"{var} = {' + '.join([var, *terms[a : a + CHUNK]])}")
+        return var
+
+    def emit_state_check(self, h: float) -> None:
+        """The interpreter's test of the states after a step (a block's sum not finite and an
+        element not finite: an error), once over all blocks, the per-block test then made by
+        ``_check_states``. A state the step only moved (a shift register's slot: its new
+        value is a state's name) was tested when it was made, or is a start value: those are
+        added only where a start value is not finite (``_x0fin``), so that the test costs the
+        states a step computes, not all it holds; it finds the same failures."""
+        c, P, L = self.c, self.P, self.P.line
+        check = [b for b in c.stepping if not self.external[b]]
+        names = {nm for b in check for nm in self.state_names(b)}
+        xs = [P.fmt(self.X[(b, j)]) for b in check for j in range(len(c.x0[b]))]
+        if not xs:
+            return
+        fresh = [x for x in xs if x not in names]
+        fail = f"_check_states(t + {h!r}, {self._all_states()})"
+        if fresh:
+            L(f"if not isfinite({self._sum(['0.0', *fresh], '_xsum')}):")
+            L(fail, P.indent + 1)
+        if len(fresh) < len(xs):
+            L("if not _x0fin:")
+            P.indent += 1
+            L(f"if not isfinite({self._sum(['0.0', *xs], '_xsum')}):")
+            L(fail, P.indent + 1)
+            P.indent -= 1
+
     def _all_states(self) -> str:
         c, P = self.c, self.P
         parts = []
@@ -370,38 +428,10 @@ class Generator:
                     self.X[(b, j)] = self.sym(nm)
                 if names:
                     L(f"{', '.join(names)}, = X[{b}]")
-        for li, lp in enumerate(c.loops):
-            n = sum(s for _, _, s in lp.torn)
-            pre = f"L{li}_"
-            L(f"{pre}nh = len(_LOOPS[{li}].history)")
-            L(f"{pre}nev = _LOOPS[{li}].evaluations")
-            L(f"{pre}njac = _LOOPS[{li}].jacobians")
-            L(f"if {pre}nh >= 2:")
-            L(f"({', '.join(f'{pre}o{i}' for i in range(n))},) = _LOOPS[{li}].history[-2]", 2)
-            L(f"({', '.join(f'{pre}n{i}' for i in range(n))},) = _LOOPS[{li}].history[-1]", 2)
-            L("else:")
-            L(
-                " = ".join(
-                    [*(f"{pre}o{i}" for i in range(n)), *(f"{pre}n{i}" for i in range(n)), "0.0"]
-                ),
-                2,
-            )
-            L(f"{pre}hasJ = _LOOPS[{li}].jac_inv is not None")
-            L(f"if {pre}hasJ:")
-            L(
-                ", ".join(
-                    "(" + ", ".join(f"{pre}j{i}_{j}" for j in range(n)) + ",)" for i in range(n)
-                )
-                + f", = _LOOPS[{li}].jac_inv",
-                2,
-            )
-            L("else:")
-            L(" = ".join([*(f"{pre}j{i}_{j}" for i in range(n) for j in range(n)), "0.0"]), 2)
-            L(
-                " = ".join(
-                    [*(f"{pre}pr{i}" for i in range(n)), *(f"{pre}pd{i}" for i in range(n)), "0.0"]
-                )
-            )
+        checked = [nm for b in c.stepping if not self.external[b] for nm in self.state_names(b)]
+        if checked:  # whether the start's states are finite (see emit_state_check)
+            L(f"_x0fin = isfinite({self._sum(['0.0', *checked], '_x0sum')})")
+        emit_loop_state_load(P, c.loops)
         for i in range(len(self.slots.floats)):  # the run's numbers (cosim.compiled.reuse)
             L(f"_p{i} = _RT[{i}]")
         for i in range(len(self.slots.ints)):
@@ -446,6 +476,7 @@ class Generator:
                         carried[nm] = (kind, key)
                         env[key] = self.sym(nm)
             P.cse.clear()
+            self.t1_text = ""
             for_at = len(P.items)
             L(f"for k in range({n_steps + 1}):")
             P.indent = 3
@@ -491,21 +522,7 @@ class Generator:
                     n = len(c.x0[b])
                     self.set_state(b, [P.let(f"{r.text}[{j}]", r.region) for j in range(n)])
                 P.owner = None
-            check = [b for b in c.stepping if not self.external[b]]
-            xs = [P.fmt(self.X[(b, j)]) for b in check for j in range(len(c.x0[b]))]
-            if xs:
-                # the interpreter's test of sum(states), added left to right; a long sum in
-                # chunks of CHUNK terms (a chain of thousands nests too deep for compile())
-                terms = ["0.0", *xs]
-                if len(terms) > CHUNK:
-                    L(f"_xsum = {' + '.join(terms[:CHUNK])}")
-                    for a in range(CHUNK, len(terms), CHUNK):
-                        L(f"_xsum = {' + '.join(['_xsum', *terms[a : a + CHUNK]])}")
-                    total_text = "_xsum"
-                else:
-                    total_text = " + ".join(terms)
-                L(f"if not isfinite({total_text}):")
-                L(f"_check_states(t + {h!r}, {self._all_states()})", 4)
+            self.emit_state_check(h)
             for (_, dst), v in zip(self.delayed, captured):
                 self.U[dst] = v
             changed = {
@@ -562,28 +579,7 @@ class Generator:
         for b in stateful:
             names = self.state_names(b)
             L(f"X[{b}] = {names[0]}" if self.external[b] else f"X[{b}] = [{', '.join(names)}]", 2)
-        for li, lp in enumerate(c.loops):
-            n = sum(s for _, _, s in lp.torn)
-            pre = f"L{li}_"
-            L(f"_LOOPS[{li}].evaluations = {pre}nev", 2)
-            L(f"_LOOPS[{li}].jacobians = {pre}njac", 2)
-            L(f"if {pre}hasJ:", 2)
-            L(
-                f"_LOOPS[{li}].jac_inv = ["
-                + ", ".join(
-                    "[" + ", ".join(f"{pre}j{i}_{j}" for j in range(n)) + "]" for i in range(n)
-                )
-                + "]",
-                3,
-            )
-            L(f"if {pre}nh >= 2:", 2)
-            L(
-                f"_LOOPS[{li}].history = [[{', '.join(f'{pre}o{i}' for i in range(n))}], "
-                f"[{', '.join(f'{pre}n{i}' for i in range(n))}]]",
-                3,
-            )
-            L(f"elif {pre}nh == 1:", 2)
-            L(f"_LOOPS[{li}].history = [[{', '.join(f'{pre}n{i}' for i in range(n))}]]", 3)
+        emit_loop_state_store(P, c.loops)
         P.optimize()
         header = "def _run(X, _append, _chunks, _pack, _flush, _progress, _progress_every):"
         src, owners = P.render(header)
@@ -621,7 +617,9 @@ class Generator:
                 run.c = make_runner(
                     src, glb, owners, ncol, sizes, max(self.flush_rows, 512), n_steps
                 )
-            except (NotTranslatable, CompilerNotFoundError) as e:
+            except NotTranslatable as e:
+                run.c_note = self.c_note(e)
+            except CompilerNotFoundError as e:
                 run.c_note = str(e)
         if run.c is None:
             run.fn = python_function()

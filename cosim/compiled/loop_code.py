@@ -205,3 +205,64 @@ def _region(v) -> int:
     if isinstance(v, list | tuple):
         return max((e.region for e in v), default=0)
     return v.region
+
+
+def emit_loop_state_load(P, loops) -> None:
+    """Before the run loop: each loop's history (the last two solutions), statistics and
+    Jacobian inverse read from its :class:`cosim.engine.loop_solver.LoopSolver` (``_LOOPS``)."""
+    L = P.line
+    for li, lp in enumerate(loops):
+        n = sum(s for _, _, s in lp.torn)
+        pre = f"L{li}_"
+        L(f"{pre}nh = len(_LOOPS[{li}].history)")
+        L(f"{pre}nev = _LOOPS[{li}].evaluations")
+        L(f"{pre}njac = _LOOPS[{li}].jacobians")
+        L(f"if {pre}nh >= 2:")
+        L(f"({', '.join(f'{pre}o{i}' for i in range(n))},) = _LOOPS[{li}].history[-2]", 2)
+        L(f"({', '.join(f'{pre}n{i}' for i in range(n))},) = _LOOPS[{li}].history[-1]", 2)
+        L("else:")
+        L(
+            " = ".join(
+                [*(f"{pre}o{i}" for i in range(n)), *(f"{pre}n{i}" for i in range(n)), "0.0"]
+            ),
+            2,
+        )
+        L(f"{pre}hasJ = _LOOPS[{li}].jac_inv is not None")
+        L(f"if {pre}hasJ:")
+        L(
+            ", ".join("(" + ", ".join(f"{pre}j{i}_{j}" for j in range(n)) + ",)" for i in range(n))
+            + f", = _LOOPS[{li}].jac_inv",
+            2,
+        )
+        L("else:")
+        L(" = ".join([*(f"{pre}j{i}_{j}" for i in range(n) for j in range(n)), "0.0"]), 2)
+        L(
+            " = ".join(
+                [*(f"{pre}pr{i}" for i in range(n)), *(f"{pre}pd{i}" for i in range(n)), "0.0"]
+            )
+        )
+
+
+def emit_loop_state_store(P, loops) -> None:
+    """In the run's ``finally``: what :func:`emit_loop_state_load` read, written back."""
+    L = P.line
+    for li, lp in enumerate(loops):
+        n = sum(s for _, _, s in lp.torn)
+        pre = f"L{li}_"
+        L(f"_LOOPS[{li}].evaluations = {pre}nev", 2)
+        L(f"_LOOPS[{li}].jacobians = {pre}njac", 2)
+        L(f"if {pre}hasJ:", 2)
+        L(
+            f"_LOOPS[{li}].jac_inv = ["
+            + ", ".join("[" + ", ".join(f"{pre}j{i}_{j}" for j in range(n)) + "]" for i in range(n))
+            + "]",
+            3,
+        )
+        L(f"if {pre}nh >= 2:", 2)
+        L(
+            f"_LOOPS[{li}].history = [[{', '.join(f'{pre}o{i}' for i in range(n))}], "
+            f"[{', '.join(f'{pre}n{i}' for i in range(n))}]]",
+            3,
+        )
+        L(f"elif {pre}nh == 1:", 2)
+        L(f"_LOOPS[{li}].history = [[{', '.join(f'{pre}n{i}' for i in range(n))}]]", 3)

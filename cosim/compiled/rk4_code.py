@@ -32,12 +32,15 @@ def emit_monolithic_step(gen, t, h: float) -> None:
 
     def stage(ti: Any, xs: list, first: bool) -> list:
         P = gen.P
-        # t1 is a new time now: forget what was shared of the last one (added since)
-        for text in P.undo[min(gen._t1_from, len(P.undo)) :]:
-            if "t1" in text and T1_RE.search(text):
-                P.cse.pop(text, None)
-        gen._t1_from = len(P.undo)
-        P.line(f"t1 = {P.fmt(ti)}")
+        now = P.fmt(ti)
+        if now != gen.t1_text:  # RK4's third stage has the second's time: t1 stays
+            # t1 is a new time now: forget what was shared of the last one (added since)
+            for text in P.undo[min(gen._t1_from, len(P.undo)) :]:
+                if "t1" in text and T1_RE.search(text):
+                    P.cse.pop(text, None)
+            gen._t1_from = len(P.undo)
+            P.line(f"t1 = {now}")
+            gen.t1_text = now
         for b, xb in zip(joined, xs):
             gen.set_state(b, xb)
         if not first:
