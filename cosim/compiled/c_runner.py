@@ -33,6 +33,13 @@ from cosim.compiled.c_translate import (
 )
 
 O2_FROM_STEPS = 2_000_000
+#: a structure kept in a process (a sweep's worker) is rebuilt at -O2 once its runs there have
+#: spent this many times its -O0 build in C: at half the C time, -O2 then saves what its build
+#: (8-14 times the -O0 one, benchmarks/bench_delay.py) costs on as many runs again (ski
+#: rental); a 100-seed sweep of the paper's scenario stays at -O0
+O2_PAYBACK = 30.0
+#: s per line of C: the least an -O0 build is taken to cost (a cache hit measures nothing)
+O0_S_PER_LINE = 2e-4
 CFLAGS = [
     "-fPIC",
     "-shared",
@@ -48,10 +55,65 @@ def cache_dir() -> Path:
     return base / "codegen"
 
 
-def optimization_flag(n_steps: int) -> str:
-    """``$TELEOP_COSIM_COPT`` if set, else -O0 (fast to build) below
-    :data:`O2_FROM_STEPS` steps and -O2 (fast to run) from there on."""
-    return os.environ.get("TELEOP_COSIM_COPT") or ("-O2" if n_steps >= O2_FROM_STEPS else "-O0")
+def optimization_flag(n_steps: int, source: str | None = None) -> str:
+    """The optimization the C of ``source`` is built with: ``$TELEOP_COSIM_COPT`` if set;
+    else -O2 (fast to run) from :data:`O2_FROM_STEPS` steps or where the -O2 library of
+    ``source`` is in the cache already (built for a structure reused: :func:`upgrade`); else
+    -O0 (5-15 times faster to build than -O2). Both give the interpreter's bits
+    (``-ffp-contract=off``, no fast-math: :data:`CFLAGS`)."""
+    env = os.environ.get("TELEOP_COSIM_COPT")
+    if env:
+        return env
+    if n_steps >= O2_FROM_STEPS or (source is not None and cached(source, "-O2")):
+        return "-O2"
+    return "-O0"
+
+
+def upgrade(parts: tuple) -> tuple:
+    """A kept program's C parts (:attr:`CRunner.parts`) for its next run: rebuilt at -O2
+    once its runs in this process have spent :data:`O2_PAYBACK` times its -O0 build in the C
+    function (the -O2 library then in the cache for every later run of the structure), else
+    as they are."""
+    tr, _, init, final, rows, stats = parts
+    build_s = max(stats["build_s"], O0_S_PER_LINE * tr.source.count("\n"))
+    if (
+        stats["opt"] != "-O0"
+        or stats["run_s"] < O2_PAYBACK * build_s
+        or os.environ.get("TELEOP_COSIM_COPT")
+    ):
+        return parts
+    try:
+        lib2, _ = build(tr.source, "-O2")
+    except NotTranslatable:
+        stats["opt"] = "failed"
+        return parts
+    return (tr, lib2, init, final, rows, {**stats, "opt": "-O2"})
+
+
+def _entry(source: str, opt: str) -> tuple[list[str], list[str], str, dict]:
+    """(compiler, flags, key, digest binding) of the library of ``source`` built with ``opt``."""
+    from fmus.build import _compiler_identity, find_compiler
+
+    cc = find_compiler()
+    flags = [opt, *CFLAGS]
+    full_key = hashlib.sha256(
+        "\n".join([_compiler_identity(cc), " ".join(flags), source]).encode()
+    ).hexdigest()
+    binding = {"key": full_key, "source_sha256": hashlib.sha256(source.encode()).hexdigest()}
+    return cc, flags, full_key[:24], binding
+
+
+def cached(source: str, opt: str) -> bool:
+    """Whether the library of ``source`` built with ``opt`` is in the cache, matching its
+    digest record (a folder others could write to, no compiler: not)."""
+    from fmus.build import CompilerNotFoundError, FMUBuildError, private_cache_dir, verify_cached
+
+    try:
+        _, _, key, binding = _entry(source, opt)
+        lib = private_cache_dir(cache_dir(), "compiled run") / f"run_{key}.so"
+        return os.path.lexists(lib) and verify_cached(lib, binding) is None
+    except (OSError, FMUBuildError, CompilerNotFoundError):
+        return False
 
 
 #: gcc runs this process made (a cached library is not a build): what a sweep counts
@@ -76,20 +138,15 @@ def build(source: str, opt: str = "-O0") -> tuple[ctypes.CDLL, float]:
         NO_RECORD,
         FMUBuildError,
         UnsafeCacheError,
-        _compiler_identity,
-        find_compiler,
         private_cache_dir,
         seal_cached,
         verify_cached,
     )
 
-    cc = find_compiler()
-    flags = [opt, *CFLAGS]
-    full_key = hashlib.sha256(
-        "\n".join([_compiler_identity(cc), " ".join(flags), source]).encode()
-    ).hexdigest()
-    key = full_key[:24]
-    binding = {"key": full_key, "source_sha256": hashlib.sha256(source.encode()).hexdigest()}
+    try:
+        cc, flags, key, binding = _entry(source, opt)
+    except (OSError, FMUBuildError) as e:  # no compiler
+        raise NotTranslatable(f"cannot build the C code: {e}") from e
     t0 = time.perf_counter()
     try:
         try:
@@ -201,13 +258,16 @@ class CRunner:
         if pacer is not None:  # real time: C sleeps to each deadline; chunks of ~10 ms wall
             self.rt_set(pacer.c_buffer(master.n_steps))
             cap = max(1, min(cap, pacer.rows_per_flush(master.record_every)))
+        in_c = 0.0  # s spent in the C function (what -O2 speeds up: see upgrade)
         try:
             # the FMUs' instances and buffers (initialized here, at the first point)
             FX, self._fx_buffers = fmu_code.bind(tr.fmus, X, master.t0 + 0 * master.h)
             while True:
                 nrows.value = 0
                 with guard:  # a Ctrl-C waits until this chunk's rows are delivered
+                    c0 = time.perf_counter()
                     status = self.fn(S, SI, R, cap, ctypes.byref(nrows), E, EI, KD, KU, FX)
+                    in_c += time.perf_counter() - c0
                     if ki is not None:
                         self.k = SI[ki]
                         self.t = master.t0 + self.k * master.h
@@ -226,6 +286,9 @@ class CRunner:
                 if status == 2:
                     self._raise(master, S, E, EI)
         finally:
+            stats = getattr(self, "parts", None)
+            if stats is not None:  # what this structure's C has cost (see upgrade)
+                stats[-1]["run_s"] += in_c
             if pacer is not None:
                 self.rt_set(None)
             for g in tr.fmus:  # a Model Exchange block's state back to Python (me_code)
@@ -288,8 +351,10 @@ def make_runner(
     """A :class:`CRunner` for the generated Python ``source``, or raise
     :class:`NotTranslatable`."""
     tr, init, final = translate(source, glb, owners, ncol, loop_sizes)
-    lib, build_s = build(tr.source, optimization_flag(n_steps))
+    opt = optimization_flag(n_steps, tr.source)
+    lib, build_s = build(tr.source, opt)
     runner = CRunner(tr, lib, init, final, glb, owners, rows)
     runner.build_s = build_s
-    runner.parts = (tr, lib, init, final, rows)  # what a kept program's next run reuses
+    # what a kept program's next run reuses (cosim.compiled.reuse), and how it was built
+    runner.parts = (tr, lib, init, final, rows, {"opt": opt, "build_s": build_s, "run_s": 0.0})
     return runner

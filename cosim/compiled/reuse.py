@@ -180,7 +180,7 @@ class Kept:
     run: Any  # the CompiledRun made for the first run
     slots: Slots
     code: Any = None  # the Python code object, compiled on first need
-    c_parts: tuple | None = None  # (translation, library, init, final, rows) of the C runner
+    c_parts: tuple | None = None  # (translation, library, init, final, rows, stats): C runner
 
 
 _KEPT: OrderedDict[str, Kept] = OrderedDict()
@@ -239,11 +239,12 @@ def lookup(key: str | None, master):
     run.glb = glb
     run.c_note = old.c_note
     if old.c is not None:
-        from cosim.compiled.c_runner import CRunner
+        from cosim.compiled.c_runner import CRunner, upgrade
 
-        tr, lib, init, final, rows = old.c.parts
+        parts = old.c.parts = upgrade(old.c.parts)  # -O2 once the structure is reused
+        tr, lib, init, final, rows, _ = parts
         run.c = CRunner(tr, lib, init, final, glb, old.owners, rows)
-        run.c.parts = old.c.parts
+        run.c.parts = parts
     else:
         if kept.code is None:
             kept.code = compile(old.source, old.filename, "exec")
