@@ -216,8 +216,8 @@ def test_tau_drives_the_slave_as_environment_tau_e():
     "model, c",
     [
         ("{model: spring_damper, b: 30.0}", True),
-        # d^n is a power, not translated to C yet: the generated Python runs it (same bits)
-        ("{model: hunt_crossley, lam: 2.0e4, exponent: 1.5}", False),
+        # d^n is a power: C has Python's ** (with its errors), so this runs in C too
+        ("{model: hunt_crossley, lam: 2.0e4, exponent: 1.5}", True),
     ],
 )
 def test_contact_gives_the_same_bits_in_every_engine(model, c):
