@@ -59,9 +59,11 @@ def _scenario_params() -> list:
 
 @pytest.mark.parametrize(("path", "quick"), _scenario_params())
 def test_every_shipped_scenario_compiles_to_the_interpreters_bits(path, quick):
-    # long runs (and the quick suite's): their first 1.5 s
+    # long runs (and the quick suite's): their first 1.5 s; the URDF arms, whose interpreter
+    # takes some 25 ms a step for a 7-DOF arm: their first 0.3 s
     short = quick or "paper" in path.parts or "delay" in path.parts
-    sc = api.load(path, ["solver.stop=1.5"] if short else None)
+    stop = "0.3" if "urdf" in path.parts else "1.5" if short else None
+    sc = api.load(path, [f"solver.stop={stop}"] if stop else None)
     runs = run_both(sc, ("interpreted", "python", "compiled"))
     _, ri = runs["interpreted"]
     for engine in ("python", "compiled"):
