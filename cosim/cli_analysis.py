@@ -247,7 +247,9 @@ def _transparency_of(api, args, k: int, path: str, name: str, sc, dg, out: Path)
     if run_op is not None and run_env is not None:
         est = es.estimate_h(dg_op, run_op, dg_env, run_env, band, notes=r.notes)
         r.run_h = est
-        r.twoport.update(twoport.summary(est.freqs[est.kept], est.H[est.kept], "run_"))
+        r.twoport.update(
+            twoport.summary(est.freqs[est.kept], est.H[est.kept], "run_", r.llewellyn_signs)
+        )
         r.metrics["run_h_points_kept"] = float(est.kept.sum())
     r.notes = list(dict.fromkeys(r.notes))
     return r
@@ -305,6 +307,7 @@ def _write_transparency(results: list, out: Path) -> None:
         es.write_table(
             [(r.name, r.run_h) for r in results if r.run_h is not None],
             out / "transparency_run.csv",
+            signs={r.name: r.llewellyn_signs for r in results},
         )
         written.append("transparency_run.csv")
     write_json(out / "transparency.json", {r.name: tr.json_of(r) for r in results})

@@ -270,7 +270,9 @@ def estimate_h(
     return RunH(fsel, big, coh, keeps)
 
 
-def write_table(rows: list[tuple[str, RunH]], path: Path) -> None:
+def write_table(
+    rows: list[tuple[str, RunH]], path: Path, signs: dict[str, str] | None = None
+) -> None:
     """``transparency_run.csv``: per scenario, joint and Welch frequency in the band, the
     estimated h (abs, deg), the two-port's columns (:mod:`cosim.analysis.twoport`), the
     multiple coherences ``coh_f_h``, ``coh_v_s`` and ``kept`` (1: excitation and coherence
@@ -284,7 +286,8 @@ def write_table(rows: list[tuple[str, RunH]], path: Path) -> None:
     for name, est in rows:
         n = est.H.shape[1] // 2
         for i in range(n):
-            cells = twoport_cells(est.H, i) if len(est.freqs) else []
+            sg = (signs or {}).get(name, "two_port")
+            cells = twoport_cells(est.H, i, sg) if len(est.freqs) else []
             for k, f in enumerate(est.freqs):
                 coh = [repr(float(est.coh[k, i])), repr(float(est.coh[k, n + i]))]
                 lines.append(

@@ -75,6 +75,7 @@ class Transparency:
     #: H estimated from two runs (:mod:`cosim.analysis.estimate`)
     run_h: object | None = None
     notes: list[str] = field(default_factory=list)  # what the model left out and why
+    llewellyn_signs: str = "two_port"  # transparency.llewellyn_signs (cosim.analysis.twoport)
 
 
 def _names(dg: Diagram, refs: list[SignalRef]) -> list[str]:
@@ -245,9 +246,10 @@ def analyse(dg: Diagram, name: str = "", band: tuple[float, float] | None = None
         bottom = np.concatenate([Gvm, Gfe], axis=1)  # [v_m; f_e]
         H = ratio(top, bottom, "the hybrid matrix")
     res = Transparency(name or dg.scenario.file, freqs, Zt, Ze, H, notes=list(lin.notes))
+    res.llewellyn_signs = spec.llewellyn_signs
     res.metrics = metrics_of(diagonal(Zt), diagonal(Ze))
     if H is not None:
-        res.twoport = twoport.summary(freqs, H)
+        res.twoport = twoport.summary(freqs, H, signs=spec.llewellyn_signs)
     return res
 
 
@@ -268,7 +270,7 @@ def json_of(r: Transparency) -> dict:
 
     def columns(freqs: np.ndarray, H: np.ndarray) -> dict:
         n = H.shape[1] // 2
-        per = [twoport.columns(H, i) for i in range(n)]
+        per = [twoport.columns(H, i, r.llewellyn_signs) for i in range(n)]
         return {
             "freq_hz": freqs.tolist(),
             **{c: [np.asarray(p[c], float).tolist() for p in per] for c in twoport.COLUMNS},
@@ -436,11 +438,11 @@ def pair(z: complex) -> list[str]:
     return [repr(float(abs(z))), repr(float(np.degrees(np.angle(z))))]
 
 
-def twoport_cells(H: np.ndarray, i: int) -> list[list[str]]:
+def twoport_cells(H: np.ndarray, i: int, signs: str = "two_port") -> list[list[str]]:
     """Joint ``i``'s h entries (abs, deg) and the two-port's columns
     (:data:`cosim.analysis.twoport.COLUMNS`), per frequency of ``H``."""
     n = H.shape[1] // 2
-    cols = twoport.columns(H, i)
+    cols = twoport.columns(H, i, signs)
     rows = []
     for k in range(H.shape[0]):
         row: list[str] = []
@@ -471,7 +473,7 @@ def write_table(results: list[Transparency], path: Path) -> None:
     for r in results:
         n = r.Zt.shape[1]
         for i in range(n):
-            cells = twoport_cells(r.H, i) if r.H is not None else None
+            cells = twoport_cells(r.H, i, r.llewellyn_signs) if r.H is not None else None
             for k, f in enumerate(r.freqs):
                 row = [r.name, str(i), repr(float(f)), *pair(r.Zt[k, i, i]), *pair(r.Ze[k, i, i])]
                 row += cells[k] if cells is not None else blank

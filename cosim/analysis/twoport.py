@@ -61,31 +61,41 @@ def passivity_min_eig(H: np.ndarray) -> np.ndarray:
     return np.linalg.eigvalsh(herm)[:, 0]
 
 
-def llewellyn(H2: np.ndarray) -> dict[str, np.ndarray]:
+#: ``transparency.llewellyn_signs``: ``two_port`` (the criterion on ``J H``, the standard
+#: two-port's signs: the default) or ``as_written`` (the issue's formula on the CSV's h as
+#: they are, with Re h22 >= 0: the alternative, which puts a lossless teleoperator at -1)
+LLEWELLYN_SIGNS = ("two_port", "as_written")
+
+
+def llewellyn(H2: np.ndarray, signs: str = "two_port") -> dict[str, np.ndarray]:
     """Llewellyn's criterion on 2 x 2 ``H2`` (frequencies, 2, 2), CSV convention: the columns
-    ``llewellyn_eta``, ``re_h11_ok``, ``re_h22_ok``, ``absolutely_stable`` (frequencies)."""
+    ``llewellyn_eta``, ``re_h11_ok``, ``re_h22_ok``, ``absolutely_stable`` (frequencies).
+    ``signs``: :data:`LLEWELLYN_SIGNS`."""
     h11, h12, h21, h22 = H2[:, 0, 0], H2[:, 0, 1], H2[:, 1, 0], H2[:, 1, 1]
     p = h12 * h21
+    flip = -1.0 if signs == "as_written" else 1.0
     with np.errstate(divide="ignore", invalid="ignore"):
-        eta = (p.real - 2 * h11.real * h22.real) / np.abs(p)
+        eta = flip * (p.real - 2 * h11.real * h22.real) / np.abs(p)
     tol = TOL * np.max(np.abs(H2), axis=(1, 2))
     ok11 = h11.real >= -tol
-    ok22 = h22.real <= tol
+    ok22 = flip * h22.real <= tol
     # |h12 h21| = 0: a unilateral two-port, stable iff both real parts are (eta = +inf)
     eta = np.where(np.abs(p) == 0, np.inf, eta)
     stable = ok11 & ok22 & (eta >= 1 - TOL * np.maximum(1.0, np.abs(np.nan_to_num(eta))))
     return {"llewellyn_eta": eta, "re_h11_ok": ok11, "re_h22_ok": ok22, "absolutely_stable": stable}
 
 
-def columns(H: np.ndarray, i: int) -> dict[str, np.ndarray]:
+def columns(H: np.ndarray, i: int, signs: str = "two_port") -> dict[str, np.ndarray]:
     """Joint ``i``'s columns (frequencies each): Llewellyn's and ``passivity_min_eig``."""
     H2 = joint(H, i)
-    out = llewellyn(H2)
+    out = llewellyn(H2, signs)
     out["passivity_min_eig"] = passivity_min_eig(H2)
     return out
 
 
-def summary(freqs: np.ndarray, H: np.ndarray, prefix: str = "") -> dict[str, float | None]:
+def summary(
+    freqs: np.ndarray, H: np.ndarray, prefix: str = "", signs: str = "two_port"
+) -> dict[str, float | None]:
     """Per joint (``[i]`` with several): the minimum over the band of ``llewellyn_eta`` and of
     ``passivity_min_eig``, and the first frequency (Hz) where absolute stability, and where
     passivity, fails (None: nowhere in the band); ``passivity_min_eig_full``: the 2n x 2n
@@ -99,7 +109,7 @@ def summary(freqs: np.ndarray, H: np.ndarray, prefix: str = "") -> dict[str, flo
         return float(freqs[np.argmax(bad)]) if bad.any() else None
 
     for i in range(n):
-        c = columns(H, i)
+        c = columns(H, i, signs)
         sfx = "" if n == 1 else f"[{i}]"
         out[f"{prefix}llewellyn_eta_min{sfx}"] = float(np.min(c["llewellyn_eta"]))
         out[f"{prefix}passivity_min_eig_min{sfx}"] = float(np.min(c["passivity_min_eig"]))

@@ -182,6 +182,7 @@ class TransparencySpec:
     window: tuple[float, float] | None = None  # s: the part of a run the estimate uses
     loc: Location = field(default_factory=Location)
     delay_model: str = "exact"  # a delayed channel: exp(-sT) ('exact') or with its hold ('zoh')
+    llewellyn_signs: str = "two_port"  # Llewellyn's eta on J H ('two_port') or 'as_written'
 
 
 @dataclass

@@ -267,6 +267,7 @@ TRANSPARENCY_KEYS = (
     "initial",
     "window",
     "delay_model",
+    "llewellyn_signs",
 )
 
 
@@ -360,6 +361,17 @@ def parse_transparency(raw: YMap, problems: list[Problem]) -> TransparencySpec |
                 node.where("delay_model"),
             )
         )
+    signs = node.get("llewellyn_signs", "two_port")
+    if signs not in ("two_port", "as_written"):
+        problems.append(
+            Problem(
+                "transparency",
+                "transparency 'llewellyn_signs': expected two_port (Llewellyn's criterion on "
+                "diag(1,-1) H, the standard two-port's signs) or as_written (the formula on "
+                f"the CSV's h as they are), got {signs!r}",
+                node.where("llewellyn_signs"),
+            )
+        )
     initial = node.get("initial", {})
     if not isinstance(initial, dict) or not all(isinstance(v, dict) for v in initial.values()):
         problems.append(
@@ -376,6 +388,7 @@ def parse_transparency(raw: YMap, problems: list[Problem]) -> TransparencySpec |
         sigs["excitation"], sigs["f_h"], sigs["v_m"], sigs["f_e"], sigs["v_s"], env,
         tuple(band), points, None if at is None else float(at),
         {str(k): dict(v) for k, v in initial.items()}, window, loc, str(delay_model),
+        str(signs),
     )  # fmt: skip
 
 

@@ -173,3 +173,36 @@ def test_the_plot_says_its_axes_are_symlog():
             assert ax.get_yscale() == "symlog" and "symlog" in ax.get_ylabel()
     finally:
         plt.close(fig)
+
+
+def test_the_issues_literal_signs_are_an_option_and_flip_eta(tmp_path):
+    """transparency.llewellyn_signs: as_written applies the issue's formula to the CSV's h as
+    they are: eta there is the two-port's with its sign flipped (-1 for the ideal, lossless
+    teleoperator), and the h22 condition turns; the CSV's columns follow the option."""
+    ideal = np.array([[[0.0, 1.0], [1.0, 0.0]]], complex)
+    std, lit = twoport.llewellyn(ideal), twoport.llewellyn(ideal, "as_written")
+    assert std["llewellyn_eta"][0] == 1.0 and std["absolutely_stable"][0]
+    assert lit["llewellyn_eta"][0] == -1.0 and not lit["absolutely_stable"][0]
+    rng = np.random.default_rng(3)
+    H = rng.normal(size=(5, 2, 2)) + 1j * rng.normal(size=(5, 2, 2))
+    a, b = twoport.llewellyn(H), twoport.llewellyn(H, "as_written")
+    assert np.allclose(a["llewellyn_eta"], -b["llewellyn_eta"])
+    assert np.array_equal(a["re_h22_ok"], H[:, 1, 1].real <= 0)
+    assert np.array_equal(b["re_h22_ok"], H[:, 1, 1].real >= 0)
+    scen = Path(__file__).parents[2] / "scenarios" / "architectures" / "dfr.yaml"
+    etas = {}
+    for signs in ("two_port", "as_written"):
+        out = tmp_path / signs
+        args = ["transparency", str(scen), "--out", str(out)]
+        assert main([*args, "--set", f"transparency.llewellyn_signs={signs}"]) == 0
+        with open(out / "transparency.csv") as f:
+            rows = list(csv.DictReader(f))
+        etas[signs] = np.array([float(r["llewellyn_eta"]) for r in rows])
+        for r in rows:  # the column is the formula of its option on the CSV's own h
+            h = {k: float(r[f"abs_{k}"]) * np.exp(1j * np.radians(float(r[f"deg_{k}"])))
+                 for k in ("h11", "h12", "h21", "h22")}  # fmt: skip
+            p = h["h12"] * h["h21"]
+            literal = (2 * h["h11"].real * h["h22"].real - p.real) / abs(p)
+            want = literal if signs == "as_written" else -literal
+            assert abs(float(r["llewellyn_eta"]) - want) <= 1e-9 * max(1.0, abs(want))
+    assert np.allclose(etas["two_port"], -etas["as_written"])
