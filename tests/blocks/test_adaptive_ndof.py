@@ -19,7 +19,6 @@ from tests.cosim.test_codegen import same_bits
 
 ROOT = Path(__file__).resolve().parents[2]
 HAPTIC = ROOT / "scenarios" / "robots" / "haptic_3dof.urdf"
-needs_robots = pytest.mark.skipif(not HAPTIC.exists(), reason="scenarios/robots/ not shipped")
 
 
 def run(sc, engine):
@@ -68,7 +67,6 @@ record: all
 """
 
 
-@needs_robots
 def test_master_lyapunov_function_falls_on_a_urdf_arm():
     """Slave held at q_s = 0.3, tau_h = tau_e = 0: (13) is M s' + C s = -K s + Y_mr dtheta,
     (12) cancels the dtheta term in dV/dt, so dV/dt = -s^T K s <= 0 (Property 2, skew)."""
@@ -148,14 +146,12 @@ record: all
 """
 
 
-@needs_robots
 @pytest.mark.slow
 @pytest.mark.parametrize("coupling", ["monolithic", "cosimulation"])
 def test_a_urdf_pair_runs_to_the_same_bits_in_every_engine(coupling):
     engines_agree(SLAVE.format(urdf=HAPTIC, coupling=coupling))
 
 
-@needs_robots
 @pytest.mark.parametrize(
     ("params", "match"),
     [
@@ -194,7 +190,6 @@ def joint_rmse(sets: list[str]) -> float:
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(not ADAPTIVE_7DOF.exists(), reason="scenario not shipped")
 def test_adaptation_makes_the_7dof_pair_track():
     """From half the true parameters (gravity half compensated), the adaptation laws (12),
     (21) bring the master-slave joint error down against the same run with them off."""

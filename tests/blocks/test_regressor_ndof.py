@@ -114,7 +114,6 @@ def test_mdot_minus_2c_is_skew_and_christoffel_is_christoffels(arm, form):
             assert gap > 1e-3
 
 
-@pytest.mark.skipif(not PAPER_URDF.exists(), reason="the shipped paper_2dof.urdf is absent")
 def test_on_the_papers_arm_it_is_the_papers_regressor():
     """The URDF's joints are relative (q_rel = T q, T = [[1, 0], [-1, 1]]), the paper's angles
     absolute; torques map as tau = T^T tau_rel. Then T^T Y_urdf theta = Y_mr alpha and

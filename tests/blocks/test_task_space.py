@@ -19,7 +19,6 @@ from tests.cosim.conftest import scenario
 ROOT = Path(__file__).resolve().parents[2]
 ARM7 = ROOT / "scenarios" / "robots" / "arm_7dof.urdf"
 TASK = ROOT / "scenarios" / "urdf" / "task_3dof_7dof.yaml"
-needs_robots = pytest.mark.skipif(not ARM7.exists(), reason="scenarios/robots/ not shipped")
 
 
 def block(cls, params, base_dir="."):
@@ -33,8 +32,6 @@ def block(cls, params, base_dir="."):
 @pytest.mark.parametrize("which", ["tree", "arm7"])
 def test_forward_kinematics_and_jacobian_equal_pinocchios(which, tmp_path):
     pin = pytest.importorskip("pinocchio")
-    if which == "arm7" and not ARM7.exists():
-        pytest.skip("arm_7dof.urdf not shipped")
     path, link = (tree_arm(tmp_path), "tool") if which == "tree" else (ARM7, "tool")
     fk, p = block(TaskKinematics, {"urdf": str(path), "link": link, "q0": 0.1})
     n = fk.model.n
@@ -91,7 +88,6 @@ def test_null_space_torque_exerts_no_end_effector_force():
     assert np.linalg.norm(tau) <= 1.01 * np.linalg.norm(raw)
 
 
-@needs_robots
 def test_dynamically_consistent_null_space_torque_does_not_accelerate_the_end_effector():
     """consistency: dynamic: J M^-1 tau_null = 0 with pinocchio's M(q) (to first order the
     end-effector does not move); the static projector's torque does accelerate it."""
@@ -124,7 +120,6 @@ def test_inverse3_is_the_inverse():
     assert np.allclose(np.array(inverse3(A.tolist())) @ A, np.eye(3), atol=1e-13)
 
 
-@needs_robots
 def test_bad_link_is_named():
     text = f"""
     blocks:
@@ -148,7 +143,6 @@ def tracking_error(K_p: float, stop: float = 2.0) -> float:
     return float(np.sqrt((e**2).sum(1).mean()))
 
 
-@needs_robots
 @pytest.mark.slow
 def test_task_space_scenario_tracks_and_the_error_shrinks_with_the_gains():
     low, high = tracking_error(500.0), tracking_error(2000.0)
@@ -156,7 +150,6 @@ def test_task_space_scenario_tracks_and_the_error_shrinks_with_the_gains():
     assert high < 0.5 * low
 
 
-@needs_robots
 @pytest.mark.slow
 @pytest.mark.parametrize("coupling", ["monolithic", "cosimulation"])
 @pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])

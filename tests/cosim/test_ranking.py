@@ -66,9 +66,9 @@ def test_better_higher_reverses_the_order_and_null_goes_last_absent_is_named(tmp
 def test_a_named_metric_without_a_direction_or_absent_everywhere_is_an_error(tmp_path):
     a = fake_run(tmp_path, "a", {"rmse_x": 1.0, "peak": 1.0})
     b = fake_run(tmp_path, "b", {"rmse_x": 2.0, "peak": 2.0})
-    with pytest.raises(CosimError, match="no better direction.*better: higher"):
+    with pytest.raises(CosimError, match=r"no better direction.*better: higher"):
         report([a, b], rank=["peak"])
-    with pytest.raises(CosimError, match="no run has this metric.*rmse_x"):
+    with pytest.raises(CosimError, match=r"no run has this metric.*rmse_x"):
         report([a, b], rank=["rmse_y"])
     # 'all' (the default for runs that are not the paper's) lists peak as not ranked
     text = report([a, b])
@@ -79,7 +79,7 @@ def test_a_named_metric_without_a_direction_or_absent_everywhere_is_an_error(tmp
 def test_opposite_directions_are_refused_and_different_units_are_cautioned(tmp_path):
     a = fake_run(tmp_path, "a", {"energy_min": 1.0, "rmse_x": 1.0}, better="higher")
     b = fake_run(tmp_path, "b", {"energy_min": 2.0, "rmse_x": 2.0}, better="lower", unit="rad")
-    with pytest.raises(CosimError, match="opposite directions.*a: higher.*b: lower"):
+    with pytest.raises(CosimError, match=r"opposite directions.*a: higher.*b: lower"):
         report([a, b], rank=["energy_min"])
     text = report([a, b], rank=["rmse_x"])
     assert "caution, rmse_x: the runs' scenarios give different units (m, rad)" in text
