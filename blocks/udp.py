@@ -132,6 +132,13 @@ class _SampledIO(DiscreteBlock):
     def traced_step(self, t, h, x, u, p):
         raise TracingError(f"{self.type_name} does network I/O in Python")
 
+    def terminate(self, x) -> None:
+        """Close the socket its ``setup`` opened (also after a failed run)."""
+        sock = getattr(self, "sock", None)
+        if sock is not None:
+            sock.close()
+            self.sock = None
+
 
 @register("udp_out")
 class UdpOut(_SampledIO):
@@ -170,12 +177,6 @@ class UdpOut(_SampledIO):
                 + _send_advice(e, p)
             ) from None
         self.sock.setblocking(False)
-
-    def terminate(self, x) -> None:
-        sock = getattr(self, "sock", None)
-        if sock is not None:
-            sock.close()
-            self.sock = None
 
     def output(self, t, x, u, p):
         return ([x[0]], [x[1]])
@@ -262,12 +263,6 @@ class UdpIn(_SampledIO):
                 + _bind_advice(e, p)
             ) from None
         self.sock.setblocking(False)
-
-    def terminate(self, x) -> None:
-        sock = getattr(self, "sock", None)
-        if sock is not None:
-            sock.close()
-            self.sock = None
 
     def output(self, t, x, u, p):
         n = p.n

@@ -484,14 +484,12 @@ def write_table(results: list[Transparency], path: Path) -> None:
 def plot(results: list[Transparency], path: Path) -> None:
     """|Z_t| and its phase over frequency for every scenario (lines), their estimates from runs
     (markers) and Z_e (dashed), on one figure per joint pair of panels."""
-    import io
-
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from cosim.results.rundir import write_atomic
+    from cosim.results.rundir import write_png
 
     n = max(r.Zt.shape[1] for r in results)
     fig, axes = plt.subplots(2, n, figsize=(6.5 * n, 6.0), squeeze=False, sharex=True)
@@ -525,9 +523,4 @@ def plot(results: list[Transparency], path: Path) -> None:
             ax.grid(True, which="both", alpha=0.3)
         mag.legend(fontsize=7)
     fig.tight_layout()
-    buf = io.BytesIO()
-    try:
-        fig.savefig(buf, dpi=110, format="png")
-    finally:
-        plt.close(fig)
-    write_atomic(path, buf.getvalue())
+    write_png(fig, path)

@@ -127,19 +127,10 @@ EIG_LINTHRESH = 0.1  # ... and the passivity eigenvalue's: linear in |.| < 0.1
 
 def plot(series: list[tuple[str, np.ndarray, np.ndarray]], path) -> None:
     """``twoport.png``: :func:`figure` written to ``path``."""
-    import io
-
     fig = figure(series)  # first: it picks the Agg backend
-    import matplotlib.pyplot as plt
+    from cosim.results.rundir import write_png
 
-    from cosim.results.rundir import write_atomic
-
-    buf = io.BytesIO()
-    try:
-        fig.savefig(buf, dpi=110, format="png")
-    finally:
-        plt.close(fig)
-    write_atomic(path, buf.getvalue())
+    write_png(fig, path)
 
 
 def figure(series: list[tuple[str, np.ndarray, np.ndarray]]):

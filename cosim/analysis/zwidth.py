@@ -38,7 +38,6 @@ two-port is not activity).
 from __future__ import annotations
 
 import dataclasses
-import io
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -468,16 +467,9 @@ def _edges(v: np.ndarray, log: bool) -> np.ndarray:
 def plot(results: list[ZWidth], path: Path, delay_model: str = "zoh") -> None:
     """``zwidth.png``: :func:`figure` written to ``path``."""
     fig = figure(results, delay_model)  # first: it picks the Agg backend
-    import matplotlib.pyplot as plt
+    from cosim.results.rundir import write_png
 
-    from cosim.results.rundir import write_atomic
-
-    buf = io.BytesIO()
-    try:
-        fig.savefig(buf, dpi=110, format="png")
-    finally:
-        plt.close(fig)
-    write_atomic(path, buf.getvalue())
+    write_png(fig, path)
 
 
 def figure(results: list[ZWidth], delay_model: str = "zoh"):

@@ -399,3 +399,18 @@ class CsvWriter:
             with contextlib.suppress(OSError):
                 os.close(self.fd)
             self.fd = None
+
+
+def write_png(fig, path: Path, dpi: int = 110) -> None:
+    """Matplotlib figure ``fig`` as a PNG at ``path``, written atomically (:func:`write_atomic`),
+    and closed whatever happens."""
+    import io
+
+    import matplotlib.pyplot as plt
+
+    buf = io.BytesIO()
+    try:
+        fig.savefig(buf, dpi=dpi, format="png")
+    finally:
+        plt.close(fig)
+    write_atomic(path, buf.getvalue())
